@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(demlab VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DEMLAB_WERROR "Treat warnings as errors (on in CI)" OFF)
+option(DEMLAB_ASSERTS "Keep DEMLAB_ASSERT active in release builds (on in CI)" OFF)
+option(DEMLAB_NATIVE "Tune for the build machine (-march=native)" ON)
+option(DEMLAB_BUILD_TESTS "Build the test suite" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(DEMLAB_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(DEMLAB_ASSERTS)
+  add_compile_definitions(DEMLAB_ENABLE_ASSERTS)
+endif()
+if(DEMLAB_NATIVE)
+  add_compile_options(-march=native)
+endif()
+# keep IEEE semantics (no -ffast-math): bitwise repeatability and LIGGGHTS cross-checks rely on it
+add_compile_options($<$<CONFIG:Release>:-O3>)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+# version and commit for provenance
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE DEMLAB_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT DEMLAB_GIT_COMMIT)
+  set(DEMLAB_GIT_COMMIT "unknown")
+endif()
+
+add_subdirectory(common)
+add_subdirectory(proto)
+add_subdirectory(solver)
+add_subdirectory(controller)
+add_subdirectory(analyzer)
+add_subdirectory(benchmarks)
+
+if(DEMLAB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

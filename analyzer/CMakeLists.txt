@@ -1,0 +1,1 @@
+# analyzer (issue: co-simulation service). Empty until then.

@@ -1,0 +1,1 @@
+# load-controller (issue: co-simulation service). Empty until then.

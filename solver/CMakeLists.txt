@@ -1,0 +1,12 @@
+# dem_core: the physics core. Depends on Eigen and OpenMP only (no bus, no storage, no TOML).
+add_library(dem_core STATIC
+  core/materials.cpp
+  core/model.cpp
+  core/state.cpp
+  core/contact/registry.cpp
+  core/neighbor/verlet_list.cpp
+  core/forces.cpp
+  core/step.cpp
+)
+target_include_directories(dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dem_core PUBLIC demlab_util Eigen3::Eigen OpenMP::OpenMP_CXX)

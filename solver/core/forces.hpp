@@ -1,0 +1,15 @@
+// Force evaluation: stages 3-5 of step() (see step.hpp).
+#pragma once
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "core/step.hpp"
+
+namespace demlab::dem {
+
+// Evaluates every contact, gravity and external forces into s.force / s.torque, and the grains'
+// force on the foundation into s.foundation. Lists must be valid.
+// setup = true evaluates without integrating the tangential history (LIGGGHTS setup()).
+void compute_forces(const Model& m, State& s, Workspace& ws, bool setup = false);
+
+}  // namespace demlab::dem

@@ -1,0 +1,142 @@
+#include "core/step.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <omp.h>
+
+#include "core/forces.hpp"
+#include "core/neighbor/neighbor.hpp"
+
+namespace demlab::dem {
+
+namespace {
+
+// Foundation: first half of its update (before the force evaluation).
+void foundation_initial(const Model& m, State& s) {
+  if (!m.foundation.enabled) return;
+  const FoundationSpec& f = m.foundation;
+  FoundationState& fs = s.foundation;
+  const double dt = m.dt;
+  const double down = fs.target_force - f.mass * m.gravity.z();  // load + own weight, downward [N]
+  if (f.control == FoundationControl::kServo) {
+    // LIGGGHTS mesh/surface/stress/servo with constant absolute gain: v = G (F_target - F_grains)
+    const double err = down - fs.grain_force.z();
+    fs.vz = -std::clamp(f.servo_gain * err, -f.servo_vmax, f.servo_vmax);
+  } else {
+    const double fz = fs.grain_force.z() - down;
+    fs.vz += 0.5 * dt * fz / f.mass;
+  }
+  fs.z += dt * fs.vz;
+}
+
+void foundation_final(const Model& m, State& s) {
+  if (!m.foundation.enabled || m.foundation.control != FoundationControl::kDeadLoad) return;
+  const FoundationSpec& f = m.foundation;
+  FoundationState& fs = s.foundation;
+  const double down = fs.target_force - f.mass * m.gravity.z();
+  fs.vz += 0.5 * m.dt * (fs.grain_force.z() - down) / f.mass;
+}
+
+void initial_integrate(const Model& m, State& s) {
+  const int n = s.n;
+  const double dt = m.dt, dtf = 0.5 * m.dt;
+  double* x = s.x.data();
+  double* v = s.v.data();
+  double* w = s.omega.data();
+  const double* f = s.force.data();
+  const double* t = s.torque.data();
+  const double* im = s.inv_mass.data();
+  const double* ii = s.inv_inertia.data();
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    const double a = dtf * im[i], b = dtf * ii[i];
+    for (int c = 0; c < 3; ++c) {
+      v[3 * i + c] += a * f[3 * i + c];
+      x[3 * i + c] += dt * v[3 * i + c];
+      w[3 * i + c] += b * t[3 * i + c];
+    }
+  }
+  foundation_initial(m, s);
+}
+
+void final_integrate(const Model& m, State& s) {
+  const int n = s.n;
+  const double dtf = 0.5 * m.dt;
+  double* v = s.v.data();
+  double* w = s.omega.data();
+  const double* x = s.x.data();
+  const double* f = s.force.data();
+  const double* t = s.torque.data();
+  const double* im = s.inv_mass.data();
+  const double* ii = s.inv_inertia.data();
+  const double* lo = m.box_lo.data();
+  const double* hi = m.box_hi.data();
+  const bool check_box = (m.box_hi - m.box_lo).minCoeff() > 0.0;
+  const int* ids = s.id.data();
+  long nonfinite = 0, outside = 0;
+  int first_nf = std::numeric_limits<int>::max(), first_out = std::numeric_limits<int>::max();
+#pragma omp parallel for schedule(static) reduction(+ : nonfinite, outside) reduction(min : first_nf, first_out)
+  for (int i = 0; i < n; ++i) {
+    const double a = dtf * im[i], b = dtf * ii[i];
+    bool finite = true, out = false;
+    for (int c = 0; c < 3; ++c) {
+      v[3 * i + c] += a * f[3 * i + c];
+      w[3 * i + c] += b * t[3 * i + c];
+      finite = finite && std::isfinite(x[3 * i + c]) && std::isfinite(v[3 * i + c]);
+      if (check_box) out = out || x[3 * i + c] < lo[c] || x[3 * i + c] > hi[c];
+    }
+    if (!finite) {
+      ++nonfinite;
+      first_nf = std::min(first_nf, ids[i]);
+    } else if (out) {
+      ++outside;
+      first_out = std::min(first_out, ids[i]);
+    }
+  }
+  Warnings& wr = s.warnings;
+  if (nonfinite) {
+    if (!wr.non_finite) wr.non_finite_first = first_nf;
+    wr.non_finite += nonfinite;
+  }
+  if (outside) {
+    if (!wr.left_box) wr.left_box_first = first_out;
+    wr.left_box += outside;
+  }
+  foundation_final(m, s);
+}
+
+}  // namespace
+
+void set_threads(Workspace& ws, int threads) {
+  ws.threads = threads;
+  if (threads > 0) omp_set_num_threads(threads);
+}
+
+void invalidate_lists(State& s) { s.lists_valid = false; }
+
+void prepare(const Model& m, State& s, Workspace& ws) {
+  build_lists(m, s, ws);
+  compute_forces(m, s, ws, /*setup=*/true);
+}
+
+void resume(const Model& m, State& s, Workspace& ws) {
+  (void)m;
+  sync_workspace(s, ws);
+}
+
+void step(const Model& m, State& s, Workspace& ws) {
+  initial_integrate(m, s);
+  if (lists_need_rebuild(m, s)) build_lists(m, s, ws);
+  compute_forces(m, s, ws);
+  final_integrate(m, s);
+  s.time += m.dt;
+  ++s.step;
+}
+
+void run(const Model& m, State& s, Workspace& ws, long n) {
+  for (long k = 0; k < n; ++k) step(m, s, ws);
+}
+
+}  // namespace demlab::dem

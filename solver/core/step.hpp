@@ -1,0 +1,76 @@
+// Advancing the state: the solver pipeline of one step, in stage order.
+//
+//   step(model, state, ws):
+//     1. kStageInitialIntegrate  half kick of v and omega, drift of x (LIGGGHTS nve/sphere initial);
+//                                foundation motion (servo or dead-load half kick + drift)
+//     2. kStageNeighbors         rebuild cell + Verlet lists if any particle moved > skin/2
+//     3. kStagePairForces        contact law on every listed pair, one output slot per pair
+//     4. kStageGather            per-particle sums in a fixed order (bitwise identical for any thread count)
+//     5. kStageSurfaces          walls then foundation, each a parallel loop over its candidates
+//     6. kStageFinalIntegrate    second half kick; warnings (NaN, left the box)
+//
+// Nothing is allocated inside step() once the buffers have grown to the run's size.
+#pragma once
+
+#include <vector>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+
+namespace demlab::dem {
+
+// Scratch memory reused by every step. Not part of the state: a checkpoint does not store it.
+struct Workspace {
+  // per-pair outputs of stage 3
+  std::vector<double> pair_force;     // force on i (3 x npairs) [N]
+  std::vector<double> pair_torque_i;  // (3 x npairs) [N m]
+  std::vector<double> pair_torque_j;  // (3 x npairs) [N m]
+  std::vector<unsigned char> pair_touch;  // 1 if the pair touched in the last evaluation (npairs)
+  // transpose of the half list: for particle j, the pairs (i, j) in ascending pair index
+  std::vector<int> col_row;           // (n + 1)
+  std::vector<int> col_pairs;         // (npairs)
+  // cell list
+  std::vector<int> cell_start;        // (ncells + 1)
+  std::vector<int> cell_particles;    // (n)
+  std::vector<int> particle_cell;     // (n)
+  // rebuild scratch (double buffering of the lists)
+  PairList next_pairs;
+  SurfaceList next_surface;
+  std::vector<int> row_count;
+  // per-candidate foundation force (for a fixed-order reduction)
+  std::vector<double> foundation_force;  // (3 x entries) [N]
+  std::vector<unsigned char> foundation_on_base;  // 1 if the contact is on the base face
+  int threads = 0;                    // OpenMP threads used (0 = runtime default)
+};
+
+enum Stage {
+  kStageInitialIntegrate,
+  kStageNeighbors,
+  kStagePairForces,
+  kStageGather,
+  kStageSurfaces,
+  kStageFinalIntegrate,
+  kStageCount
+};
+
+// Builds the lists and evaluates forces at the current state, so that the first step() starts from
+// consistent forces (LIGGGHTS setup()). Call after particles were set, and after a restart.
+void prepare(const Model& m, State& s, Workspace& ws);
+
+// Continues from a restored checkpoint: the lists, forces and history come from the file, only the
+// workspace is rebuilt, so the next step() is bitwise the step the uninterrupted run took.
+void resume(const Model& m, State& s, Workspace& ws);
+
+// Advances the state by one time step m.dt.
+void step(const Model& m, State& s, Workspace& ws);
+
+// Advances n steps.
+void run(const Model& m, State& s, Workspace& ws, long n);
+
+// Forces a rebuild of the neighbour lists at the next force evaluation.
+void invalidate_lists(State& s);
+
+// Sets the OpenMP thread count used by the step loop (0 = default).
+void set_threads(Workspace& ws, int threads);
+
+}  // namespace demlab::dem

@@ -1,0 +1,36 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# demlab_add_test(NAME SOURCES... LIBS ...): one gtest executable, discovered into ctest.
+function(demlab_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    DEMLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    DEMLAB_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+file(GLOB DEMLAB_UNIT_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/dem_core/*_test.cpp)
+if(DEMLAB_UNIT_CORE_TESTS)
+  demlab_add_test(unit_dem_core SOURCES ${DEMLAB_UNIT_CORE_TESTS} LIBS dem_core LABELS unit)
+endif()
+
+file(GLOB DEMLAB_PHYSICS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/physics/*_test.cpp)
+if(DEMLAB_PHYSICS_TESTS)
+  demlab_add_test(physics_tests SOURCES ${DEMLAB_PHYSICS_TESTS} LIBS dem_core LABELS physics)
+endif()
+
+file(GLOB DEMLAB_GOLDEN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/golden/*_test.cpp)
+if(DEMLAB_GOLDEN_TESTS)
+  demlab_add_test(golden_tests SOURCES ${DEMLAB_GOLDEN_TESTS} LIBS dem_core LABELS golden)
+endif()
+
+if(TARGET dem_scenario)
+  file(GLOB DEMLAB_UNIT_SCENARIO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/dem_scenario/*_test.cpp)
+  if(DEMLAB_UNIT_SCENARIO_TESTS)
+    demlab_add_test(unit_dem_scenario SOURCES ${DEMLAB_UNIT_SCENARIO_TESTS} LIBS dem_scenario LABELS unit)
+  endif()
+endif()

@@ -7,6 +7,14 @@ add_library(dem_core STATIC
   core/neighbor/verlet_list.cpp
   core/forces.cpp
   core/step.cpp
+  core/measures.cpp
+  core/packing.cpp
+  core/checkpoint.cpp
 )
 target_include_directories(dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dem_core PUBLIC demlab_util Eigen3::Eigen OpenMP::OpenMP_CXX)
+
+# dem_scenario: TOML scenario files -> Model and initial State (toml++).
+add_library(dem_scenario STATIC scenario/scenario.cpp scenario/build.cpp)
+target_include_directories(dem_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dem_scenario PUBLIC dem_core PRIVATE PkgConfig::TOMLPP)

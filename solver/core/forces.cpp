@@ -24,7 +24,8 @@ struct OverlapWarn {
   double max_ratio = 0.0;
 };
 
-// Stage 3: one output slot per listed pair, written by exactly one thread.
+// Stage 3: every listed pair, rows in parallel. The row's own sums (body forces first, then its pairs
+// in list order) stay in registers; the j-side contribution goes to the pair's column slot.
 template <class Law>
 void pair_forces(const Model& m, State& s, Workspace& ws, const LawOptions& opt, OverlapWarn& warn) {
   const int n = s.n;
@@ -36,12 +37,16 @@ void pair_forces(const Model& m, State& s, Workspace& ws, const LawOptions& opt,
   const int* mat = s.material.data();
   const int* row = s.pairs.row.data();
   const int* col = s.pairs.col.data();
+  const int* cpos = ws.col_pos.data();
   double* shear = s.pairs.shear.data();
   double* roll = s.pairs.roll.empty() ? nullptr : s.pairs.roll.data();
-  double* pf = ws.pair_force.data();
-  double* pti = ws.pair_torque_i.data();
-  double* ptj = ws.pair_torque_j.data();
-  unsigned char* touch = ws.pair_touch.data();
+  double* cf_out = ws.col_force.data();
+  double* ct_out = ws.col_torque.data();
+  unsigned char* touch = ws.col_touch.data();
+  const double* ext = s.external_force.data();
+  double* f = s.force.data();
+  double* t = s.torque.data();
+  const double g0 = m.gravity.x(), g1 = m.gravity.y(), g2 = m.gravity.z();
   const double dt = m.dt;
   const MaterialTable& mt = m.materials;
   const double warn_frac = m.overlap_warn_fraction;
@@ -55,8 +60,11 @@ void pair_forces(const Model& m, State& s, Workspace& ws, const LawOptions& opt,
   for (int i = 0; i < n; ++i) {
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
     const double ri = rad[i];
+    Vec3 fi(ext[3 * i] + mass[i] * g0, ext[3 * i + 1] + mass[i] * g1, ext[3 * i + 2] + mass[i] * g2);
+    Vec3 ti = Vec3::Zero();
     for (int k = row[i]; k < row[i + 1]; ++k) {
       const int j = col[k];
+      const int c = cpos[k];
       const double d0 = xi0 - x[3 * j], d1 = xi1 - x[3 * j + 1], d2 = xi2 - x[3 * j + 2];
       const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
       const double rs = ri + rad[j];
@@ -64,7 +72,7 @@ void pair_forces(const Model& m, State& s, Workspace& ws, const LawOptions& opt,
         // not touching: history cleared (LIGGGHTS surfacesClose), no force
         shear[3 * k] = shear[3 * k + 1] = shear[3 * k + 2] = 0.0;
         if constexpr (Law::RollingModel::kHasHistory) roll[3 * k] = roll[3 * k + 1] = roll[3 * k + 2] = 0.0;
-        touch[k] = 0;
+        touch[c] = 0;
         continue;
       }
       const double r = std::sqrt(r2);
@@ -78,62 +86,50 @@ void pair_forces(const Model& m, State& s, Workspace& ws, const LawOptions& opt,
       }
       ContactHistory h{shear + 3 * k, roll ? roll + 3 * k : nullptr};
       const ContactForce cf = Law::evaluate(mt.pair(mat[i], mat[j]), g, h, dt, opt);
-      put3(pf, k, cf.force);
-      put3(pti, k, cf.torque_i);
-      put3(ptj, k, cf.torque_j);
-      touch[k] = 1;
+      fi += cf.force;
+      ti += cf.torque_i;
+      put3(cf_out, c, -cf.force);
+      put3(ct_out, c, cf.torque_j);
+      touch[c] = 1;
     }
+    put3(f, i, fi);
+    put3(t, i, ti);
   }
   warn.count += wcount;
   if (wcount) warn.first = warn.first < 0 ? wfirst : std::min(warn.first, wfirst);
   warn.max_ratio = std::max(warn.max_ratio, wmax);
 }
 
-// Stage 4: per-particle sums in a fixed order: body forces, then row pairs, then column pairs.
-void gather(const Model& m, State& s, const Workspace& ws) {
+// Stage 4: add each particle's column (pairs (i, j) with j = this particle) in ascending pair order.
+void gather(State& s, const Workspace& ws) {
   const int n = s.n;
-  const int* row = s.pairs.row.data();
   const int* crow = ws.col_row.data();
-  const int* cpairs = ws.col_pairs.data();
-  const double* pf = ws.pair_force.data();
-  const double* pti = ws.pair_torque_i.data();
-  const double* ptj = ws.pair_torque_j.data();
-  const unsigned char* touch = ws.pair_touch.data();
-  const double* ext = s.external_force.data();
-  const double* mass = s.mass.data();
+  const double* cf = ws.col_force.data();
+  const double* ct = ws.col_torque.data();
+  const unsigned char* touch = ws.col_touch.data();
   double* f = s.force.data();
   double* t = s.torque.data();
-  const double g0 = m.gravity.x(), g1 = m.gravity.y(), g2 = m.gravity.z();
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) {
-    double f0 = ext[3 * i] + mass[i] * g0, f1 = ext[3 * i + 1] + mass[i] * g1,
-           f2 = ext[3 * i + 2] + mass[i] * g2;
-    double t0 = 0, t1 = 0, t2 = 0;
-    for (int k = row[i]; k < row[i + 1]; ++k) {
-      if (!touch[k]) continue;
-      f0 += pf[3 * k];
-      f1 += pf[3 * k + 1];
-      f2 += pf[3 * k + 2];
-      t0 += pti[3 * k];
-      t1 += pti[3 * k + 1];
-      t2 += pti[3 * k + 2];
+  for (int j = 0; j < n; ++j) {
+    const int c0 = crow[j], c1 = crow[j + 1];
+    if (c0 == c1) continue;
+    double f0 = f[3 * j], f1 = f[3 * j + 1], f2 = f[3 * j + 2];
+    double t0 = t[3 * j], t1 = t[3 * j + 1], t2 = t[3 * j + 2];
+    for (int c = c0; c < c1; ++c) {
+      if (!touch[c]) continue;
+      f0 += cf[3 * c];
+      f1 += cf[3 * c + 1];
+      f2 += cf[3 * c + 2];
+      t0 += ct[3 * c];
+      t1 += ct[3 * c + 1];
+      t2 += ct[3 * c + 2];
     }
-    for (int c = crow[i]; c < crow[i + 1]; ++c) {
-      const int k = cpairs[c];
-      if (!touch[k]) continue;
-      f0 -= pf[3 * k];
-      f1 -= pf[3 * k + 1];
-      f2 -= pf[3 * k + 2];
-      t0 += ptj[3 * k];
-      t1 += ptj[3 * k + 1];
-      t2 += ptj[3 * k + 2];
-    }
-    f[3 * i] = f0;
-    f[3 * i + 1] = f1;
-    f[3 * i + 2] = f2;
-    t[3 * i] = t0;
-    t[3 * i + 1] = t1;
-    t[3 * i + 2] = t2;
+    f[3 * j] = f0;
+    f[3 * j + 1] = f1;
+    f[3 * j + 2] = f2;
+    t[3 * j] = t0;
+    t[3 * j + 1] = t1;
+    t[3 * j + 2] = t2;
   }
 }
 
@@ -257,7 +253,7 @@ void compute_forces_with(const Model& m, State& s, Workspace& ws, bool setup) {
   LawOptions opt = m.law;
   opt.shear_update = !setup;
   pair_forces<Law>(m, s, ws, opt, warn);
-  gather(m, s, ws);
+  gather(s, ws);
   wall_forces<Law>(m, s, opt, warn);
   foundation_forces<Law>(m, s, ws, opt, warn);
   Warnings& w = s.warnings;

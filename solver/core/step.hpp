@@ -4,8 +4,9 @@
 //     1. kStageInitialIntegrate  half kick of v and omega, drift of x (LIGGGHTS nve/sphere initial);
 //                                foundation motion (servo or dead-load half kick + drift)
 //     2. kStageNeighbors         rebuild cell + Verlet lists if any particle moved > skin/2
-//     3. kStagePairForces        contact law on every listed pair, one output slot per pair
-//     4. kStageGather            per-particle sums in a fixed order (bitwise identical for any thread count)
+//     3. kStagePairForces        contact law on every listed pair; row sums in registers, the j-side
+//                                contribution to one slot per pair in column order
+//     4. kStageGather            column sums in a fixed order (bitwise identical for any thread count)
 //     5. kStageSurfaces          walls then foundation, each a parallel loop over its candidates
 //     6. kStageFinalIntegrate    second half kick; warnings (NaN, left the box)
 //
@@ -21,14 +22,14 @@ namespace demlab::dem {
 
 // Scratch memory reused by every step. Not part of the state: a checkpoint does not store it.
 struct Workspace {
-  // per-pair outputs of stage 3
-  std::vector<double> pair_force;     // force on i (3 x npairs) [N]
-  std::vector<double> pair_torque_i;  // (3 x npairs) [N m]
-  std::vector<double> pair_torque_j;  // (3 x npairs) [N m]
-  std::vector<unsigned char> pair_touch;  // 1 if the pair touched in the last evaluation (npairs)
-  // transpose of the half list: for particle j, the pairs (i, j) in ascending pair index
-  std::vector<int> col_row;           // (n + 1)
-  std::vector<int> col_pairs;         // (npairs)
+  // stage 3 writes the j-side contribution of each touching pair into column order, so stage 4 reads
+  // each particle's column contiguously; the i-side sums stay in registers.
+  std::vector<double> col_force;      // force on j of the pair at each column slot (3 x npairs) [N]
+  std::vector<double> col_torque;     // torque on j (3 x npairs) [N m]
+  std::vector<unsigned char> col_touch;  // 1 if that pair touched in the last evaluation (npairs)
+  // transpose of the half list: column j holds the pairs (i, j) in ascending pair index
+  std::vector<int> col_row;           // column offsets (n + 1)
+  std::vector<int> col_pos;           // column slot of pair k (npairs)
   // cell list
   std::vector<int> cell_start;        // (ncells + 1)
   std::vector<int> cell_particles;    // (n)

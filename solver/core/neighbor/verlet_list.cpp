@@ -155,22 +155,20 @@ double foundation_distance(const FoundationSpec& f, double z_base, const Vec3& x
 void sync_workspace(const State& s, Workspace& ws) {
   const int n = s.n;
   const int np = s.pairs.size();
-  // transpose for the gather: pairs (i, j) of each j in ascending pair index
+  // transpose: column j lists the pairs (i, j) in ascending pair index; col_pos[k] is pair k's slot
   ws.col_row.assign(n + 1, 0);
   for (int k = 0; k < np; ++k) ++ws.col_row[s.pairs.col[k] + 1];
   for (int i = 0; i < n; ++i) ws.col_row[i + 1] += ws.col_row[i];
-  ws.col_pairs.resize(np);
+  ws.col_pos.resize(np);
   ws.row_count.assign(n, 0);
   for (int i = 0; i < n; ++i)
     for (int k = s.pairs.row[i]; k < s.pairs.row[i + 1]; ++k) {
       const int j = s.pairs.col[k];
-      ws.col_pairs[ws.col_row[j] + ws.row_count[j]++] = k;
+      ws.col_pos[k] = ws.col_row[j] + ws.row_count[j]++;
     }
-
-  ws.pair_force.resize(3 * static_cast<std::size_t>(np));
-  ws.pair_torque_i.resize(3 * static_cast<std::size_t>(np));
-  ws.pair_torque_j.resize(3 * static_cast<std::size_t>(np));
-  ws.pair_touch.resize(np);
+  ws.col_force.resize(3 * static_cast<std::size_t>(np));
+  ws.col_torque.resize(3 * static_cast<std::size_t>(np));
+  ws.col_touch.resize(np);
   ws.foundation_force.resize(3 * static_cast<std::size_t>(s.foundation_contacts.size()));
   ws.foundation_on_base.resize(s.foundation_contacts.size());
 }

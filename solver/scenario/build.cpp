@@ -1,0 +1,211 @@
+// Scenario -> Model and initial State.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "core/materials.hpp"
+#include "scenario/scenario.hpp"
+#include "util/errors.hpp"
+
+namespace demlab::scn {
+
+namespace {
+int material_id(const dem::Model& m, const std::string& name) {
+  const int id = m.materials.find(name);
+  DEMLAB_ASSERT(id >= 0, "scenario validated material names");
+  return id;
+}
+
+void set_time_step(const Scenario& sc, dem::Model& m, double r_min, std::vector<std::string>* warnings) {
+  const dem::Material& g = m.materials.material(material_id(m, sc.grains.material));
+  const double tr = dem::rayleigh_time(r_min, g);
+  if (sc.time.step > 0) {
+    if (sc.time.step > tr) {
+      std::ostringstream os;
+      os << sc.path << ": [time] step = " << sc.time.step << " s exceeds the Rayleigh time " << tr
+         << " s of the smallest grain (R = " << r_min << " m); use at most " << sc.time.warn_fraction * tr
+         << " s (" << sc.time.warn_fraction << " T_R)";
+      throw InputError(os.str());
+    }
+    if (sc.time.step > sc.time.warn_fraction * tr && warnings) {
+      std::ostringstream os;
+      os << "time step " << sc.time.step << " s is " << 100 * sc.time.step / tr << " % of the Rayleigh time " << tr
+         << " s (warn above " << 100 * sc.time.warn_fraction << " %)";
+      warnings->push_back(os.str());
+    }
+    m.dt = sc.time.step;
+  } else {
+    m.dt = sc.time.rayleigh_fraction * tr;
+  }
+}
+}  // namespace
+
+dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings) {
+  dem::Model m;
+  for (const auto& e : sc.materials) m.materials.add({e.name, e.youngs_modulus, e.poisson_ratio, e.density});
+  for (const auto& e : sc.interactions)
+    m.materials.set_pair(material_id(m, e.a), material_id(m, e.b), {e.friction, e.restitution, e.rolling_friction});
+  // pairs that never touch (wall-wall, wall-foundation) need no coefficients: mark them inert
+  std::vector<char> is_grain(m.materials.size(), 0);
+  is_grain[material_id(m, sc.grains.material)] = 1;
+  for (const auto& t : sc.grains.dump_types)
+    if (t != "-") is_grain[material_id(m, t)] = 1;
+  for (int a = 0; a < m.materials.size(); ++a)
+    for (int b = a; b < m.materials.size(); ++b) {
+      bool given = false;
+      for (const auto& e : sc.interactions) {
+        const int ea = material_id(m, e.a), eb = material_id(m, e.b);
+        given = given || (ea == a && eb == b) || (ea == b && eb == a);
+      }
+      if (given) continue;
+      if (is_grain[a] && is_grain[b])
+        throw InputError(sc.path + ": no [[interaction]] for grain materials [\"" + m.materials.material(a).name +
+                         "\", \"" + m.materials.material(b).name + "\"]");
+      m.materials.set_pair(a, b, {0.0, 1.0, 0.0});
+    }
+  m.materials.finalize();
+  m.gravity = dem::Vec3(0, 0, -sc.gravity);
+  m.skin = sc.skin;
+  m.rolling = dem::rolling_model_from_name(sc.rolling_model, sc.path + ": [contact] rolling_model");
+  m.law.limit_force = sc.limit_force;
+  m.overlap_warn_fraction = sc.overlap_warn_fraction;
+  const double W = sc.box.width, T = sc.box.thickness;
+  m.walls = {
+      {"bottom", dem::Vec3(0, 0, 1), 0.0, material_id(m, sc.box.bottom)},
+      {"left", dem::Vec3(1, 0, 0), 0.0, material_id(m, sc.box.left)},
+      {"right", dem::Vec3(-1, 0, 0), -W, material_id(m, sc.box.right)},
+      {"front", dem::Vec3(0, 1, 0), 0.0, material_id(m, sc.box.front)},
+      {"back", dem::Vec3(0, -1, 0), -T, material_id(m, sc.box.back)},
+  };
+  m.box_lo = dem::Vec3(0, 0, 0);
+  m.box_hi = dem::Vec3(W, T, sc.box.height);
+  if (sc.grains.source == "lattice") {
+    set_time_step(sc, m, 0.5 * sc.grains.diameter_min, warnings);
+  } else {
+    m.dt = sc.time.step > 0 ? sc.time.step : 1.0;  // finalised by create_grains from the imported radii
+  }
+  m.foundation.enabled = false;
+  if (m.dt != 1.0) m.validate();
+  return m;
+}
+
+std::vector<double> load_ladder(const Scenario& sc) {
+  const LoadingScn& l = sc.loading;
+  std::vector<double> out = l.steps_kPa;
+  if (out.empty()) {
+    // start, fine steps up to fine_until, then coarse steps up to max (rounded to 1e-9 to avoid drift)
+    double p = l.start_kPa;
+    for (int k = 0; p <= l.max_kPa + 1e-9; ++k) {
+      out.push_back(std::round(p * 1e9) / 1e9);
+      p = p < l.fine_until_kPa - 1e-9 ? p + l.fine_step_kPa : p + l.coarse_step_kPa;
+    }
+  }
+  for (double v : l.surcharge_kPa) {
+    if (!out.empty() && !(v > out.back()))
+      throw InputError(sc.path + ": [loading] surcharge_kPa must exceed the last ladder load " + std::to_string(out.back()));
+    out.push_back(v);
+  }
+  return out;
+}
+
+void create_grains(const Scenario& sc, dem::Model& m, dem::State& s, std::vector<std::string>* warnings) {
+  const GrainsSpec& g = sc.grains;
+  if (g.source == "lattice") {
+    dem::LatticeSpec spec;
+    spec.count = g.count;
+    spec.d_min = g.diameter_min;
+    spec.d_max = g.diameter_max;
+    spec.material = material_id(m, g.material);
+    spec.width = sc.box.width;
+    spec.thickness = sc.box.thickness;
+    spec.spacing_x = g.lattice_spacing;
+    spec.velocity_jitter = g.velocity_jitter;
+    spec.seed = sc.seed;
+    dem::generate_lattice(m, s, spec);
+    double ztop = 0;
+    for (int i = 0; i < s.n; ++i) ztop = std::max(ztop, s.x(2, i) + s.radius[i]);
+    if (ztop > g.insertion_height) {
+      std::ostringstream os;
+      os << sc.path << ": [grains] count = " << g.count << " does not fit: the insertion lattice reaches z = " << ztop
+         << " m, above insertion_height = " << g.insertion_height << " m; raise [box] height/insertion_height, "
+         << "widen the box or use fewer grains";
+      throw InputError(os.str());
+    }
+  } else {
+    std::vector<int> map;
+    for (const auto& t : g.dump_types) map.push_back(t == "-" ? -1 : material_id(m, t));
+    dem::import_liggghts_dump(m, s, g.dump, map);
+    if (g.count > 0 && s.n != g.count)
+      throw InputError(sc.path + ": [grains] count = " + std::to_string(g.count) + " but " + g.dump + " holds " +
+                       std::to_string(s.n) + " grains");
+    double rmin = 1e300;
+    for (int i = 0; i < s.n; ++i) {
+      rmin = std::min(rmin, s.radius[i]);
+      for (int c = 0; c < 3; ++c)
+        if (s.x(c, i) < m.box_lo[c] || s.x(c, i) > m.box_hi[c])
+          throw InputError(g.dump + ": grain id " + std::to_string(s.id[i]) + " lies outside the scenario's box");
+    }
+    set_time_step(sc, m, rmin, warnings);
+    m.validate();
+  }
+  for (auto& w : s.walls) w = dem::SurfaceList{};
+}
+
+void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s) {
+  const FoundationScn& f = sc.foundation;
+  if (!f.enabled) return;
+  dem::FoundationSpec& fd = m.foundation;
+  fd.x_center = 0.5 * sc.box.width;
+  fd.width = f.width;
+  fd.y_min = f.y_margin;
+  fd.y_max = sc.box.thickness - f.y_margin;
+  fd.height = f.height;
+  fd.material = material_id(m, f.material);
+  fd.mass = f.mass;
+  fd.control = f.control == "servo" ? dem::FoundationControl::kServo : dem::FoundationControl::kDeadLoad;
+  fd.servo_gain = f.servo_gain;
+  fd.servo_vmax = f.servo_vmax;
+  double ztop = 0;
+  for (int i = 0; i < s.n; ++i)
+    if (std::fabs(s.x(0, i) - fd.x_center) < 0.5 * fd.width + s.radius[i]) ztop = std::max(ztop, s.x(2, i) + s.radius[i]);
+  s.foundation = dem::FoundationState{};
+  s.foundation.z = ztop + f.gap;
+  s.foundation.target_force = 0.0;
+  fd.enabled = true;
+  m.validate();
+  s.lists_valid = false;
+}
+
+SurchargeReport apply_surcharge(const Scenario& sc, const dem::Model& m, dem::State& s) {
+  SurchargeReport r;
+  if (sc.surcharge.mode == "none" || !sc.foundation.enabled) return r;
+  const double W = sc.box.width, T = sc.box.thickness, B = sc.foundation.width;
+  const double xc = 0.5 * W;
+  double dsum = 0;
+  for (int i = 0; i < s.n; ++i) dsum += 2 * s.radius[i];
+  const double d = dsum / s.n;
+  const int nxb = std::max(1, static_cast<int>(W / d)), nyb = std::max(1, static_cast<int>(T / d));
+  std::map<std::pair<int, int>, int> best;
+  for (int i = 0; i < s.n; ++i) {
+    if (std::fabs(s.x(0, i) - xc) <= 0.5 * B + 0.5 * d) continue;
+    const std::pair<int, int> k{std::min(nxb - 1, static_cast<int>(s.x(0, i) / W * nxb)),
+                                std::min(nyb - 1, static_cast<int>(s.x(1, i) / T * nyb))};
+    auto it = best.find(k);
+    if (it == best.end() || s.x(2, i) > s.x(2, it->second)) best[k] = i;
+  }
+  std::vector<int> left, right;
+  for (const auto& [k, i] : best) (s.x(0, i) < xc ? left : right).push_back(i);
+  const double area = 0.5 * (W - B) * T;
+  r.left = static_cast<int>(left.size());
+  r.right = static_cast<int>(right.size());
+  if (r.left == 0 || r.right == 0) throw InputError(sc.path + ": [surcharge] no grains found beside the foundation");
+  r.force_per_grain_left = sc.surcharge.pressure * area / r.left;
+  r.force_per_grain_right = sc.surcharge.pressure * area / r.right;
+  for (int i : left) s.external_force(2, i) = -r.force_per_grain_left;
+  for (int i : right) s.external_force(2, i) = -r.force_per_grain_right;
+  (void)m;
+  return r;
+}
+
+}  // namespace demlab::scn

@@ -16,9 +16,10 @@ option(DEMLAB_NATIVE "Tune for the build machine (-march=native)" ON)
 option(DEMLAB_BUILD_TESTS "Build the test suite" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
-# GCC 12 reports false -Wrestrict positives on std::string concatenation at -O3 (GCC bug 105329)
+# GCC 12 false positives: -Wrestrict on std::string concatenation at -O3 (GCC bug 105329) and
+# -Wmaybe-uninitialized inside the AVX-512 intrinsics Eigen uses with -march=native (GCC bug 105593)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options(-Wno-restrict)
+  add_compile_options(-Wno-restrict -Wno-maybe-uninitialized)
 endif()
 if(DEMLAB_WERROR)
   add_compile_options(-Werror)

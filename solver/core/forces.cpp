@@ -55,7 +55,7 @@ void pair_forces(const Model& m, State& s, Workspace& ws, const LawOptions& opt,
   int wfirst = std::numeric_limits<int>::max();
   double wmax = 0.0;
 
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : wcount) reduction(min : wfirst) \
+#pragma omp parallel for schedule(dynamic, 512) if (s.n > kParallelMin) reduction(+ : wcount) reduction(min : wfirst) \
     reduction(max : wmax)
   for (int i = 0; i < n; ++i) {
     const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
@@ -109,7 +109,7 @@ void gather(State& s, const Workspace& ws) {
   const unsigned char* touch = ws.col_touch.data();
   double* f = s.force.data();
   double* t = s.torque.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin)
   for (int j = 0; j < n; ++j) {
     const int c0 = crow[j], c1 = crow[j + 1];
     if (c0 == c1) continue;
@@ -144,7 +144,7 @@ void wall_forces(const Model& m, State& s, const LawOptions& opt, OverlapWarn& w
     long wcount = 0;
     int wfirst = std::numeric_limits<int>::max();
     double wmax = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : wcount) reduction(min : wfirst) \
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin) reduction(+ : wcount) reduction(min : wfirst) \
     reduction(max : wmax)
     for (int e = 0; e < ne; ++e) {
       const int i = list.idx[e];
@@ -192,7 +192,7 @@ void foundation_forces(const Model& m, State& s, Workspace& ws, const LawOptions
   long wcount = 0;
   int wfirst = std::numeric_limits<int>::max();
   double wmax = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : inside, wcount) \
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin) reduction(+ : inside, wcount) \
     reduction(min : inside_first, wfirst) reduction(max : wmax)
   for (int e = 0; e < ne; ++e) {
     const int i = list.idx[e];

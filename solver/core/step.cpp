@@ -49,7 +49,7 @@ void initial_integrate(const Model& m, State& s) {
   const double* t = s.torque.data();
   const double* im = s.inv_mass.data();
   const double* ii = s.inv_inertia.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin)
   for (int i = 0; i < n; ++i) {
     const double a = dtf * im[i], b = dtf * ii[i];
     for (int c = 0; c < 3; ++c) {
@@ -77,7 +77,7 @@ void final_integrate(const Model& m, State& s) {
   const int* ids = s.id.data();
   long nonfinite = 0, outside = 0;
   int first_nf = std::numeric_limits<int>::max(), first_out = std::numeric_limits<int>::max();
-#pragma omp parallel for schedule(static) reduction(+ : nonfinite, outside) reduction(min : first_nf, first_out)
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin) reduction(+ : nonfinite, outside) reduction(min : first_nf, first_out)
   for (int i = 0; i < n; ++i) {
     const double a = dtf * im[i], b = dtf * ii[i];
     bool finite = true, out = false;

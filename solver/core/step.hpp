@@ -20,6 +20,10 @@
 
 namespace demlab::dem {
 
+// Below this many particles the step loops run serially: a parallel region costs microseconds, more
+// than a whole step of a few hundred grains. Results do not depend on it (see stage 4).
+inline constexpr int kParallelMin = 512;
+
 // Scratch memory reused by every step. Not part of the state: a checkpoint does not store it.
 struct Workspace {
   // stage 3 writes the j-side contribution of each touching pair into column order, so stage 4 reads

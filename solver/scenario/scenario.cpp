@@ -59,12 +59,12 @@ class Section {
 
   double positive(const std::string& key, std::optional<double> def, const char* unit) {
     const double v = number(key, def, unit);
-    if (!(v > 0) || !std::isfinite(v)) throw InputError(where(key) + " = " + fmt(v) + ": must be > 0 " + unit);
+    if (!(v > 0) || !std::isfinite(v)) throw InputError(where(key) + " = " + fmt(v) + ": must be > 0" + with_unit(unit));
     return v;
   }
   double non_negative(const std::string& key, std::optional<double> def, const char* unit) {
     const double v = number(key, def, unit);
-    if (!(v >= 0) || !std::isfinite(v)) throw InputError(where(key) + " = " + fmt(v) + ": must be >= 0 " + unit);
+    if (!(v >= 0) || !std::isfinite(v)) throw InputError(where(key) + " = " + fmt(v) + ": must be >= 0" + with_unit(unit));
     return v;
   }
   double in_range(const std::string& key, std::optional<double> def, double lo, double hi, bool lo_open,
@@ -167,6 +167,7 @@ class Section {
     }
   }
 
+  static std::string with_unit(const char* unit) { return unit[0] ? std::string(" ") + unit : std::string(); }
   static std::string fmt(double v) {
     std::ostringstream os;
     os << v;

@@ -179,7 +179,7 @@ bool lists_need_rebuild(const Model& m, const State& s) {
   const double* x = s.x.data();
   const double* x0 = s.x_at_build.data();
   double maxd2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : maxd2)
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin) reduction(max : maxd2)
   for (int i = 0; i < n; ++i) {
     const double dx = x[3 * i] - x0[3 * i], dy = x[3 * i + 1] - x0[3 * i + 1],
                  dz = x[3 * i + 2] - x0[3 * i + 2];
@@ -205,7 +205,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
   // --- pairs: count, prefix, fill, sort each row (parallel and deterministic) ---
   PairList& next = ws.next_pairs;
   next.row.assign(n + 1, 0);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (s.n > kParallelMin)
   for (int i = 0; i < n; ++i) {
     int cnt = 0;
     for_each_candidate(s, g, ws, m.skin, i, [&](int) { ++cnt; });
@@ -218,7 +218,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
   next.roll.resize(with_roll ? 3 * static_cast<std::size_t>(np) : 0);
   const PairList& old = s.pairs;
   const bool have_old = s.lists_valid && static_cast<int>(old.row.size()) == n + 1;
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (s.n > kParallelMin)
   for (int i = 0; i < n; ++i) {
     int* out = next.col.data() + next.row[i];
     int cnt = 0;

@@ -1,0 +1,175 @@
+// Scenario loading: the shipped scenarios load; every kind of bad input is an InputError that names
+// the file, the key, the value and what is allowed, before anything runs.
+#include "scenario/scenario.hpp"
+
+#include <fstream>
+#include <regex>
+
+#include <gtest/gtest.h>
+
+#include "util/errors.hpp"
+
+namespace demlab::scn {
+namespace {
+
+const std::string kQuick = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
+
+std::string quick_text() {
+  std::ifstream f(kQuick);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Replaces the first line starting with `key =` after the [section] header with `replacement`.
+std::string edit(const std::string& section, const std::string& key, const std::string& replacement) {
+  std::string t = quick_text();
+  const auto s = t.find("[" + section + "]");
+  EXPECT_NE(s, std::string::npos) << section;
+  const std::regex re("\n" + key + " *=[^\n]*");
+  std::smatch m;
+  std::string tail = t.substr(s);
+  if (!std::regex_search(tail, m, re)) {
+    ADD_FAILURE() << "no key " << key << " in [" << section << "]";
+    return t;
+  }
+  return t.substr(0, s) + m.prefix().str() + "\n" + replacement + m.suffix().str();
+}
+
+// Expects an InputError whose message contains every fragment.
+void expect_error(const std::string& text, const std::vector<std::string>& fragments) {
+  try {
+    Scenario sc = parse_scenario(text, "bad.toml");
+    dem::Model m = build_model(sc);
+    dem::State s;
+    create_grains(sc, m, s);
+    ADD_FAILURE() << "accepted; expected an error mentioning " << fragments.front();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "message: " << msg << "\nmissing: " << f;
+    EXPECT_NE(msg.find("bad.toml"), std::string::npos) << "message does not name the file: " << msg;
+  }
+}
+
+TEST(Scenario, ShippedScenariosLoadAndMatchThePaperNumbers) {
+  const Scenario q = load_scenario(kQuick);
+  EXPECT_EQ(q.grains.count, 6937);
+  EXPECT_DOUBLE_EQ(q.box.width, 0.15);
+  EXPECT_DOUBLE_EQ(q.foundation.width, 0.025);
+  const Scenario p = load_scenario(std::string(DEMLAB_SOURCE_DIR) + "/scenarios/paper.toml");
+  EXPECT_EQ(p.grains.count, 27746);
+  EXPECT_DOUBLE_EQ(p.box.width, 0.30);
+  EXPECT_DOUBLE_EQ(p.box.thickness, 0.02);
+  EXPECT_DOUBLE_EQ(p.foundation.width, 0.05);
+  const dem::Model m = build_model(p);
+  EXPECT_DOUBLE_EQ(m.dt, 1.2e-5);
+  const auto pdms = m.materials.find("pdms");
+  EXPECT_DOUBLE_EQ(m.materials.pair(pdms, pdms).friction, 0.59);
+  EXPECT_EQ(m.walls.size(), 5u);
+}
+
+TEST(Scenario, LoadLadderFollowsThePaperSchedule) {
+  const Scenario q = load_scenario(kQuick);
+  const auto l = load_ladder(q);
+  ASSERT_GT(l.size(), 30u);
+  EXPECT_NEAR(l[0], 5.886, 1e-9);
+  EXPECT_NEAR(l[9], 14.715, 1e-9);   // 0.981 kPa steps up to 1.5 kg
+  EXPECT_NEAR(l[10], 16.677, 1e-9);  // then 1.962 kPa steps
+  EXPECT_NEAR(l[33], 61.803, 1e-9);  // LIGGGHTS case a failed at this step
+}
+
+TEST(Scenario, UnknownKeyIsNamedWithItsLine) {
+  expect_error(edit("grains", "count", "count = 6937\ncuont = 5"), {"cuont", "[grains]", "unknown key"});
+}
+
+TEST(Scenario, UnknownSectionIsNamed) { expect_error(quick_text() + "\n[foo]\nx = 1\n", {"foo", "unknown section"}); }
+
+TEST(Scenario, WrongTypeIsNamed) {
+  expect_error(edit("box", "width", "width = \"wide\""), {"[box] width", "expected a number"});
+}
+
+TEST(Scenario, NonPositiveRadiusIsRejected) {
+  expect_error(edit("grains", "diameter_min", "diameter_min = 0.0"), {"diameter_min", "must be > 0"});
+}
+
+TEST(Scenario, NegativeFrictionIsRejected) {
+  expect_error(edit("interaction", "friction", "friction = -0.1"), {"friction", "-0.1", ">= 0"});
+}
+
+TEST(Scenario, RestitutionOutsideRangeIsRejected) {
+  expect_error(edit("interaction", "restitution", "restitution = 1.2"), {"restitution", "1.2", "(0.05, 1]"});
+  expect_error(edit("interaction", "restitution", "restitution = 0.0"), {"restitution", "(0.05, 1]"});
+}
+
+TEST(Scenario, PoissonOutsideRangeIsRejected) {
+  expect_error(edit("material", "poisson_ratio", "poisson_ratio = 0.5"), {"poisson_ratio", "0.5", "(-1, 0.5)"});
+}
+
+TEST(Scenario, TimeStepAboveRayleighTimeIsRejected) {
+  expect_error(edit("time", "step", "step = 1e-4"), {"[time] step", "Rayleigh time"});
+}
+
+TEST(Scenario, LargeButStableTimeStepOnlyWarns) {
+  const Scenario sc = parse_scenario(edit("time", "step", "step = 3.0e-5"), "ok.toml");
+  std::vector<std::string> notes;
+  build_model(sc, &notes);
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("Rayleigh"), std::string::npos);
+}
+
+TEST(Scenario, InsertionRegionOutsideTheBoxIsRejected) {
+  expect_error(edit("grains", "insertion_height", "insertion_height = 0.5"), {"insertion_height", "inside the box"});
+}
+
+TEST(Scenario, MoreGrainsThanFitIsRejected) {
+  expect_error(edit("grains", "count", "count = 200000"), {"count = 200000", "does not fit"});
+}
+
+TEST(Scenario, UnknownMaterialIsRejected) {
+  expect_error(edit("grains", "material", "material = \"sand\""), {"sand", "no such material"});
+}
+
+TEST(Scenario, MissingInteractionIsRejected) {
+  std::string t = quick_text();
+  const auto a = t.find("[[interaction]]\nmaterials = [\"pdms\", \"steel\"]");
+  ASSERT_NE(a, std::string::npos);
+  const auto b = t.find("[contact]");
+  t.erase(a, b - a);
+  expect_error(t, {"no [[interaction]]", "steel"});
+}
+
+TEST(Scenario, UnknownRollingModelListsTheKnownOnes) {
+  expect_error(edit("contact", "rolling_model", "rolling_model = \"epsd9\""), {"epsd9", "\"cdt\"", "\"epsd2\""});
+}
+
+TEST(Scenario, SyntaxErrorGivesTheLine) { expect_error("[box\nwidth = 1\n", {"bad.toml:1", "syntax"}); }
+
+TEST(Scenario, UnreadableFileIsNamed) {
+  try {
+    load_scenario("/nonexistent/x.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/x.toml"), std::string::npos);
+  }
+}
+
+TEST(Scenario, DeadLoadFoundationNeedsAMass) {
+  expect_error(edit("foundation", "control", "control = \"dead_load\""), {"mass", "dead_load"});
+}
+
+TEST(Scenario, ServoFasterThanTheSkinAllowsIsRejected) {
+  // LIGGGHTS enforces vel_max < skin/(2 dt) = 41.7 m/s here
+  try {
+    Scenario sc = parse_scenario(edit("foundation", "servo_vmax", "servo_vmax = 50.0"), "bad.toml");
+    dem::Model m = build_model(sc);
+    dem::State s;
+    create_grains(sc, m, s);
+    place_foundation(sc, m, s);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("servo_vmax"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace demlab::scn

@@ -1,0 +1,146 @@
+// The rigid foundation: box-sphere geometry, and both controls reaching static equilibrium with the
+// bed (force balance: the grains carry the load plus the foundation's weight).
+#include <gtest/gtest.h>
+
+#include "core/measures.hpp"
+#include "core/neighbor/neighbor.hpp"
+#include "core/packing.hpp"
+#include "core/step.hpp"
+#include "support/test_model.hpp"
+
+namespace demlab::dem {
+namespace {
+
+TEST(FoundationGeometry, DistanceAndNormalOutsideAndInside) {
+  FoundationSpec f;
+  f.x_center = 0.0;
+  f.width = 0.02;
+  f.y_min = 0.0;
+  f.y_max = 0.01;
+  f.height = 0.005;
+  Vec3 n;
+  EXPECT_DOUBLE_EQ(foundation_distance(f, 0.1, Vec3(0.0, 0.005, 0.099), n), 0.001);  // under the base
+  EXPECT_EQ(n, Vec3(0, 0, -1));
+  EXPECT_NEAR(foundation_distance(f, 0.1, Vec3(0.013, 0.005, 0.102), n), 0.003, 1e-15);  // beside it
+  EXPECT_EQ(n, Vec3(1, 0, 0));
+  const double d = foundation_distance(f, 0.1, Vec3(0.011, 0.005, 0.099), n);  // below the corner edge
+  EXPECT_NEAR(d, std::sqrt(2.0) * 1e-3, 1e-15);
+  EXPECT_NEAR(n.x(), std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(n.z(), -std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(foundation_distance(f, 0.1, Vec3(0.0, 0.005, 0.1002), n), -0.0002, 1e-15);  // inside
+  EXPECT_EQ(n, Vec3(0, 0, -1));
+}
+
+// A settled bed of 450 grains in a 4 cm x 1.2 cm box (settled once for the suite), foundation
+// B = 1.6 cm on top.
+class FoundationOnBed : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    bed_ = new FoundationOnBed::Bed;
+    Bed& b = *bed_;
+    Model& m = b.m;
+    State& s = b.s;
+    Workspace ws;
+    m = test::make_model({{"g", 2e7, 0.45, 1000}, {"w", 2e11, 0.3, 7800}}, {0.5, 0.6, 0.0}, 1.2e-5, 8e-4);
+    m.gravity = Vec3(0, 0, -9.81);
+    m.walls = {{"bottom", Vec3(0, 0, 1), 0, 1}, {"left", Vec3(1, 0, 0), 0, 1}, {"right", Vec3(-1, 0, 0), -W, 1},
+               {"front", Vec3(0, 1, 0), 0, 1}, {"back", Vec3(0, -1, 0), -T, 1}};
+    m.box_hi = Vec3(W, T, 0.2);
+    LatticeSpec p;
+    p.count = 450;
+    p.d_min = 2.9e-3;
+    p.d_max = 3.1e-3;
+    p.width = W;
+    p.thickness = T;
+    p.spacing_x = 3.3e-3;
+    generate_lattice(m, s, p);
+    SettleSpec ss;
+    ss.v_rms_quiet = 1e-3;
+    ss.chunk_steps = 1000;
+    ss.max_chunks = 40;
+    b.settled = settle(m, s, ws, ss).settled;
+  }
+  static void TearDownTestSuite() { delete bed_; }
+  void SetUp() override {
+    ASSERT_TRUE(bed_->settled);
+    m = bed_->m;
+    s = bed_->s;
+  }
+  void place(FoundationControl c, double mass, double target) {
+    FoundationSpec& f = m.foundation;
+    f.enabled = true;
+    f.x_center = 0.5 * W;
+    f.width = B;
+    f.y_min = 5e-5;
+    f.y_max = T - 5e-5;
+    f.height = 0.005;
+    f.material = 1;
+    f.mass = mass;
+    f.control = c;
+    f.servo_gain = 0.5;  // [m/(s N)]: seats in ~20 ms; G K dt ~ 0.1 << 2, stable
+    f.servo_vmax = 0.02;
+    double top = 0;
+    for (int i = 0; i < s.n; ++i)
+      if (std::fabs(s.x(0, i) - f.x_center) < 0.5 * B + s.radius[i]) top = std::max(top, s.x(2, i) + s.radius[i]);
+    s.foundation.z = top + 2e-4;
+    s.foundation.target_force = target;
+    m.validate();
+    prepare(m, s, ws);
+  }
+  // Mean upward grain force on the foundation over n steps.
+  double mean_grain_force(long n) {
+    double sum = 0;
+    for (long k = 0; k < n; ++k) {
+      step(m, s, ws);
+      sum += s.foundation.grain_force.z();
+    }
+    return sum / n;
+  }
+  static constexpr double W = 0.04, T = 0.012, B = 0.016;
+  struct Bed {
+    Model m;
+    State s;
+    bool settled = false;
+  };
+  static Bed* bed_;
+  Model m;
+  State s;
+  Workspace ws;
+};
+
+FoundationOnBed::Bed* FoundationOnBed::bed_ = nullptr;
+
+TEST_F(FoundationOnBed, ServoHoldsTheTargetForce) {
+  const double target = 0.2;  // [N] = 1 kPa on 1.6 x 1.2 cm, well below this small bed's capacity
+  place(FoundationControl::kServo, 0.0, target);
+  run(m, s, ws, 10000);
+  const double f = mean_grain_force(2000);
+  // servo: v = -G (F_t - F), so while the bed under the footing still creeps (~1 mm/s at 0.1 s) the
+  // force lags by |v|/G ~ 0.002 N = 1 %: 2 % covers it; a servo that failed to act would be far off
+  EXPECT_NEAR(f / target, 1.0, 0.02) << "foundation speed " << s.foundation.vz << " m/s";
+  EXPECT_GT(s.foundation.base_force, 0.9 * target) << "the load must be carried by the base";
+  test::expect_no_warnings(s);
+}
+
+TEST_F(FoundationOnBed, DeadLoadIsCarriedWithItsOwnWeight) {
+  const double target = 0.1, mass = 0.005;  // 0.1 N load + 0.049 N weight
+  place(FoundationControl::kDeadLoad, mass, target);
+  run(m, s, ws, 10000);
+  const double f = mean_grain_force(3000);
+  // static balance of a rigid body: F_grains = F_target + m g; 1 % for the decaying oscillation
+  EXPECT_NEAR(f / (target + mass * 9.81), 1.0, 0.01);
+  EXPECT_LT(std::fabs(s.foundation.vz), 1e-3);
+  test::expect_no_warnings(s);
+}
+
+TEST_F(FoundationOnBed, MoreLoadMeansMoreSettlement) {
+  place(FoundationControl::kServo, 0.0, 0.3);
+  run(m, s, ws, 6000);
+  const double z1 = s.foundation.z;
+  s.foundation.target_force = 0.6;
+  run(m, s, ws, 6000);
+  EXPECT_LT(s.foundation.z, z1 - 1e-6) << "settlement must grow with the load";
+}
+
+}  // namespace
+}  // namespace demlab::dem

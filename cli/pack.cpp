@@ -103,7 +103,25 @@ int cmd_pack(const Args& args) {
   // surcharge and foundation
   scn::SurchargeReport sur;
   long relax = 0;
-  if (sc.foundation.enabled) {
+  if (sc.foundation.enabled && sc.surcharge.mode == "beads") {
+    // the experiment's order: foundation on the surface, held, beads poured beside it and settled
+    scn::place_foundation(sc, model, state);
+    // seat it first under the first load of the ladder, so beads cannot slip under its edges
+    state.foundation.target_force = scn::load_ladder(sc).front() * 1e3 * model.foundation.base_area();
+    dem::prepare(model, state, ws);
+    dem::run(model, state, ws, static_cast<long>(sc.surcharge.relax_steps));
+    state.foundation.target_force = 0.0;
+    const dem::FoundationControl control = model.foundation.control;
+    model.foundation.control = dem::FoundationControl::kFixed;
+    sur = scn::apply_surcharge(sc, model, state);
+    const dem::SettleReport bs = dem::settle(model, state, ws, sc.settle);
+    relax = bs.steps;
+    std::printf("surcharge: %d + %d steel beads (d = %.3g m) poured and settled in %ld steps (%s, v_rms %.3g m/s)\n",
+                sur.left, sur.right, sc.surcharge.bead_diameter, bs.steps, bs.settled ? "quiet" : "NOT quiet", bs.v_rms);
+    model.foundation.control = control;
+    dem::prepare(model, state, ws);
+    std::printf("foundation: B = %.3g m, base at z = %.5f m\n", sc.foundation.width, state.foundation.z);
+  } else if (sc.foundation.enabled) {
     sur = scn::apply_surcharge(sc, model, state);
     relax = static_cast<long>(sc.surcharge.relax_steps);
     if (sc.surcharge.mode != "none") {
@@ -135,6 +153,7 @@ int cmd_pack(const Args& args) {
   j.key("bed");
   bed_json(j, bed);
   j.key("surcharge").begin_object();
+  j.field("mode", sc.surcharge.mode);
   j.field("grains_left", sur.left);
   j.field("grains_right", sur.right);
   j.field("force_per_grain_left_N", sur.force_per_grain_left);

@@ -28,6 +28,7 @@ struct PlaneWall {
 enum class FoundationControl {
   kDeadLoad,   // dynamic rigid body: m a = F_grains,z - (F_target + m g)
   kServo,      // velocity servo to a force target, as LIGGGHTS mesh/surface/stress/servo
+  kFixed,      // held in place (while the surcharge beads are poured beside it)
 };
 
 // The rigid strip foundation: an axis-aligned box, vertical translation only (rotation locked).

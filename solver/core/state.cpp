@@ -28,6 +28,36 @@ void resize_state(State& s, int n) {
   s.lists_valid = false;
 }
 
+void grow_state(State& s, int n) {
+  DEMLAB_ASSERT(n >= s.n, "grow_state cannot shrink");
+  const int old = s.n;
+  auto grow3 = [&](Eigen::Matrix3Xd& a) {
+    Eigen::Matrix3Xd b = Eigen::Matrix3Xd::Zero(3, n);
+    b.leftCols(old) = a.leftCols(old);
+    a.swap(b);
+  };
+  auto grow1 = [&](Eigen::VectorXd& a) {
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+    b.head(old) = a.head(old);
+    a.swap(b);
+  };
+  grow3(s.x);
+  grow3(s.v);
+  grow3(s.omega);
+  grow3(s.force);
+  grow3(s.torque);
+  grow3(s.external_force);
+  grow3(s.x_at_build);
+  grow1(s.radius);
+  grow1(s.mass);
+  grow1(s.inv_mass);
+  grow1(s.inv_inertia);
+  s.material.resize(n, 0);
+  s.id.resize(n, 0);
+  s.n = n;
+  s.lists_valid = false;
+}
+
 void set_particle(const Model& m, State& s, int i, int id, int material, double radius, const Vec3& x) {
   DEMLAB_ASSERT(i >= 0 && i < s.n, "particle index out of range");
   DEMLAB_ASSERT(material >= 0 && material < m.materials.size(), "material id out of range");

@@ -89,5 +89,7 @@ void resize_state(State& s, int n);
 void set_particle(const Model& m, State& s, int i, int id, int material, double radius, const Vec3& x);
 // Recomputes inv_mass and inv_inertia from mass and radius.
 void update_derived(State& s);
+// Grows the state to n particles, keeping the first s.n as they are (new ones zeroed).
+void grow_state(State& s, int n);
 
 }  // namespace demlab::dem

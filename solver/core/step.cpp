@@ -20,6 +20,10 @@ void foundation_initial(const Model& m, State& s) {
   FoundationState& fs = s.foundation;
   const double dt = m.dt;
   const double down = fs.target_force - f.mass * m.gravity.z();  // load + own weight, downward [N]
+  if (f.control == FoundationControl::kFixed) {
+    fs.vz = 0.0;
+    return;
+  }
   if (f.control == FoundationControl::kServo) {
     // LIGGGHTS mesh/surface/stress/servo with constant absolute gain: v = G (F_target - F_grains)
     const double err = down - fs.grain_force.z();

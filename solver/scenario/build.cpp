@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/materials.hpp"
+#include "core/random.hpp"
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
 
@@ -19,7 +20,22 @@ int material_id(const dem::Model& m, const std::string& name) {
 
 void set_time_step(const Scenario& sc, dem::Model& m, double r_min, std::vector<std::string>* warnings) {
   const dem::Material& g = m.materials.material(material_id(m, sc.grains.material));
-  const double tr = dem::rayleigh_time(r_min, g);
+  double tr = dem::rayleigh_time(r_min, g);
+  if (sc.surcharge.mode == "beads") {
+    const dem::Material& b = m.materials.material(material_id(m, sc.surcharge.bead_material));
+    const double tb = dem::rayleigh_time(0.5 * sc.surcharge.bead_diameter, b);
+    if (sc.time.step > tb) {
+      std::ostringstream os;
+      os << sc.path << ": [time] step = " << sc.time.step << " s exceeds the Rayleigh time " << tb
+         << " s of the surcharge beads ([surcharge] bead_material = \"" << b.name << "\", bead_diameter = "
+         << sc.surcharge.bead_diameter << " m); use a smaller step, bigger beads or a softer bead material";
+      throw InputError(os.str());
+    }
+    if (tb < tr) {
+      tr = tb;
+      r_min = 0.5 * sc.surcharge.bead_diameter;
+    }
+  }
   if (sc.time.step > 0) {
     if (sc.time.step > tr) {
       std::ostringstream os;
@@ -49,6 +65,7 @@ dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings) {
   // pairs that never touch (wall-wall, wall-foundation) need no coefficients: mark them inert
   std::vector<char> is_grain(m.materials.size(), 0);
   is_grain[material_id(m, sc.grains.material)] = 1;
+  if (sc.surcharge.mode == "beads") is_grain[material_id(m, sc.surcharge.bead_material)] = 1;
   for (const auto& t : sc.grains.dump_types)
     if (t != "-") is_grain[material_id(m, t)] = 1;
   for (int a = 0; a < m.materials.size(); ++a)
@@ -177,9 +194,61 @@ void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s) {
   s.lists_valid = false;
 }
 
+namespace {
+// Adds the beads of `pressure` x side area, on a jittered lattice above the bed beside the footprint.
+SurchargeReport pour_beads(const Scenario& sc, const dem::Model& m, dem::State& s) {
+  SurchargeReport r;
+  const double W = sc.box.width, T = sc.box.thickness, B = sc.foundation.width, xc = 0.5 * W;
+  const double d = sc.surcharge.bead_diameter;
+  const int mat = material_id(m, sc.surcharge.bead_material);
+  const double rho = m.materials.material(mat).density;
+  const double bead_mass = rho * std::acos(-1.0) / 6.0 * d * d * d;
+  const double area = 0.5 * (W - B) * T;
+  const int per_side = static_cast<int>(std::lround(sc.surcharge.pressure * area / (sc.gravity * bead_mass)));
+  if (per_side < 1) throw InputError(sc.path + ": [surcharge] pressure gives no beads; raise it or use smaller beads");
+  double top = 0;
+  int max_id = 0;
+  for (int i = 0; i < s.n; ++i) {
+    top = std::max(top, s.x(2, i) + s.radius[i]);
+    max_id = std::max(max_id, s.id[i]);
+  }
+  const double a = 1.15 * d;                 // lattice spacing: beads never touch at insertion
+  const double x_in = 0.5 * B + 0.6 * d;     // keep clear of the foundation's sides
+  const int nx = static_cast<int>(std::floor((xc - x_in - 0.6 * d) / a));
+  const int ny = static_cast<int>(std::floor((T - 0.2 * d) / a));
+  if (nx < 1 || ny < 1) throw InputError(sc.path + ": [surcharge] bead_diameter too large for the space beside the foundation");
+  dem::Rng rng(sc.seed ^ 0x5eedbeadULL);
+  std::vector<dem::Vec3> sites;
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < per_side; ++k) {
+      const int layer = k / (nx * ny), q = k % (nx * ny);
+      const int ix = q / ny, iy = q % ny;
+      const double off = x_in + (ix + 0.5) * a;
+      const double x = side == 0 ? xc - off : xc + off;
+      sites.emplace_back(x + rng.uniform(-0.05, 0.05) * d, 0.6 * d + iy * a + rng.uniform(-0.05, 0.05) * d,
+                         top + 0.6 * d + layer * a);
+    }
+  }
+  double zmax = 0;
+  for (const auto& p : sites) zmax = std::max(zmax, p.z() + 0.5 * d);
+  if (zmax > sc.box.height)
+    throw InputError(sc.path + ": [surcharge] the beads reach z = " + std::to_string(zmax) +
+                     " m, above [box] height; raise the box height or use bigger beads");
+  const int n0 = s.n;
+  dem::grow_state(s, n0 + static_cast<int>(sites.size()));
+  for (std::size_t k = 0; k < sites.size(); ++k)
+    dem::set_particle(m, s, n0 + static_cast<int>(k), max_id + 1 + static_cast<int>(k), mat, 0.5 * d, sites[k]);
+  dem::update_derived(s);
+  r.left = r.right = per_side;
+  r.force_per_grain_left = r.force_per_grain_right = bead_mass * sc.gravity;
+  return r;
+}
+}  // namespace
+
 SurchargeReport apply_surcharge(const Scenario& sc, const dem::Model& m, dem::State& s) {
   SurchargeReport r;
   if (sc.surcharge.mode == "none" || !sc.foundation.enabled) return r;
+  if (sc.surcharge.mode == "beads") return pour_beads(sc, m, s);
   const double W = sc.box.width, T = sc.box.thickness, B = sc.foundation.width;
   const double xc = 0.5 * W;
   double dsum = 0;

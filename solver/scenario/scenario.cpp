@@ -387,9 +387,29 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
   }
   {
     Section s(table_of(root, "surcharge", path), path, "surcharge");
-    sc.surcharge.mode = s.string("mode", s.present() ? "dead_load" : "none", {"dead_load", "none"});
+    sc.surcharge.mode = s.string("mode", s.present() ? "dead_load" : "none", {"dead_load", "beads", "none"});
     if (sc.surcharge.mode != "none") {
       sc.surcharge.pressure = s.non_negative("pressure", std::nullopt, "Pa");
+      if (sc.surcharge.mode == "beads") {
+        sc.surcharge.bead_material = s.string("bead_material", std::nullopt);
+        check_material(s, "bead_material", sc.surcharge.bead_material);
+        sc.surcharge.bead_diameter = s.positive("bead_diameter", 2e-3, "m");
+        // the bead layer (packing fraction ~0.6) must stay below the foundation's top, or beads spill onto it
+        const double rho_b = [&] {
+          for (const auto& mm : sc.materials)
+            if (mm.name == sc.surcharge.bead_material) return mm.density;
+          return 0.0;
+        }();
+        const double layer = rho_b > 0 ? sc.surcharge.pressure / (sc.gravity * 0.6 * rho_b) : 0.0;
+        if (sc.foundation.enabled && layer > 0.8 * sc.foundation.height)
+          throw InputError(s.where("pressure") + ": a bead layer about " + Section::fmt(layer) +
+                           " m thick would spill over the foundation ([foundation] height = " +
+                           Section::fmt(sc.foundation.height) + " m); make the foundation at least " +
+                           Section::fmt(layer / 0.8) + " m high");
+        if (sc.surcharge.bead_diameter > 0.5 * sc.box.thickness)
+          throw InputError(s.where("bead_diameter") + " = " + Section::fmt(sc.surcharge.bead_diameter) +
+                           ": must be <= half the box thickness");
+      }
       sc.surcharge.relax_steps = static_cast<double>(s.integer("relax_steps", 3000, 0, 100'000'000));
       if (!sc.foundation.enabled) throw InputError(s.where("mode") + ": a surcharge needs a [foundation]");
     }
@@ -435,15 +455,20 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
   if (sc.foundation.enabled) used.insert(sc.foundation.material);
   for (const auto& t : sc.grains.dump_types)
     if (t != "-") used.insert(t);
-  const std::string& gm = sc.grains.material;
-  for (const auto& other : used) {
-    bool found = false;
-    for (const auto& e : sc.interactions)
-      found = found || (e.a == gm && e.b == other) || (e.b == gm && e.a == other);
-    if (!found)
-      throw InputError(path + ": no [[interaction]] for materials [\"" + gm + "\", \"" + other +
-                       "\"]; add friction and restitution for that pair");
+  std::vector<std::string> movers = {sc.grains.material};
+  if (sc.surcharge.mode == "beads") {
+    used.insert(sc.surcharge.bead_material);
+    movers.push_back(sc.surcharge.bead_material);
   }
+  for (const auto& gm : movers)
+    for (const auto& other : used) {
+      bool found = false;
+      for (const auto& e : sc.interactions)
+        found = found || (e.a == gm && e.b == other) || (e.b == gm && e.a == other);
+      if (!found)
+        throw InputError(path + ": no [[interaction]] for materials [\"" + gm + "\", \"" + other +
+                         "\"]; add friction and restitution for that pair");
+    }
   return sc;
 }
 

@@ -65,8 +65,10 @@ struct FoundationScn {
 };
 
 struct SurchargeScn {
-  std::string mode = "dead_load";  // "dead_load" | "none"
+  std::string mode = "dead_load";  // "dead_load" | "beads" | "none"
   double pressure = 0;             // [Pa] on each side of the foundation
+  std::string bead_material;       // beads: material of the surcharge beads
+  double bead_diameter = 2e-3;     // beads: diameter [m]
   double relax_steps = 3000;       // steps with the surcharge alone before the foundation is placed
 };
 
@@ -130,10 +132,12 @@ void create_grains(const Scenario& sc, dem::Model& m, dem::State& s, std::vector
 void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s);
 
 struct SurchargeReport {
-  int left = 0, right = 0;         // loaded grains per side
+  int left = 0, right = 0;         // loaded grains (dead_load) or beads (beads) per side
   double force_per_grain_left = 0, force_per_grain_right = 0;  // [N]
 };
-// Dead load on the top grain of every d x d column beside the footprint (LIGGGHTS reference protocol).
+// mode "dead_load": a dead load on the top grain of every d x d column beside the footprint (the
+// LIGGGHTS reference protocol). mode "beads": beads of the surcharge pressure's weight are added on a
+// lattice above the bed on both sides of the (placed, held) foundation; the caller settles them.
 SurchargeReport apply_surcharge(const Scenario& sc, const dem::Model& m, dem::State& s);
 
 }  // namespace demlab::scn

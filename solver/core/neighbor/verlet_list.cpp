@@ -217,7 +217,9 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
   next.shear.resize(3 * static_cast<std::size_t>(np));
   next.roll.resize(with_roll ? 3 * static_cast<std::size_t>(np) : 0);
   const PairList& old = s.pairs;
-  const bool have_old = s.lists_valid && static_cast<int>(old.row.size()) == n + 1;
+  // old lists are merged whenever they exist: after grow_state the first old_n particles keep their
+  // indices (and their history); resize_state clears the lists
+  const int old_n = static_cast<int>(old.row.size()) - 1;
 #pragma omp parallel for schedule(dynamic, 256) if (s.n > kParallelMin)
   for (int i = 0; i < n; ++i) {
     int* out = next.col.data() + next.row[i];
@@ -225,7 +227,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
     for_each_candidate(s, g, ws, m.skin, i, [&](int j) { out[cnt++] = j; });
     std::sort(out, out + cnt);
     const int b = next.row[i];
-    if (have_old) {
+    if (i < old_n) {
       const int a = old.row[i];
       merge_history(old.col.data() + a, old.row[i + 1] - a, old.shear.data() + 3 * a,
                     old.roll.empty() ? nullptr : old.roll.data() + 3 * a, out, cnt,

@@ -12,4 +12,8 @@ namespace demlab::dem {
 // setup = true evaluates without integrating the tangential history (LIGGGHTS setup()).
 void compute_forces(const Model& m, State& s, Workspace& ws, bool setup = false);
 
+// compute_forces, then the second half kick of velocity Verlet for every particle, and the NaN and
+// left-the-box checks: the force evaluation and stage 6 of step() fused in one pass.
+void compute_forces_and_kick(const Model& m, State& s, Workspace& ws);
+
 }  // namespace demlab::dem

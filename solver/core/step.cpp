@@ -65,52 +65,6 @@ void initial_integrate(const Model& m, State& s) {
   foundation_initial(m, s);
 }
 
-void final_integrate(const Model& m, State& s) {
-  const int n = s.n;
-  const double dtf = 0.5 * m.dt;
-  double* v = s.v.data();
-  double* w = s.omega.data();
-  const double* x = s.x.data();
-  const double* f = s.force.data();
-  const double* t = s.torque.data();
-  const double* im = s.inv_mass.data();
-  const double* ii = s.inv_inertia.data();
-  const double* lo = m.box_lo.data();
-  const double* hi = m.box_hi.data();
-  const bool check_box = (m.box_hi - m.box_lo).minCoeff() > 0.0;
-  const int* ids = s.id.data();
-  long nonfinite = 0, outside = 0;
-  int first_nf = std::numeric_limits<int>::max(), first_out = std::numeric_limits<int>::max();
-#pragma omp parallel for schedule(static) if (s.n > kParallelMin) reduction(+ : nonfinite, outside) reduction(min : first_nf, first_out)
-  for (int i = 0; i < n; ++i) {
-    const double a = dtf * im[i], b = dtf * ii[i];
-    bool finite = true, out = false;
-    for (int c = 0; c < 3; ++c) {
-      v[3 * i + c] += a * f[3 * i + c];
-      w[3 * i + c] += b * t[3 * i + c];
-      finite = finite && std::isfinite(x[3 * i + c]) && std::isfinite(v[3 * i + c]);
-      if (check_box) out = out || x[3 * i + c] < lo[c] || x[3 * i + c] > hi[c];
-    }
-    if (!finite) {
-      ++nonfinite;
-      first_nf = std::min(first_nf, ids[i]);
-    } else if (out) {
-      ++outside;
-      first_out = std::min(first_out, ids[i]);
-    }
-  }
-  Warnings& wr = s.warnings;
-  if (nonfinite) {
-    if (!wr.non_finite) wr.non_finite_first = first_nf;
-    wr.non_finite += nonfinite;
-  }
-  if (outside) {
-    if (!wr.left_box) wr.left_box_first = first_out;
-    wr.left_box += outside;
-  }
-  foundation_final(m, s);
-}
-
 }  // namespace
 
 void set_threads(Workspace& ws, int threads) {
@@ -133,8 +87,8 @@ void resume(const Model& m, State& s, Workspace& ws) {
 void step(const Model& m, State& s, Workspace& ws) {
   initial_integrate(m, s);
   if (lists_need_rebuild(m, s)) build_lists(m, s, ws);
-  compute_forces(m, s, ws);
-  final_integrate(m, s);
+  compute_forces_and_kick(m, s, ws);
+  foundation_final(m, s);
   s.time += m.dt;
   ++s.step;
 }

@@ -13,6 +13,7 @@
 // Nothing is allocated inside step() once the buffers have grown to the run's size.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "core/model.hpp"
@@ -23,6 +24,27 @@ namespace demlab::dem {
 // Below this many particles the step loops run serially: a parallel region costs microseconds, more
 // than a whole step of a few hundred grains. Results do not depend on it (see stage 4).
 inline constexpr int kParallelMin = 512;
+
+// Per-thread counts of numerical trouble in a force pass, merged into State::warnings afterwards
+// (counts, maxima and smallest ids: independent of the thread count).
+struct alignas(64) WarningTally {
+  long overlap = 0;
+  int overlap_first = std::numeric_limits<int>::max();
+  double max_ratio = 0.0;
+  long inside = 0;
+  int inside_first = std::numeric_limits<int>::max();
+  long nonfinite = 0;
+  int nonfinite_first = std::numeric_limits<int>::max();
+  long outside = 0;
+  int outside_first = std::numeric_limits<int>::max();
+  void overlap_seen(double ratio, double limit, int id) {
+    if (ratio > max_ratio) max_ratio = ratio;
+    if (ratio > limit) {
+      ++overlap;
+      if (id < overlap_first) overlap_first = id;
+    }
+  }
+};
 
 // Scratch memory reused by every step. Not part of the state: a checkpoint does not store it.
 struct Workspace {
@@ -42,6 +64,12 @@ struct Workspace {
   PairList next_pairs;
   SurfaceList next_surface;
   std::vector<int> row_count;
+  // per-particle view of the wall lists: particle i's entries are (wall, entry) pairs
+  // wall_entry[2q], wall_entry[2q+1] for q in [wall_row[i], wall_row[i+1]), in wall order
+  std::vector<int> wall_row;          // (n + 1)
+  std::vector<int> wall_entry;        // (2 x wall entries)
+  std::vector<int> foundation_entry;  // entry of particle i in the foundation list, or -1 (n)
+  std::vector<WarningTally> tallies;  // per-thread warning tallies of the force pass
   // per-candidate foundation force (for a fixed-order reduction)
   std::vector<double> foundation_force;  // (3 x entries) [N]
   std::vector<unsigned char> foundation_on_base;  // 1 if the contact is on the base face

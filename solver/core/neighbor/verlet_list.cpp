@@ -169,8 +169,24 @@ void sync_workspace(const State& s, Workspace& ws) {
   ws.col_force.resize(3 * static_cast<std::size_t>(np));
   ws.col_torque.resize(3 * static_cast<std::size_t>(np));
   ws.col_touch.resize(np);
-  ws.foundation_force.resize(3 * static_cast<std::size_t>(s.foundation_contacts.size()));
-  ws.foundation_on_base.resize(s.foundation_contacts.size());
+  // per-particle view of the wall lists (counting sort by particle, walls in order)
+  ws.wall_row.assign(n + 1, 0);
+  for (const auto& l : s.walls)
+    for (int i : l.idx) ++ws.wall_row[i + 1];
+  for (int i = 0; i < n; ++i) ws.wall_row[i + 1] += ws.wall_row[i];
+  ws.wall_entry.resize(2 * static_cast<std::size_t>(ws.wall_row[n]));
+  ws.row_count.assign(n, 0);
+  for (std::size_t w = 0; w < s.walls.size(); ++w)
+    for (int e = 0; e < s.walls[w].size(); ++e) {
+      const int i = s.walls[w].idx[e];
+      const int q = ws.wall_row[i] + ws.row_count[i]++;
+      ws.wall_entry[2 * q] = static_cast<int>(w);
+      ws.wall_entry[2 * q + 1] = e;
+    }
+  ws.foundation_entry.assign(n, -1);
+  for (int e = 0; e < s.foundation_contacts.size(); ++e) ws.foundation_entry[s.foundation_contacts.idx[e]] = e;
+  ws.foundation_force.assign(3 * static_cast<std::size_t>(s.foundation_contacts.size()), 0.0);
+  ws.foundation_on_base.assign(s.foundation_contacts.size(), 0);
 }
 
 bool lists_need_rebuild(const Model& m, const State& s) {

@@ -30,8 +30,9 @@ endif()
 if(DEMLAB_NATIVE)
   add_compile_options(-march=native)
 endif()
-# keep IEEE semantics (no -ffast-math): bitwise repeatability and LIGGGHTS cross-checks rely on it
-add_compile_options($<$<CONFIG:Release>:-O3>)
+# keep IEEE semantics (no -ffast-math) and no fused multiply-adds: bitwise repeatability, results that do
+# not depend on the build machine's CPU, and the LIGGGHTS cross-checks (Debian's LIGGGHTS has no FMA) rely on it
+add_compile_options($<$<CONFIG:Release>:-O3> -ffp-contract=off)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

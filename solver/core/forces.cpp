@@ -91,9 +91,9 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
     const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
     const double rs = ri + rad[j];
     if (r2 >= rs * rs) {
-      // not touching: history cleared (LIGGGHTS surfacesClose), no force
-      shear[3 * k] = shear[3 * k + 1] = shear[3 * k + 2] = 0.0;
-      if constexpr (Law::RollingModel::kHasHistory) roll[3 * k] = roll[3 * k + 1] = roll[3 * k + 2] = 0.0;
+      // not touching: no force, history kept. LIGGGHTS 3.8.0 calls surfacesClose (which zeroes it) only
+      // within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
+      // dropped at the next list build instead (build_lists).
       ws.col_touch[c] = 0;
       continue;
     }

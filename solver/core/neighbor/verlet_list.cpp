@@ -248,6 +248,15 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
       merge_history(old.col.data() + a, old.row[i + 1] - a, old.shear.data() + 3 * a,
                     old.roll.empty() ? nullptr : old.roll.data() + 3 * a, out, cnt,
                     next.shear.data() + 3 * b, with_roll ? next.roll.data() + 3 * b : nullptr);
+      // LIGGGHTS 3.8.0 neighbour build: the history is carried over only for pairs touching now
+      // (r < R_i + R_j); an open pair's history, kept since it opened (pair_row), is dropped here.
+      for (int q = 0; q < cnt; ++q) {
+        const int j = out[q];
+        const double rs = s.radius[i] + s.radius[j];
+        if ((s.x.col(i) - s.x.col(j)).squaredNorm() < rs * rs) continue;
+        std::fill(next.shear.data() + 3 * (b + q), next.shear.data() + 3 * (b + q + 1), 0.0);
+        if (with_roll) std::fill(next.roll.data() + 3 * (b + q), next.roll.data() + 3 * (b + q + 1), 0.0);
+      }
     } else {
       std::fill(next.shear.data() + 3 * b, next.shear.data() + 3 * (b + cnt), 0.0);
       if (with_roll) std::fill(next.roll.data() + 3 * b, next.roll.data() + 3 * (b + cnt), 0.0);

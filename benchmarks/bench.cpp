@@ -123,6 +123,8 @@ struct RunResult {
   double liggghts_rate = 0;      // median of LIGGGHTS runs at the same rank count (0 = not run)
   std::vector<double> liggghts_rates;
   long builds = 0;
+  double pairs_per_grain = 0;     // listed (half) pairs
+  double contacts_per_grain = 0;  // touching grain-grain contacts (half)
 };
 
 // Runs LIGGGHTS on demlab's exported bed; returns the particle-steps/s of each timed run.
@@ -230,6 +232,10 @@ int cmd_bench(const Args& args) {
       r.rates.push_back(static_cast<double>(s.n) * steps / sec);
     }
     r.builds = s.neighbor_builds - b0;
+    r.pairs_per_grain = static_cast<double>(s.pairs.size()) / s.n;
+    long touching = 0;
+    for (unsigned char c : ws.col_touch) touching += c;
+    r.contacts_per_grain = static_cast<double>(touching) / s.n;
     r.median_rate = median(r.rates);
     r.ms_per_step = 1e3 * s.n / r.median_rate;
     bytes = std::max(bytes, bytes_of(s, ws));
@@ -241,7 +247,8 @@ int cmd_bench(const Args& args) {
     if (!json) {
       std::printf("threads %d: %.3e particle-steps/s median (runs:", t, r.median_rate);
       for (double v : r.rates) std::printf(" %.3e", v);
-      std::printf("), %.3f ms/step, %ld neighbour builds in %ld steps\n", r.ms_per_step, r.builds, steps * repeat);
+      std::printf("), %.3f ms/step, %ld neighbour builds in %ld steps, %.2f listed pairs and %.2f contacts per grain\n",
+                  r.ms_per_step, r.builds, steps * repeat, r.pairs_per_grain, r.contacts_per_grain);
       if (with_liggghts)
         std::printf("  LIGGGHTS %d rank(s): %.3e particle-steps/s median -> demlab/LIGGGHTS = %.2fx\n", t,
                     r.liggghts_rate, r.median_rate / r.liggghts_rate);
@@ -275,6 +282,8 @@ int cmd_bench(const Args& args) {
       for (double v : r.rates) j.value(v);
       j.end_array();
       j.field("neighbor_builds", r.builds);
+      j.field("pairs_per_grain", r.pairs_per_grain);
+      j.field("contacts_per_grain", r.contacts_per_grain);
       if (with_liggghts) {
         j.field("liggghts_particle_steps_per_s", r.liggghts_rate);
         j.field("ratio_vs_liggghts", r.median_rate / r.liggghts_rate);

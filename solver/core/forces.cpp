@@ -1,13 +1,14 @@
-// The force pass: stages 3-6 of step() in one parallel region with two loops (see step.hpp).
+// The force pass: stages 3-6 of step() in one parallel region (see step.hpp).
 //
-//   loop 1 (rows):      every listed pair; the row's own sum (body forces, then its pairs in list order)
-//                       stays in registers, the j-side goes to the pair's column slot.
-//   loop 2 (particles): each particle is finished by one thread: its column (pairs (i, j) in ascending
-//                       pair order), its walls (in wall order), its foundation contact, and - in a
-//                       step - its final half kick and the warning checks.
-// The summation order of every particle's force is fixed by the lists alone, so the result is bitwise
-// identical for any thread count. Two barriers per pass; the foundation reaction is reduced afterwards
-// in candidate order.
+//   row i:       every listed pair (i, j > i); the row's own sum (body forces, then its pairs in list
+//                order) stays in registers, the j-side goes to the pair's column slot.
+//   finish i:    its column (pairs (k < i, i) in ascending pair order), its walls (in wall order), its
+//                foundation contact, and - in a step - its final half kick and the warning checks.
+// Rows run first (dynamic schedule: rows differ in cost), then every particle is finished (static).
+// Finishing each particle right after its own row (complete once rows 0..i are done, with a half
+// list) was tried: with one thread it was no faster, and static row blocks balanced worse on two
+// (9.5 vs 10.5 M particle-steps/s at 27,746 grains). The summation order of every particle's force is fixed by the lists alone, so the result is
+// bitwise identical for any thread count. The foundation reaction is reduced afterwards in candidate order.
 #include "core/forces.hpp"
 
 #include <algorithm>
@@ -23,11 +24,11 @@ namespace demlab::dem {
 
 namespace {
 
-inline Vec3 col3(const double* p, int i) { return Vec3(p[3 * i], p[3 * i + 1], p[3 * i + 2]); }
-inline void put3(double* p, std::size_t k, const Vec3& v) {
-  p[3 * k] = v.x();
-  p[3 * k + 1] = v.y();
-  p[3 * k + 2] = v.z();
+inline V3 col3(const double* p, int i) { return V3(p[3 * i], p[3 * i + 1], p[3 * i + 2]); }
+inline void put3(double* p, std::size_t k, const V3& v) {
+  p[3 * k] = v.x;
+  p[3 * k + 1] = v.y;
+  p[3 * k + 2] = v.z;
 }
 
 using Tally = WarningTally;
@@ -82,8 +83,8 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
 
   const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
   const double ri = rad[i];
-  Vec3 fi(ext[3 * i] + mass[i] * g.x(), ext[3 * i + 1] + mass[i] * g.y(), ext[3 * i + 2] + mass[i] * g.z());
-  Vec3 ti = Vec3::Zero();
+  V3 fi(ext[3 * i] + mass[i] * g.x(), ext[3 * i + 1] + mass[i] * g.y(), ext[3 * i + 2] + mass[i] * g.z());
+  V3 ti = V3::Zero();
   for (int k = s.pairs.row[i]; k < s.pairs.row[i + 1]; ++k) {
     const int j = col[k];
     const int c = cpos[k];
@@ -98,9 +99,10 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
       continue;
     }
     const double r = std::sqrt(r2);
-    const PairGeometry geo = sphere_sphere_geometry(Vec3(d0, d1, d2), r, ri, rad[j], mass[i], mass[j], col3(v, i),
-                                                    col3(v, j), col3(w, i), col3(w, j));
-    tally.overlap_seen(geo.delta / std::min(ri, rad[j]), m.overlap_warn_fraction, std::min(s.id[i], s.id[j]));
+    const PairGeometry geo = sphere_sphere_geometry(V3(d0, d1, d2), r, ri, rad[j], effective_radius(ri, rad[j]),
+                                                    effective_mass(mass[i], mass[j]),
+                                                    col3(v, i), col3(v, j), col3(w, i), col3(w, j));
+    tally.overlap_seen(geo.delta, std::min(ri, rad[j]), m.overlap_warn_fraction, std::min(s.id[i], s.id[j]));
     ContactHistory h{shear + 3 * k, roll ? roll + 3 * k : nullptr};
     const ContactForce cf = Law::evaluate(m.materials.pair(mat[i], mat[j]), geo, h, m.dt, opt);
     fi += cf.force;
@@ -116,8 +118,8 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
 // Loop 2 body: finish particle i. kKick: also the final half kick and the state checks of a step.
 template <class Law, bool kKick>
 inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i, Tally& tally) {
-  Vec3 f = col3(s.force.data(), i);
-  Vec3 t = col3(s.torque.data(), i);
+  V3 f = col3(s.force.data(), i);
+  V3 t = col3(s.torque.data(), i);
   // column: pairs (k, i) with k < i
   for (int c = ws.col_row[i]; c < ws.col_row[i + 1]; ++c) {
     if (!ws.col_touch[c]) continue;
@@ -133,15 +135,15 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
     SurfaceList& list = s.walls[wi];
     double* sh = list.shear.data() + 3 * e;
     double* rh = roll_hist ? list.roll.data() + 3 * e : nullptr;
-    const double dist = pw.normal.dot(col3(s.x.data(), i)) - pw.offset;
+    const double dist = V3(pw.normal).dot(col3(s.x.data(), i)) - pw.offset;
     if (!(dist < ri)) {
       sh[0] = sh[1] = sh[2] = 0.0;
       if (rh) rh[0] = rh[1] = rh[2] = 0.0;
       continue;
     }
     const PairGeometry geo = sphere_wall_geometry(pw.normal, dist, ri, s.mass[i], col3(s.v.data(), i),
-                                                  col3(s.omega.data(), i), Vec3::Zero());
-    tally.overlap_seen(geo.delta / ri, m.overlap_warn_fraction, s.id[i]);
+                                                  col3(s.omega.data(), i), V3::Zero());
+    tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
     const ContactForce cf = Law::evaluate(m.materials.pair(s.material[i], pw.material), geo, ContactHistory{sh, rh}, m.dt, opt);
     f += cf.force;
     t += cf.torque_i;
@@ -154,7 +156,7 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
     double* rh = roll_hist ? list.roll.data() + 3 * e : nullptr;
     double* out = ws.foundation_force.data() + 3 * e;
     Vec3 nrm;
-    const double dist = foundation_distance(m.foundation, s.foundation.z, col3(s.x.data(), i), nrm);
+    const double dist = foundation_distance(m.foundation, s.foundation.z, Vec3(col3(s.x.data(), i)), nrm);
     if (!(dist < ri)) {
       sh[0] = sh[1] = sh[2] = 0.0;
       if (rh) rh[0] = rh[1] = rh[2] = 0.0;
@@ -167,8 +169,8 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
       }
       const double d = std::max(dist, 1e-3 * ri);  // keep the lever-arm ratio finite when inside
       const PairGeometry geo = sphere_wall_geometry(nrm, d, ri, s.mass[i], col3(s.v.data(), i),
-                                                    col3(s.omega.data(), i), Vec3(0.0, 0.0, s.foundation.vz));
-      tally.overlap_seen(geo.delta / ri, m.overlap_warn_fraction, s.id[i]);
+                                                    col3(s.omega.data(), i), V3(0.0, 0.0, s.foundation.vz));
+      tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
       const ContactForce cf = Law::evaluate(m.materials.pair(s.material[i], m.foundation.material), geo,
                                             ContactHistory{sh, rh}, m.dt, opt);
       f += cf.force;
@@ -209,12 +211,12 @@ void reduce_foundation(const Model& m, State& s, const Workspace& ws) {
   fs.base_force = fs.side_force = 0.0;
   if (!m.foundation.enabled) return;
   for (int e = 0; e < s.foundation_contacts.size(); ++e) {
-    const Vec3 out = col3(ws.foundation_force.data(), e);
-    fs.grain_force += out;
+    const V3 out = col3(ws.foundation_force.data(), e);
+    fs.grain_force += Vec3(out);
     if (ws.foundation_on_base[e])
-      fs.base_force += out.z();
+      fs.base_force += out.z;
     else
-      fs.side_force += out.z();
+      fs.side_force += out.z;
   }
 }
 
@@ -225,17 +227,16 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
   const int n = s.n;
   const bool par = n > kParallelMin;
   const int nt = par ? omp_get_max_threads() : 1;
-  std::vector<Tally>& tallies = ws.tallies;
-  tallies.assign(nt, Tally{});
+  ws.tallies.assign(nt, WarningTally{});
 #pragma omp parallel if (par)
   {
-    Tally& tl = tallies[omp_get_thread_num()];
+    WarningTally& tl = ws.tallies[omp_get_thread_num()];
 #pragma omp for schedule(dynamic, 256)
     for (int i = 0; i < n; ++i) pair_row<Law>(m, s, ws, opt, i, tl);
 #pragma omp for schedule(static)
     for (int i = 0; i < n; ++i) finish_particle<Law, kKick>(m, s, ws, opt, i, tl);
   }
-  merge_tallies(tallies, s.warnings);
+  merge_tallies(ws.tallies, s.warnings);
   reduce_foundation(m, s, ws);
 }
 

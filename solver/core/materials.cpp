@@ -85,6 +85,7 @@ void MaterialTable::finalize() {
       p.friction = c.friction;
       p.rolling = c.rolling_friction;
       p.restitution = c.restitution;
+      p.damping_ratio_t = std::sqrt(4.0 * p.g_eff / p.y_eff);
     }
   finalized_ = true;
 }

@@ -34,6 +34,7 @@ struct PairParams {
   double friction = 0.0;     // mu [-]
   double rolling = 0.0;      // mu_r [-]
   double restitution = 1.0;  // e [-] (kept for reports)
+  double damping_ratio_t = 0.0;  // gamma_t / gamma_n = sqrt(k_t / S_n) = sqrt(4 G* / Y*) [-]
 };
 
 // beta(e) = ln e / sqrt(ln^2 e + pi^2): LIGGGHTS betaeff. Negative for e < 1, zero for e = 1.

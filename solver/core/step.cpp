@@ -43,26 +43,35 @@ void foundation_final(const Model& m, State& s) {
   fs.vz += 0.5 * m.dt * (fs.grain_force.z() - down) / f.mass;
 }
 
-void initial_integrate(const Model& m, State& s) {
+// First half kick and drift (LIGGGHTS nve/sphere initial_integrate); returns the largest squared
+// displacement since the last list build, so the rebuild check needs no second pass over x.
+double initial_integrate(const Model& m, State& s) {
   const int n = s.n;
   const double dt = m.dt, dtf = 0.5 * m.dt;
   double* x = s.x.data();
   double* v = s.v.data();
   double* w = s.omega.data();
+  const double* x0 = s.x_at_build.data();
   const double* f = s.force.data();
   const double* t = s.torque.data();
   const double* im = s.inv_mass.data();
   const double* ii = s.inv_inertia.data();
-#pragma omp parallel for schedule(static) if (s.n > kParallelMin)
+  double maxd2 = 0.0;
+#pragma omp parallel for schedule(static) if (s.n > kParallelMin) reduction(max : maxd2)
   for (int i = 0; i < n; ++i) {
     const double a = dtf * im[i], b = dtf * ii[i];
+    double d2 = 0.0;
     for (int c = 0; c < 3; ++c) {
       v[3 * i + c] += a * f[3 * i + c];
       x[3 * i + c] += dt * v[3 * i + c];
       w[3 * i + c] += b * t[3 * i + c];
+      const double d = x[3 * i + c] - x0[3 * i + c];
+      d2 += d * d;
     }
+    maxd2 = std::max(maxd2, d2);
   }
   foundation_initial(m, s);
+  return maxd2;
 }
 
 }  // namespace
@@ -85,8 +94,8 @@ void resume(const Model& m, State& s, Workspace& ws) {
 }
 
 void step(const Model& m, State& s, Workspace& ws) {
-  initial_integrate(m, s);
-  if (lists_need_rebuild(m, s)) build_lists(m, s, ws);
+  const double maxd2 = initial_integrate(m, s);
+  if (lists_need_rebuild(m, s, maxd2)) build_lists(m, s, ws);
   compute_forces_and_kick(m, s, ws);
   foundation_final(m, s);
   s.time += m.dt;

@@ -37,9 +37,10 @@ struct alignas(64) WarningTally {
   int nonfinite_first = std::numeric_limits<int>::max();
   long outside = 0;
   int outside_first = std::numeric_limits<int>::max();
-  void overlap_seen(double ratio, double limit, int id) {
-    if (ratio > max_ratio) max_ratio = ratio;
-    if (ratio > limit) {
+  // overlap delta of a contact whose smaller radius is r; divides only when a new maximum is seen
+  void overlap_seen(double delta, double r, double limit, int id) {
+    if (delta > max_ratio * r) max_ratio = delta / r;
+    if (delta > limit * r) {
       ++overlap;
       if (id < overlap_first) overlap_first = id;
     }

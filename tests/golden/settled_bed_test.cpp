@@ -184,7 +184,7 @@ Vec3 wall_force_last_step(const Model& m, const State& s, const WallSnapshot& be
                                                 w_half(m, s, i), Vec3::Zero());
     const ContactForce cf = LiggghtsHertzMindlin::evaluate(m.materials.pair(s.material[i], pw.material), g,
                                                            ContactHistory{xi, nullptr}, m.dt, m.law);
-    sum += cf.force;
+    sum += Vec3(cf.force);
     ++*touching;
   }
   return sum;

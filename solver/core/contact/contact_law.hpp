@@ -24,9 +24,9 @@ struct ContactHistory {
 };
 
 struct ContactForce {
-  Vec3 force;      // force on i (j receives -force) [N]
-  Vec3 torque_i;   // torque on i [N m]
-  Vec3 torque_j;   // torque on j [N m] (ignored for walls)
+  V3 force;        // force on i (j receives -force) [N]
+  V3 torque_i;     // torque on i [N m]
+  V3 torque_j;     // torque on j [N m] (ignored for walls)
   double fn;       // signed normal force magnitude along n (positive = repulsive) [N]
 };
 
@@ -49,14 +49,14 @@ struct ContactLaw {
 
     ContactForce out;
     out.fn = fn;
-    const Vec3 ft =
+    const V3 ft =
         Tangential::force(g, k.kt, damp.gamma_t, p.friction * std::fabs(fn), opt.shear_update ? dt : 0.0, h.shear);
     out.force = fn * g.n + ft;
-    const Vec3 nxft = g.n.cross(ft);
+    const V3 nxft = g.n.cross(ft);
     out.torque_i = -g.c_i * nxft;
     out.torque_j = -g.c_j * nxft;
     if constexpr (!std::is_same_v<Rolling, NoRolling>) {
-      const Vec3 tr = Rolling::torque(g, p.rolling, fn, fn_el, k.kt, dt, h.rolling);
+      const V3 tr = Rolling::torque(g, p.rolling, fn, fn_el, k.kt, dt, h.rolling);
       out.torque_i -= tr;
       out.torque_j += tr;
     }

@@ -15,28 +15,25 @@ struct MindlinTangential {
   // coulomb_cap: mu |F_n| handed over by the law (|F_n| includes damping) [N].
   // Returns the tangential force on i [N].
   // dt = 0 skips the history update (LIGGGHTS setup: shearupdate off).
-  static Vec3 force(const PairGeometry& g, double kt, double gamma_t, double coulomb_cap, double dt,
+  static V3 force(const PairGeometry& g, double kt, double gamma_t, double coulomb_cap, double dt,
                     double* xi) {
-    Vec3 s(xi[0], xi[1], xi[2]);
+    V3 s(xi[0], xi[1], xi[2]);
     if (dt != 0.0) {
       s += g.v_tr * dt;
       s -= s.dot(g.n) * g.n;  // rotate the history into the current tangent plane
     }
-    Vec3 ft = -kt * s;
-    const double f_shear = kt * s.norm();
-    if (f_shear > coulomb_cap) {
-      if (f_shear != 0.0) {
-        ft *= coulomb_cap / f_shear;
-        s = -ft / kt;
-      } else {
-        ft.setZero();
-      }
+    V3 ft = -kt * s;
+    // Coulomb test on squares (k_t|xi| > cap): no square root in the common stick case
+    const double f2 = kt * kt * s.squaredNorm();
+    if (f2 > coulomb_cap * coulomb_cap) {
+      ft *= coulomb_cap / (kt * s.norm());
+      s = -ft / kt;
     } else {
       ft -= gamma_t * g.v_tr;
     }
-    xi[0] = s.x();
-    xi[1] = s.y();
-    xi[2] = s.z();
+    xi[0] = s.x;
+    xi[1] = s.y;
+    xi[2] = s.z;
     return ft;
   }
 };

@@ -16,10 +16,12 @@ struct DampingCoefficients {
 
 struct RestitutionDamping {
   static constexpr double kSqrtFiveSixths = 0.91287092917527685576161630466800355658790782499663875;
+  // gamma_t = gamma_n sqrt(k_t/S_n), and k_t/S_n = 4 G*/Y* is fixed per material pair: one square root
+  // instead of two (equal to LIGGGHTS's two-root form to rounding).
   static DampingCoefficients coefficients(const PairParams& p, const PairGeometry& g,
                                           const HertzStiffness& k) {
-    return {-2.0 * kSqrtFiveSixths * p.beta * std::sqrt(k.sn * g.m_eff),
-            -2.0 * kSqrtFiveSixths * p.beta * std::sqrt(k.kt * g.m_eff)};
+    const double gn = -2.0 * kSqrtFiveSixths * p.beta * std::sqrt(k.sn * g.m_eff);
+    return {gn, gn * p.damping_ratio_t};
   }
 };
 

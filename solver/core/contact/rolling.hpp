@@ -15,21 +15,21 @@ namespace demlab::dem {
 
 struct NoRolling {
   static constexpr bool kHasHistory = false;
-  static Vec3 torque(const PairGeometry&, double /*mu_r*/, double /*fn*/, double /*fn_elastic*/,
+  static V3 torque(const PairGeometry&, double /*mu_r*/, double /*fn*/, double /*fn_elastic*/,
                      double /*kt*/, double /*dt*/, double* /*hist*/) {
-    return Vec3::Zero();
+    return V3::Zero();
   }
 };
 
 struct CdtRolling {
   static constexpr bool kHasHistory = false;
   // fn_elastic = k_n delta (no damping) [N].
-  static Vec3 torque(const PairGeometry& g, double mu_r, double /*fn*/, double fn_elastic,
+  static V3 torque(const PairGeometry& g, double mu_r, double /*fn*/, double fn_elastic,
                      double /*kt*/, double /*dt*/, double* /*hist*/) {
     const double wmag = g.w_roll.norm();
-    if (!(wmag > 0.0)) return Vec3::Zero();
+    if (!(wmag > 0.0)) return V3::Zero();
     // normalised by the full |w_rel| before the torsional part is removed, as LIGGGHTS does
-    Vec3 t = (mu_r * fn_elastic * g.r_eff / wmag) * g.w_roll;
+    V3 t = (mu_r * fn_elastic * g.r_eff / wmag) * g.w_roll;
     t -= t.dot(g.n) * g.n;
     return t;
   }
@@ -38,18 +38,18 @@ struct CdtRolling {
 struct Epsd2Rolling {
   static constexpr bool kHasHistory = true;
   // hist: the stored spring torque [N m] (3), updated in place. fn = total normal force [N].
-  static Vec3 torque(const PairGeometry& g, double mu_r, double fn, double /*fn_elastic*/, double kt,
+  static V3 torque(const PairGeometry& g, double mu_r, double fn, double /*fn_elastic*/, double kt,
                      double dt, double* hist) {
-    const Vec3 wt = g.w_roll - g.w_roll.dot(g.n) * g.n;  // tangential part of the relative spin
+    const V3 wt = g.w_roll - g.w_roll.dot(g.n) * g.n;  // tangential part of the relative spin
     const double kr = kt * g.r_eff * g.r_eff;
-    Vec3 t(hist[0], hist[1], hist[2]);
+    V3 t(hist[0], hist[1], hist[2]);
     t += (dt * kr) * wt;
     const double tmag = t.norm();
     const double tmax = std::fabs(fn) * g.r_eff * mu_r;
     if (tmag > tmax) t *= tmax / tmag;
-    hist[0] = t.x();
-    hist[1] = t.y();
-    hist[2] = t.z();
+    hist[0] = t.x;
+    hist[1] = t.y;
+    hist[2] = t.z;
     return t;
   }
 };

@@ -12,6 +12,8 @@ namespace demlab::dem {
 // True if some particle moved more than skin/2 since the last build (or the foundation and a particle
 // together moved more than a skin), so that a pair or surface contact could be missed.
 bool lists_need_rebuild(const Model& m, const State& s);
+// Same, given the largest squared displacement since the last build (computed by the integrator).
+bool lists_need_rebuild(const Model& m, const State& s, double max_displacement2);
 
 // Rebuilds the pair list, every wall list and the foundation list, carrying the history over.
 void build_lists(const Model& m, State& s, Workspace& ws);

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "core/neighbor/neighbor.hpp"
+#include "core/contact/geometry.hpp"
 #include "util/errors.hpp"
 
 namespace demlab::dem {
@@ -201,6 +202,11 @@ bool lists_need_rebuild(const Model& m, const State& s) {
                  dz = x[3 * i + 2] - x0[3 * i + 2];
     maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
   }
+  return lists_need_rebuild(m, s, maxd2);
+}
+
+bool lists_need_rebuild(const Model& m, const State& s, double maxd2) {
+  if (!s.lists_valid) return true;
   const double half = 0.5 * m.skin;
   if (maxd2 > half * half) return true;
   if (m.foundation.enabled) {

@@ -4,7 +4,9 @@
 //                order) stays in registers, the j-side goes to the pair's column slot.
 //   finish i:    its column (pairs (k < i, i) in ascending pair order), its walls (in wall order), its
 //                foundation contact, and - in a step - its final half kick and the warning checks.
-// Rows run first (dynamic schedule: rows differ in cost), then every particle is finished (static).
+// Rows run first, then every particle is finished, both with the same static partition: each thread
+// keeps to its own contiguous half of the arrays (a dynamic row schedule interleaved the threads over
+// the whole column buffer and ran 20-25 % slower on two threads).
 // Finishing each particle right after its own row (complete once rows 0..i are done, with a half
 // list) was tried: with one thread it was no faster, and static row blocks balanced worse on two
 // (9.5 vs 10.5 M particle-steps/s at 27,746 grains). The summation order of every particle's force is fixed by the lists alone, so the result is
@@ -231,7 +233,7 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
 #pragma omp parallel if (par)
   {
     WarningTally& tl = ws.tallies[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 256)
+#pragma omp for schedule(static)
     for (int i = 0; i < n; ++i) pair_row<Law>(m, s, ws, opt, i, tl);
 #pragma omp for schedule(static)
     for (int i = 0; i < n; ++i) finish_particle<Law, kKick>(m, s, ws, opt, i, tl);

@@ -173,3 +173,47 @@ TEST(Scenario, ServoFasterThanTheSkinAllowsIsRejected) {
 
 }  // namespace
 }  // namespace demlab::scn
+
+namespace demlab::scn {
+namespace {
+
+TEST(Scenario, ImportsTheLiggghtsSettledBed) {
+  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick-liggghts-bed.toml";
+  const Scenario sc = load_scenario(path);
+  dem::Model m = build_model(sc);
+  dem::State s;
+  create_grains(sc, m, s);
+  ASSERT_EQ(s.n, 6937);
+  // the LIGGGHTS reference: settled height 0.0816-0.0824 m (shared/reference/liggghts/README.md)
+  double top = 0, rmin = 1;
+  for (int i = 0; i < s.n; ++i) {
+    top = std::max(top, s.x(2, i) + s.radius[i]);
+    rmin = std::min(rmin, s.radius[i]);
+  }
+  EXPECT_GT(top, 0.080);
+  EXPECT_LT(top, 0.090);
+  EXPECT_NEAR(rmin, 1.625e-3, 1e-5);
+  EXPECT_DOUBLE_EQ(m.dt, 1.2e-5);
+}
+
+TEST(Scenario, DumpWithAnUnmappedTypeIsRefused) {
+  std::ifstream f(std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick-liggghts-bed.toml");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string t = ss.str();
+  const auto p = t.find("dump_types = [\"pdms\", \"-\", \"-\"]");
+  ASSERT_NE(p, std::string::npos);
+  t.replace(p, 32, "dump_types = [\"-\", \"-\", \"-\"]");
+  try {
+    Scenario sc = parse_scenario(t, std::string(DEMLAB_SOURCE_DIR) + "/scenarios/x.toml");
+    dem::Model m = build_model(sc);
+    dem::State s;
+    create_grains(sc, m, s);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no material mapped"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace demlab::scn

@@ -34,3 +34,11 @@ if(TARGET dem_scenario)
     demlab_add_test(unit_dem_scenario SOURCES ${DEMLAB_UNIT_SCENARIO_TESTS} LIBS dem_scenario LABELS unit)
   endif()
 endif()
+
+# Integration: the real demlab binary, run as a user runs it.
+file(GLOB DEMLAB_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
+if(DEMLAB_INTEGRATION_TESTS)
+  demlab_add_test(integration_tests SOURCES ${DEMLAB_INTEGRATION_TESTS} LIBS demlab_util LABELS integration)
+  target_compile_definitions(integration_tests PRIVATE DEMLAB_BINARY="$<TARGET_FILE:demlab>")
+  add_dependencies(integration_tests demlab)
+endif()

@@ -109,8 +109,9 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
     const ContactForce cf = Law::evaluate(m.materials.pair(mat[i], mat[j]), geo, h, m.dt, opt);
     fi += cf.force;
     ti += cf.torque_i;
-    put3(ws.col_force.data(), c, -cf.force);
-    put3(ws.col_torque.data(), c, cf.torque_j);
+    double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
+    put3(slot, 0, -cf.force);
+    put3(slot, 1, cf.torque_j);
     ws.col_touch[c] = 1;
   }
   put3(s.force.data(), i, fi);
@@ -125,8 +126,9 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
   // column: pairs (k, i) with k < i
   for (int c = ws.col_row[i]; c < ws.col_row[i + 1]; ++c) {
     if (!ws.col_touch[c]) continue;
-    f += col3(ws.col_force.data(), c);
-    t += col3(ws.col_torque.data(), c);
+    const double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
+    f += col3(slot, 0);
+    t += col3(slot, 1);
   }
   const double ri = s.radius[i];
   constexpr bool roll_hist = Law::RollingModel::kHasHistory;

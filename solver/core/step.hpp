@@ -51,8 +51,8 @@ struct alignas(64) WarningTally {
 struct Workspace {
   // stage 3 writes the j-side contribution of each touching pair into column order, so stage 4 reads
   // each particle's column contiguously; the i-side sums stay in registers.
-  std::vector<double> col_force;      // force on j of the pair at each column slot (3 x npairs) [N]
-  std::vector<double> col_torque;     // torque on j (3 x npairs) [N m]
+  std::vector<double> col_ft;         // per column slot: force on j [N] then torque on j [N m] (6 x npairs),
+                                      // interleaved so one scattered write touches one cache line
   std::vector<unsigned char> col_touch;  // 1 if that pair touched in the last evaluation (npairs)
   // transpose of the half list: column j holds the pairs (i, j) in ascending pair index
   std::vector<int> col_row;           // column offsets (n + 1)

@@ -167,8 +167,7 @@ void sync_workspace(const State& s, Workspace& ws) {
       const int j = s.pairs.col[k];
       ws.col_pos[k] = ws.col_row[j] + ws.row_count[j]++;
     }
-  ws.col_force.resize(3 * static_cast<std::size_t>(np));
-  ws.col_torque.resize(3 * static_cast<std::size_t>(np));
+  ws.col_ft.resize(6 * static_cast<std::size_t>(np));
   ws.col_touch.resize(np);
   // per-particle view of the wall lists (counting sort by particle, walls in order)
   ws.wall_row.assign(n + 1, 0);

@@ -97,13 +97,14 @@ dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings) {
   };
   m.box_lo = dem::Vec3(0, 0, 0);
   m.box_hi = dem::Vec3(W, T, sc.box.height);
+  m.foundation.enabled = false;
   if (sc.grains.source == "lattice") {
     set_time_step(sc, m, 0.5 * sc.grains.diameter_min, warnings);
+    m.validate();
   } else {
-    m.dt = sc.time.step > 0 ? sc.time.step : 1.0;  // finalised by create_grains from the imported radii
+    // the smallest radius is known only once the dump is read: create_grains sets and checks the step
+    m.dt = 0.0;
   }
-  m.foundation.enabled = false;
-  if (m.dt != 1.0) m.validate();
   return m;
 }
 

@@ -117,7 +117,8 @@ Scenario load_scenario(const std::string& path);
 Scenario parse_scenario(const std::string& text, const std::string& path);
 
 // Builds the immutable model. The foundation is described but not enabled until it is placed
-// (see place_foundation). warnings receives non-fatal notes (e.g. a large time step).
+// (see place_foundation). warnings receives non-fatal notes (e.g. a large time step). For grains
+// imported from a dump the time step is 0 until create_grains has read the radii.
 dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings = nullptr);
 
 // The load ladder in kPa (explicit or generated).

@@ -97,7 +97,7 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
       // not touching: no force, history kept. LIGGGHTS 3.8.0 calls surfacesClose (which zeroes it) only
       // within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
       // dropped at the next list build instead (build_lists).
-      ws.col_touch[c] = 0;
+      if (ws.col_touch[c]) ws.col_touch[c] = 0;  // most open pairs stay open: read, don't dirty the line
       continue;
     }
     const double r = std::sqrt(r2);

@@ -34,9 +34,6 @@ Args::Args(const std::string& command, int argc, char** argv, const std::set<std
         if (i + 1 >= argc) throw InputError("demlab " + command_ + ": option " + a + " needs a value");
         opts_[a] = argv[++i];
       }
-    } else if (a.size() > 1 && a[0] == '-' && (a == "-j")) {
-      if (i + 1 >= argc) throw InputError("demlab " + command_ + ": option " + a + " needs a value");
-      opts_[a] = argv[++i];
     } else {
       pos_.push_back(a);
     }

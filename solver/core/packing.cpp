@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -123,7 +124,10 @@ void import_liggghts_dump(const Model& m, State& s, const std::string& path,
     if (line.rfind("ITEM: NUMBER OF ATOMS", 0) == 0) {
       if (!std::getline(in, line)) break;
       ++lineno;
-      expected = std::stol(line);
+      char* end = nullptr;
+      expected = std::strtol(line.c_str(), &end, 10);
+      if (end == line.c_str() || expected < 0)
+        throw InputError(path + ":" + std::to_string(lineno) + ": expected the number of atoms, found '" + line + "'");
       continue;
     }
     if (line.rfind("ITEM: ATOMS", 0) == 0) {

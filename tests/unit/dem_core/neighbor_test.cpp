@@ -87,3 +87,31 @@ TEST(VerletList, RebuildTriggersWithinHalfASkin) {
 
 }  // namespace
 }  // namespace demlab::dem
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "util/errors.hpp"
+
+namespace demlab::dem {
+namespace {
+
+TEST(LiggghtsDump, MalformedAtomCountIsNamedWithFileAndLine) {
+  Model m = test::make_model({{"g", 1e7, 0.3, 1000}}, {0.3, 0.5, 0}, 1e-5, 1e-3);
+  const auto path = std::filesystem::temp_directory_path() / ("demlab_bad_dump_" + std::to_string(::getpid()));
+  std::ofstream(path) << "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\nmany\nITEM: ATOMS id type radius x y z\n";
+  State s;
+  try {
+    import_liggghts_dump(m, s, path.string(), {0});
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path.string() + ":4"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("number of atoms"), std::string::npos) << msg;
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace demlab::dem

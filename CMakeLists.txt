@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(demlab VERSION 0.1.0 LANGUAGES CXX)
+project(demlab VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -46,8 +46,8 @@ if(NOT DEMLAB_GIT_COMMIT)
   set(DEMLAB_GIT_COMMIT "unknown")
 endif()
 
-add_subdirectory(common)
 add_subdirectory(proto)
+add_subdirectory(common)
 add_subdirectory(solver)
 add_subdirectory(controller)
 add_subdirectory(analyzer)

@@ -13,6 +13,7 @@
 #include "core/measures.hpp"
 #include "core/packing.hpp"
 #include "core/step.hpp"
+#include "scenario/prepare.hpp"
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
 #include "util/json.hpp"
@@ -82,57 +83,37 @@ int cmd_pack(const Args& args) {
   std::printf("%10s %10s %12s %12s %9s %12s\n", "step", "time_s", "v_rms_m/s", "KE_J", "contacts", "steps/s");
   auto last = std::chrono::steady_clock::now();
   long last_step = 0;
-  dem::SettleReport settle = dem::settle(model, state, ws, sc.settle, [&](long step, const dem::Quietness& q) {
-    const auto now = std::chrono::steady_clock::now();
-    const double rate = (step - last_step) / std::chrono::duration<double>(now - last).count();
-    last = now;
-    last_step = step;
-    std::printf("%10ld %10.4f %12.4e %12.4e %9d %12.0f\n", step, state.time, q.v_rms, q.kinetic_energy, q.contacts, rate);
-    std::fflush(stdout);
-  });
-  const dem::BedReport bed = dem::analyze_bed(model, state, sc.box.width, sc.box.thickness,
-                                              model.materials.find(sc.grains.material));
   const std::vector<int> type_of_material(model.materials.size(), 1);
-  dem::export_liggghts_dump(state, (out / "settled.dump").string(), type_of_material);
+  const scn::PrepareReport rep = scn::prepare_run(
+      sc, model, state, ws,
+      [&](const std::string& phase, long step, const dem::Quietness& q) {
+        if (phase != "settling") return;
+        const auto now = std::chrono::steady_clock::now();
+        const double rate = (step - last_step) / std::chrono::duration<double>(now - last).count();
+        last = now;
+        last_step = step;
+        std::printf("%10ld %10.4f %12.4e %12.4e %9d %12.0f\n", step, state.time, q.v_rms, q.kinetic_energy, q.contacts, rate);
+        std::fflush(stdout);
+      },
+      [&](const dem::State& settled) {
+        dem::export_liggghts_dump(settled, (out / "settled.dump").string(), type_of_material);
+      });
+  const dem::SettleReport& settle = rep.settle;
+  const dem::BedReport& bed = rep.bed;
+  const scn::SurchargeReport& sur = rep.surcharge;
+  const long relax = rep.surcharge_steps;
   std::printf("settled: %s after %ld steps (%.1f s wall), v_rms %.3g m/s\n", settle.settled ? "yes" : "NO (max_chunks reached)",
               settle.steps, settle.wall_seconds, settle.v_rms);
   std::printf("bed: surface %.4f m (columns %.4f-%.4f), porosity %.3f bulk / %.3f interior, coordination %.2f (%.2f without rattlers)\n",
               bed.surface_height, bed.surface_min, bed.surface_max, bed.porosity_bulk, bed.porosity_interior,
               bed.coordination, bed.coordination_mech);
-
-  // surcharge and foundation
-  scn::SurchargeReport sur;
-  long relax = 0;
-  if (sc.foundation.enabled && sc.surcharge.mode == "beads") {
-    // the experiment's order: foundation on the surface, held, beads poured beside it and settled
-    scn::place_foundation(sc, model, state);
-    // seat it first under the first load of the ladder, so beads cannot slip under its edges
-    state.foundation.target_force = scn::load_ladder(sc).front() * 1e3 * model.foundation.base_area();
-    dem::prepare(model, state, ws);
-    dem::run(model, state, ws, static_cast<long>(sc.surcharge.relax_steps));
-    state.foundation.target_force = 0.0;
-    const dem::FoundationControl control = model.foundation.control;
-    model.foundation.control = dem::FoundationControl::kFixed;
-    sur = scn::apply_surcharge(sc, model, state);
-    const dem::SettleReport bs = dem::settle(model, state, ws, sc.settle);
-    relax = bs.steps;
-    std::printf("surcharge: %d + %d steel beads (d = %.3g m) poured and settled in %ld steps (%s, v_rms %.3g m/s)\n",
-                sur.left, sur.right, sc.surcharge.bead_diameter, bs.steps, bs.settled ? "quiet" : "NOT quiet", bs.v_rms);
-    model.foundation.control = control;
-    dem::prepare(model, state, ws);
-    std::printf("foundation: B = %.3g m, base at z = %.5f m\n", sc.foundation.width, state.foundation.z);
-  } else if (sc.foundation.enabled) {
-    sur = scn::apply_surcharge(sc, model, state);
-    relax = static_cast<long>(sc.surcharge.relax_steps);
-    if (sc.surcharge.mode != "none") {
-      dem::prepare(model, state, ws);
-      dem::run(model, state, ws, relax);
-    }
-    scn::place_foundation(sc, model, state);
-    dem::prepare(model, state, ws);
+  if (sc.foundation.enabled && sc.surcharge.mode == "beads")
+    std::printf("surcharge: %d + %d steel beads (d = %.3g m) poured and settled in %ld steps (%s); foundation B = %.3g m, base at z = %.5f m\n",
+                sur.left, sur.right, sc.surcharge.bead_diameter, relax, rep.surcharge_quiet ? "quiet" : "NOT quiet",
+                sc.foundation.width, state.foundation.z);
+  else if (sc.foundation.enabled)
     std::printf("surcharge: %d + %d grains, %.4g / %.4g N each; foundation B = %.3g m placed at z = %.5f m\n", sur.left,
                 sur.right, sur.force_per_grain_left, sur.force_per_grain_right, sc.foundation.width, state.foundation.z);
-  }
   dem::write_checkpoint(model, state, (out / "prepared.ckpt").string());
   dem::export_liggghts_dump(state, (out / "prepared.dump").string(), type_of_material);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,3 +1,18 @@
 # demlab_util: errors and small helpers shared by every target (no third-party headers).
-add_library(demlab_util STATIC util/errors.cpp)
+add_library(demlab_util STATIC util/errors.cpp util/args.cpp)
 target_include_directories(demlab_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+add_library(demlab_bus STATIC bus/protocol.cpp bus/socket.cpp)
+target_include_directories(demlab_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(demlab_bus PUBLIC demlab_proto demlab_util PkgConfig::ZMQ)
+
+# demlab_h5: the results file (HDF5 C API) and its XDMF sidecar.
+find_package(HDF5 REQUIRED COMPONENTS C)
+add_library(demlab_h5 STATIC h5/results_file.cpp)
+target_include_directories(demlab_h5 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(demlab_h5 SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(demlab_h5 PRIVATE ${HDF5_DEFINITIONS})
+target_link_libraries(demlab_h5 PRIVATE ${HDF5_C_LIBRARIES})

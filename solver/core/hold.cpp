@@ -1,0 +1,42 @@
+#include "core/hold.hpp"
+
+#include <cmath>
+
+#include "util/errors.hpp"
+
+namespace demlab::dem {
+
+HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_force, const HoldSpec& spec,
+                      const std::function<bool(int, const HoldOutcome&)>& on_chunk) {
+  if (!m.foundation.enabled) throw InputError("hold_load: the scenario has no foundation to load");
+  if (spec.chunk_steps < 1 || spec.max_chunks < 1 || spec.min_chunks > spec.max_chunks || !(spec.tolerance > 0))
+    throw InputError("hold_load: the hold rule needs chunk_steps >= 1, 1 <= min_chunks <= max_chunks and tolerance > 0");
+  s.foundation.target_force = target_force;
+  const double down = target_force - m.foundation.mass * m.gravity.z();
+  HoldOutcome out;
+  for (int c = 1; c <= spec.max_chunks; ++c) {
+    const double z0 = s.foundation.z;
+    double fsum = 0.0;
+    for (long k = 0; k < spec.chunk_steps; ++k) {
+      step(m, s, ws);
+      fsum += s.foundation.grain_force.z();
+    }
+    out.chunks = c;
+    out.steps += spec.chunk_steps;
+    out.last_move = std::fabs(s.foundation.z - z0);
+    out.force_ratio = down > 0 ? fsum / static_cast<double>(spec.chunk_steps) / down : 0.0;
+    if (spec.stop_settlement > 0 && spec.reference_z - s.foundation.z > spec.stop_settlement) {
+      out.stopped = true;
+      break;
+    }
+    if (c >= spec.min_chunks && out.last_move < spec.tolerance) {
+      out.converged = true;
+      break;
+    }
+    if (on_chunk && !on_chunk(c, out)) break;
+  }
+  if (on_chunk && (out.converged || out.stopped)) on_chunk(out.chunks, out);
+  return out;
+}
+
+}  // namespace demlab::dem

@@ -1,0 +1,41 @@
+// Holding a foundation load until equilibrium: the LIGGGHTS reference's hold rule (shared/reference/
+// liggghts/README.md, protocol step 5). The load is set, the run advances in chunks, and the hold ends
+//   converged  when at least min_chunks chunks ran and the foundation moved less than `tolerance`
+//              in the last chunk;
+//   stopped    when the foundation dropped more than stop_settlement below its reference height;
+//   capped     after max_chunks chunks otherwise (not converged).
+// Who decides what the outcome means (failure or not) is the load-controller's business.
+#pragma once
+
+#include <functional>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "core/step.hpp"
+
+namespace demlab::dem {
+
+struct HoldSpec {
+  long chunk_steps = 250;
+  int min_chunks = 3;
+  int max_chunks = 60;
+  double tolerance = 1e-6;        // [m] foundation movement per chunk
+  double stop_settlement = 0.0;   // [m] below reference_z; 0 = never stop
+  double reference_z = 0.0;       // foundation base height the settlement is measured from [m]
+};
+
+struct HoldOutcome {
+  bool converged = false;
+  bool stopped = false;
+  int chunks = 0;
+  long steps = 0;
+  double last_move = 0.0;         // |dz| of the foundation in the last chunk [m]
+  double force_ratio = 0.0;       // mean over the last chunk of grain force / (target + own weight) [-]
+};
+
+// Sets s.foundation.target_force = target_force and holds. on_chunk(k, outcome so far) runs after every
+// chunk (progress, servicing sockets); returning false aborts the hold (outcome not converged).
+HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_force, const HoldSpec& spec,
+                      const std::function<bool(int, const HoldOutcome&)>& on_chunk = {});
+
+}  // namespace demlab::dem

@@ -1,0 +1,52 @@
+#include "scenario/prepare.hpp"
+
+#include <chrono>
+
+namespace demlab::scn {
+
+PrepareReport prepare_run(const Scenario& sc, dem::Model& model, dem::State& state, dem::Workspace& ws,
+                          const PrepareProgress& progress, const std::function<void(const dem::State&)>& after_settle) {
+  PrepareReport r;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto cb = [&](const char* phase) {
+    return [&progress, phase](long step, const dem::Quietness& q) {
+      if (progress) progress(phase, step, q);
+    };
+  };
+  r.settle = dem::settle(model, state, ws, sc.settle, cb("settling"));
+  r.bed = dem::analyze_bed(model, state, sc.box.width, sc.box.thickness, model.materials.find(sc.grains.material));
+  if (after_settle) after_settle(state);
+
+  if (sc.foundation.enabled && sc.surcharge.mode == "beads") {
+    // the experiment's order: foundation on the surface, seated under the first load of the ladder so
+    // beads cannot slip under its edges, then held fixed while the beads are poured beside it
+    place_foundation(sc, model, state);
+    state.foundation.target_force = load_ladder(sc).front() * 1e3 * model.foundation.base_area();
+    dem::prepare(model, state, ws);
+    dem::run(model, state, ws, static_cast<long>(sc.surcharge.relax_steps));
+    state.foundation.target_force = 0.0;
+    const dem::FoundationControl control = model.foundation.control;
+    model.foundation.control = dem::FoundationControl::kFixed;
+    r.surcharge = apply_surcharge(sc, model, state);
+    const dem::SettleReport bs = dem::settle(model, state, ws, sc.settle, cb("surcharge"));
+    r.surcharge_steps = bs.steps;
+    r.surcharge_quiet = bs.settled;
+    model.foundation.control = control;
+    dem::prepare(model, state, ws);
+  } else if (sc.foundation.enabled) {
+    r.surcharge = apply_surcharge(sc, model, state);
+    if (sc.surcharge.mode != "none") {
+      r.surcharge_steps = static_cast<long>(sc.surcharge.relax_steps);
+      dem::prepare(model, state, ws);
+      dem::run(model, state, ws, r.surcharge_steps);
+      if (progress) progress("surcharge", state.step, dem::quietness(model, state));
+    }
+    place_foundation(sc, model, state);
+    dem::prepare(model, state, ws);
+  }
+  r.foundation_z = state.foundation.z;
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace demlab::scn

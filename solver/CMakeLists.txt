@@ -19,3 +19,11 @@ target_link_libraries(dem_core PUBLIC demlab_util Eigen3::Eigen OpenMP::OpenMP_C
 add_library(dem_scenario STATIC scenario/scenario.cpp scenario/build.cpp scenario/prepare.cpp)
 target_include_directories(dem_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dem_scenario PUBLIC dem_core PRIVATE PkgConfig::TOMLPP)
+
+# dem_solver_service + dem-solver: the engine behind a ROUTER (control) and a PUB (data) socket.
+add_library(dem_solver_service STATIC service/solver_service.cpp service/snapshot.cpp)
+target_include_directories(dem_solver_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dem_solver_service PRIVATE DEMLAB_VERSION="${PROJECT_VERSION}")
+target_link_libraries(dem_solver_service PUBLIC dem_scenario dem_core demlab_bus)
+add_executable(dem-solver service/main.cpp)
+target_link_libraries(dem-solver PRIVATE dem_solver_service)

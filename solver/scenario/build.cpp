@@ -170,7 +170,7 @@ void create_grains(const Scenario& sc, dem::Model& m, dem::State& s, std::vector
   for (auto& w : s.walls) w = dem::SurfaceList{};
 }
 
-void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s) {
+void configure_foundation(const Scenario& sc, dem::Model& m) {
   const FoundationScn& f = sc.foundation;
   if (!f.enabled) return;
   dem::FoundationSpec& fd = m.foundation;
@@ -184,6 +184,16 @@ void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s) {
   fd.control = f.control == "servo" ? dem::FoundationControl::kServo : dem::FoundationControl::kDeadLoad;
   fd.servo_gain = f.servo_gain;
   fd.servo_vmax = f.servo_vmax;
+  fd.enabled = true;
+  m.validate();
+}
+
+void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s) {
+  const FoundationScn& f = sc.foundation;
+  if (!f.enabled) return;
+  configure_foundation(sc, m);
+  dem::FoundationSpec& fd = m.foundation;
+  fd.enabled = false;
   double ztop = 0;
   for (int i = 0; i < s.n; ++i)
     if (std::fabs(s.x(0, i) - fd.x_center) < 0.5 * fd.width + s.radius[i]) ztop = std::max(ztop, s.x(2, i) + s.radius[i]);

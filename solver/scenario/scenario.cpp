@@ -216,7 +216,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
   }
   static const std::set<std::string> kTop = {"run",        "material", "interaction", "contact", "box",
                                              "grains",     "time",     "neighbor",    "settle",  "foundation",
-                                             "surcharge",  "loading",  "hold",        "output"};
+                                             "surcharge",  "loading",  "hold",        "failure",    "output"};
   for (const auto& [k, v] : root) {
     if (!kTop.count(std::string(k.str()))) {
       std::string list;
@@ -443,6 +443,15 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
       throw InputError(s.where("max_chunks") + ": must be >= min_chunks = " + std::to_string(h.min_chunks));
     h.tolerance = s.positive("tolerance", 1e-6, "m");
     h.stop_settlement = s.non_negative("stop_settlement", 0.0, "m");
+    s.finish();
+  }
+  {
+    Section s(table_of(root, "failure", path), path, "failure");
+    FailureScn& f = sc.failure;
+    f.increment_factor = s.in_range("increment_factor", 5.0, 1.0, 1e6, false, false, "");
+    f.min_trend_steps = static_cast<int>(s.integer("min_trend_steps", 3, 1, 1000));
+    f.force_ratio_min = s.in_range("force_ratio_min", 0.7, 0.0, 1.0, false, false, "");
+    f.post_failure_steps = static_cast<int>(s.integer("post_failure_steps", 0, 0, 1000));
     s.finish();
   }
   {

@@ -87,6 +87,13 @@ struct HoldScn {
   double stop_settlement = 0;      // stop the run beyond this settlement [m] (0 = B/2)
 };
 
+struct FailureScn {               // the load-controller's failure criterion (controller/core/loading.hpp)
+  double increment_factor = 5.0;   // settlement per kPa against the elastic trend [-]
+  int min_trend_steps = 3;         // converged steps that define the trend
+  double force_ratio_min = 0.7;    // a capped step carrying less than this share of the target is a plunge [-]
+  int post_failure_steps = 0;      // load steps still applied after the failure
+};
+
 struct Scenario {
   std::string path;                // file it was read from
   std::string text;                // full TOML text (stored with results for provenance)
@@ -108,6 +115,7 @@ struct Scenario {
   SurchargeScn surcharge;
   LoadingScn loading;
   HoldScn hold;
+  FailureScn failure;
   std::string output_dir;
 };
 
@@ -131,6 +139,9 @@ void create_grains(const Scenario& sc, dem::Model& m, dem::State& s, std::vector
 // Puts the foundation on the bed surface (gap above the highest grain under its footprint) and
 // enables it in the model; sets the initial target force to 0.
 void place_foundation(const Scenario& sc, dem::Model& m, dem::State& s);
+// The model side of place_foundation (geometry, material, control; enabled), for a state restored
+// from a checkpoint, which carries the foundation's position itself.
+void configure_foundation(const Scenario& sc, dem::Model& m);
 
 struct SurchargeReport {
   int left = 0, right = 0;         // loaded grains (dead_load) or beads (beads) per side

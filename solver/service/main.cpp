@@ -1,0 +1,34 @@
+// dem-solver: the DEM engine as a co-simulation service (see solver_service.hpp).
+//   dem-solver [--bind-control EP] [--bind-data EP] [--endpoints-file F] [--run-id ID]
+//              [--heartbeat-ms N] [--controller-timeout-ms N] [--orphan-exit-ms N] [--lost-checkpoint PATH]
+#include <cstdio>
+
+#include "service/solver_service.hpp"
+#include "util/args.hpp"
+#include "util/errors.hpp"
+
+int main(int argc, char** argv) {
+  try {
+    demlab::Args a("dem-solver", argc - 1, argv + 1);
+    demlab::solver::SolverOptions o;
+    o.control_bind = a.option("--bind-control", o.control_bind);
+    o.data_bind = a.option("--bind-data", o.data_bind);
+    o.endpoints_file = a.option("--endpoints-file", "");
+    o.run_id = a.option("--run-id", "");
+    o.snapshot_hwm = static_cast<int>(a.integer("--snapshot-hwm", o.snapshot_hwm));
+    o.heartbeat_ms = static_cast<int>(a.integer("--heartbeat-ms", o.heartbeat_ms));
+    o.controller_timeout_ms = static_cast<int>(a.integer("--controller-timeout-ms", o.controller_timeout_ms));
+    o.orphan_exit_ms = static_cast<int>(a.integer("--orphan-exit-ms", o.orphan_exit_ms));
+    o.lost_checkpoint = a.option("--lost-checkpoint", "");
+    a.reject_unknown();
+    if (o.heartbeat_ms < 10 || o.controller_timeout_ms < o.heartbeat_ms)
+      throw demlab::InputError("dem-solver: need --heartbeat-ms >= 10 and --controller-timeout-ms >= --heartbeat-ms");
+    return demlab::solver::run_solver(o);
+  } catch (const demlab::InputError& e) {
+    std::fprintf(stderr, "dem-solver: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dem-solver: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,4 +1,5 @@
 // demlab: the command users type. Subcommands:
+//   demlab run SCENARIO.toml [--out DIR] [--resume] [--overwrite]   the co-simulation to failure
 //   demlab pack SCENARIO.toml [--out DIR] [--threads T]   build and report the scenario's packing
 //   demlab bench [--grains N] [--threads T] [--steps S] [--liggghts] [--json]   engine throughput
 //   demlab version
@@ -29,6 +30,8 @@ namespace {
 void usage() {
   std::printf(
       "usage: demlab COMMAND [ARGS]\n"
+      "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--quiet]\n"
+      "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
       "  pack SCENARIO.toml [--out DIR] [--threads T]\n"
       "        build the scenario's packing (pour + settle, surcharge, foundation) and report it\n"
       "  bench [--grains N] [--threads T] [--steps S] [--repeat R] [--liggghts] [--json]\n"
@@ -45,6 +48,7 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   try {
+    if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet"}));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "bench") return cmd_bench(Args("demlab " + cmd, argc - 2, argv + 2, {"--liggghts", "--json"}));
     if (cmd == "version" || cmd == "--version") {

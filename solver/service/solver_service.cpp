@@ -208,10 +208,14 @@ class Service {
       case pb::Command::kApplyLoad: apply_load(peer, c.apply_load(), *r.mutable_load_result()); break;
       case pb::Command::kSnapshot: {
         need_prepared("snapshot");
-        auto frames = snapshot_frames(-1, 0.0, c.snapshot().tag());
-        r.mutable_snapshot()->set_frame_id(last_frame_id_);
+        // the snapshot of the state as it is now: the one published at the end of the last load step
+        // if nothing moved since, otherwise a new one (published too, so frame ids on the data socket
+        // stay contiguous for subscribers counting gaps)
+        if (cached_step_ != state_->step || cached_frames_.empty()) publish_snapshot(load_index_, load_kPa_, c.snapshot().tag());
+        const std::vector<std::string>& frames = cached_frames_;
+        r.mutable_snapshot()->set_frame_id(cached_frame_id_);
         r.mutable_snapshot()->set_contact_chunks(static_cast<std::uint32_t>(frames.size() - 1));
-        extra = std::move(frames);
+        extra = frames;
         break;
       }
       case pb::Command::kCheckpoint: checkpoint(c.checkpoint().path(), *r.mutable_checkpoint()); break;
@@ -488,8 +492,13 @@ class Service {
   }
 
   void publish_snapshot(int load_index, double load_kPa, const std::string& tag) {
-    std::vector<std::string> frames = snapshot_frames(load_index, load_kPa, tag);
-    frames.insert(frames.begin(), "snapshot");
+    cached_frames_ = snapshot_frames(load_index, load_kPa, tag);
+    cached_step_ = state_->step;
+    cached_frame_id_ = last_frame_id_;
+    std::vector<std::string> frames;
+    frames.reserve(cached_frames_.size() + 1);
+    frames.push_back("snapshot");
+    frames.insert(frames.end(), cached_frames_.begin(), cached_frames_.end());
     if (!bus::send_frames(data_, frames, true)) ++dropped_;
   }
 
@@ -530,7 +539,9 @@ class Service {
   std::optional<int> holding_index_;
   std::uint32_t snapshot_every_ = 0;
   long last_periodic_ = 0;
-  std::uint64_t last_frame_id_ = 0, rejected_ = 0, dropped_ = 0;
+  std::uint64_t last_frame_id_ = 0, rejected_ = 0, dropped_ = 0, cached_frame_id_ = 0;
+  std::vector<std::string> cached_frames_;  // encoded envelopes of the last snapshot
+  long cached_step_ = -1;
   std::int64_t started_ms_ = 0, last_heartbeat_ms_ = 0, controller_seen_ms_ = 0;
   std::chrono::steady_clock::time_point rate_t0_ = std::chrono::steady_clock::now();
   long rate_step0_ = 0;

@@ -42,3 +42,8 @@ if(DEMLAB_INTEGRATION_TESTS)
   target_compile_definitions(integration_tests PRIVATE DEMLAB_BINARY="$<TARGET_FILE:demlab>")
   add_dependencies(integration_tests demlab)
 endif()
+
+# Co-simulation libraries, each alone (no sockets): controller logic, chain analysis, wire protocol.
+demlab_add_test(unit_controller SOURCES unit/controller/failure_test.cpp LIBS ctl_core LABELS unit)
+demlab_add_test(unit_analyzer SOURCES unit/analyzer/chains_test.cpp LIBS ana_core LABELS unit)
+demlab_add_test(unit_bus SOURCES unit/bus/protocol_test.cpp LIBS demlab_bus LABELS unit)

@@ -164,7 +164,7 @@ ChainAnalysis analyze_chains(const Frame& f, const ChainOptions& opt) {
       double mean = 0;
       for (int p : ch.members) mean += -out.sigma_min[p];
       mean /= static_cast<double>(ch.members.size());
-      if (!(mean > threshold)) {
+      if (mean < threshold * (1.0 - 1e-9)) {  // equal to the mean (a uniform column) stays
         for (int p : ch.members) chain_of[p] = -2;  // assigned to a dropped chain
         continue;
       }

@@ -149,6 +149,8 @@ int run_analyzer(const AnalyzerOptions& opt) {
       bus::log_warn("skipped " + std::to_string(fid - last_frame - 1) + " snapshot(s) before frame " + std::to_string(fid));
     } else if (last_frame == 0 && fid > 1) {
       skipped += fid - 1;  // joined late (or restarted): the frames before were never seen
+      bus::log_warn("joined at frame " + std::to_string(fid) + ": skipped the " + std::to_string(fid - 1) +
+                    " earlier snapshot(s), never seen by this analyzer");
     }
     last_frame = fid;
     const auto t0 = std::chrono::steady_clock::now();

@@ -32,10 +32,14 @@ void usage() {
       "usage: demlab COMMAND [ARGS]\n"
       "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--quiet]\n"
       "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
+      "  monitor ENDPOINT [--chains EP] [--count N] [--timeout-s S]\n"
+      "        live view of a running dem-solver's data socket (any number of monitors, late joiners welcome)\n"
       "  pack SCENARIO.toml [--out DIR] [--threads T]\n"
       "        build the scenario's packing (pour + settle, surcharge, foundation) and report it\n"
       "  bench [--grains N] [--threads T] [--steps S] [--repeat R] [--liggghts] [--json]\n"
       "        engine throughput on the settled paper bed (particle-steps/s, bytes per grain)\n"
+      "  bench-cosim [--grains N] [--threads T] [--repeat R] [--json]\n"
+      "        co-simulation costs: snapshot encode/decode, analyzer time per snapshot, solver overhead\n"
       "  version\n");
 }
 }  // namespace
@@ -49,7 +53,9 @@ int main(int argc, char** argv) {
   const std::string cmd = argv[1];
   try {
     if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet"}));
+    if (cmd == "monitor") return cmd_monitor(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));
+    if (cmd == "bench-cosim") return cmd_bench_cosim(Args("demlab " + cmd, argc - 2, argv + 2, {"--json"}));
     if (cmd == "bench") return cmd_bench(Args("demlab " + cmd, argc - 2, argv + 2, {"--liggghts", "--json"}));
     if (cmd == "version" || cmd == "--version") {
       std::printf("demlab %s (commit %s)\n", DEMLAB_VERSION, DEMLAB_GIT_COMMIT);

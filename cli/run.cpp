@@ -156,8 +156,9 @@ int cmd_run(const Args& args) {
   if (threads > 0) cargs.insert(cargs.end(), {"--threads", std::to_string(threads)});
   if (snapshot_every > 0) cargs.insert(cargs.end(), {"--snapshot-every", std::to_string(snapshot_every)});
   const pid_t controller = spawn(cargs, out / "logs" / "load-controller.log");
-  std::printf("demlab run: %s, %d load steps up to %.4g kPa; results in %s (logs in %s/logs)\n", sc.name.c_str(),
-              static_cast<int>(ladder.size()), ladder.back(), out.string().c_str(), out.string().c_str());
+  std::printf("demlab run: %s, %d load steps up to %.4g kPa; results in %s (logs in %s/logs)\n"
+              "demlab run: watch it live with `demlab monitor %s --chains %s`\n", sc.name.c_str(),
+              static_cast<int>(ladder.size()), ladder.back(), out.string().c_str(), out.string().c_str(), data.c_str(), chains.c_str());
   std::fflush(stdout);
 
   // progress from the solver's data socket

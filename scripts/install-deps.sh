@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libtomlplusplus-dev
   liggghts openmpi-bin
+  clang libclang-rt-14-dev
   python3
 )
 

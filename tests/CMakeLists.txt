@@ -49,3 +49,15 @@ endif()
 demlab_add_test(unit_controller SOURCES unit/controller/failure_test.cpp LIBS ctl_core LABELS unit)
 demlab_add_test(unit_analyzer SOURCES unit/analyzer/chains_test.cpp LIBS ana_core LABELS unit)
 demlab_add_test(unit_bus SOURCES unit/bus/protocol_test.cpp LIBS demlab_bus LABELS unit)
+
+# Fuzzing: the seed-corpus writer is built always; the libFuzzer target only with clang and
+# -DDEMLAB_FUZZ=ON (scripts/fuzz.sh, run by scripts/test.sh).
+add_executable(make_fuzz_corpus fuzz/make_fuzz_corpus.cpp)
+target_link_libraries(make_fuzz_corpus PRIVATE demlab_bus)
+option(DEMLAB_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+if(DEMLAB_FUZZ)
+  add_executable(envelope_fuzzer fuzz/envelope_fuzzer.cpp)
+  target_compile_options(envelope_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(envelope_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(envelope_fuzzer PRIVATE demlab_bus)
+endif()

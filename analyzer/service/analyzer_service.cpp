@@ -96,6 +96,27 @@ int run_analyzer(const AnalyzerOptions& opt) {
     std::vector<zmq::message_t> parts;
     if (!bus::recv_frames(sub, parts, true)) continue;
     last_msg = now;
+    // live analysis: when snapshots queued up while the last one was analysed, only the newest is
+    // worth analysing; the older ones are checked (bad ones rejected and logged) and skipped (counted
+    // from the frame ids)
+    std::vector<std::vector<zmq::message_t>> pending;
+    pending.push_back(std::move(parts));
+    for (std::vector<zmq::message_t> more; bus::recv_frames(sub, more, true);) pending.push_back(std::move(more));
+    int newest = -1;
+    for (int k = 0; k < static_cast<int>(pending.size()); ++k)
+      if (pending[k].size() >= 2 && pending[k][0].to_string() == "snapshot") newest = k;
+    for (int k = 0; k < static_cast<int>(pending.size()); ++k) {
+      if (k == newest) continue;
+      const auto& m = pending[k];
+      pb::Envelope e;
+      const auto dk = m.size() >= 2 ? bus::decode(m[1].data(), m[1].size(), e) : bus::DecodeResult{false, "a message of 1 part"};
+      if (!dk.ok) {
+        ++rejected;
+        bus::log_warn("rejected a frame: " + dk.error);
+      }
+    }
+    if (newest < 0) continue;
+    parts = std::move(pending[newest]);
     if (parts.size() < 2) {
       ++rejected;
       bus::log_warn("rejected a message of " + std::to_string(parts.size()) + " part(s)");

@@ -306,6 +306,8 @@ class Service {
     phase_ = "holding";
     reply_peer_ = peer;
     const auto t0 = std::chrono::steady_clock::now();
+    rate_t0_ = t0;
+    rate_step0_ = state_->step;
     dem::HoldSpec h;
     h.chunk_steps = a.hold().chunk_steps();
     h.min_chunks = static_cast<int>(a.hold().min_chunks());
@@ -441,6 +443,7 @@ class Service {
     // keep the control socket alive during a long command
     while (bus::poll_in({&control_}, std::chrono::milliseconds(0))[0]) service_one(/*busy=*/true);
     tick();
+    rate_t0_ = std::chrono::steady_clock::now();  // the rate counts stepping time only
   }
 
   void tick() {

@@ -146,9 +146,11 @@ struct Trio {
     control = endpoint(dir / "solver.ep", "control");
     data = endpoint(dir / "solver.ep", "data");
   }
-  void start_analyzer() {
+  void start_analyzer(const std::vector<std::string>& extra = {}) {
     chains = "ipc://" + (dir / "chains.sock").string();
-    analyzer = spawn({DEMLAB_ANALYZER_BIN, "--connect-data", data, "--bind", chains}, dir / "analyzer.log");
+    std::vector<std::string> a{DEMLAB_ANALYZER_BIN, "--connect-data", data, "--bind", chains};
+    a.insert(a.end(), extra.begin(), extra.end());
+    analyzer = spawn(a, dir / "analyzer.log");
   }
   void start_controller(const std::vector<std::string>& extra = {}) {
     std::vector<std::string> a{DEMLAB_CONTROLLER_BIN, kTiny, "--connect-control", control, "--connect-data", data,
@@ -287,6 +289,50 @@ TEST(CoSimulation, AnalyzerKilledRunGoesOnAndTheGapIsReported) {
   EXPECT_LT(reports, steps);
   EXPECT_NE(summary.find("\"chain_reports_missing\": " + std::to_string(steps - reports)), std::string::npos) << summary;
   EXPECT_NE(read(t.dir / "analyzer.log").find("skipped"), std::string::npos);
+}
+
+long peak_rss_kb(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::atol(line.c_str() + 6);
+  return -1;
+}
+
+TEST(CoSimulation, SlowAnalyzerSkipsSnapshotsWithBoundedMemoryAndTheRunIsUnchanged) {
+  const std::string reference = reference_table();
+  ASSERT_FALSE(reference.empty());
+  Trio t;
+  t.dir = fresh_dir("slow");
+  t.start_solver();
+  t.start_analyzer({"--delay-ms", "1500"});
+  t.start_controller();
+  EXPECT_EQ(t.controller.wait(120s), 0) << read(t.dir / "controller.log");
+  EXPECT_EQ(read(t.dir / "out" / "load_settlement.csv"), reference);  // the solver never waited for it
+  const long rss = peak_rss_kb(t.analyzer.pid);
+  EXPECT_GT(rss, 0);
+  EXPECT_LT(rss, 100 * 1024) << "analyzer peak RSS " << rss << " kB";
+  EXPECT_NE(read(t.dir / "analyzer.log").find("skipped"), std::string::npos);
+  const std::string summary = read(t.dir / "out" / "summary.json");
+  EXPECT_EQ(summary.find("\"chain_reports_missing\": 0,"), std::string::npos) << "a slow analyzer cannot have kept up: " << summary;
+}
+
+TEST(CoSimulation, MonitorsJoinLateAndLeaveWithoutDisturbingTheRun) {
+  const std::string reference = reference_table();
+  ASSERT_FALSE(reference.empty());
+  Trio t;
+  t.dir = fresh_dir("monitor");
+  t.start_solver();
+  t.start_analyzer();
+  t.start_controller();
+  ASSERT_TRUE(wait_for([&] { return completed_steps(t.dir / "out") >= 2; }, 60s));
+  // two monitors join mid-run; one leaves after 5 updates, the other is killed
+  Proc a = spawn({DEMLAB_BINARY, "monitor", t.data, "--chains", t.chains, "--count", "5", "--timeout-s", "30"}, t.dir / "mon_a.log");
+  Proc b = spawn({DEMLAB_BINARY, "monitor", t.data, "--timeout-s", "30"}, t.dir / "mon_b.log");
+  EXPECT_EQ(a.wait(30s), 0) << read(t.dir / "mon_a.log");
+  b.kill9();
+  EXPECT_EQ(t.controller.wait(60s), 0);
+  EXPECT_EQ(read(t.dir / "out" / "load_settlement.csv"), reference);
+  EXPECT_NE(read(t.dir / "mon_a.log").find("load"), std::string::npos);
 }
 
 TEST(CoSimulation, BadScenarioFailsBeforeAnyProcessStarts) {

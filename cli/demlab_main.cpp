@@ -10,6 +10,7 @@
 
 #include <omp.h>
 
+#include "bus/curve.hpp"
 #include "cli/cli.hpp"
 #include "util/errors.hpp"
 
@@ -30,8 +31,10 @@ namespace {
 void usage() {
   std::printf(
       "usage: demlab COMMAND [ARGS]\n"
-      "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--quiet]\n"
+      "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--quiet]\n"
       "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
+      "  keygen KEYFILE\n"
+      "        write a CURVE key pair (public + secret, Z85) for --curve-keys\n"
       "  monitor ENDPOINT [--chains EP] [--count N] [--timeout-s S]\n"
       "        live view of a running dem-solver's data socket (any number of monitors, late joiners welcome)\n"
       "  pack SCENARIO.toml [--out DIR] [--threads T]\n"
@@ -52,7 +55,16 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   try {
-    if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet"}));
+    if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet", "--curve"}));
+    if (cmd == "keygen") {
+      Args a("demlab keygen", argc - 2, argv + 2);
+      const std::string file = a.positional(0, "KEYFILE");
+      a.reject_unknown();
+      const demlab::bus::KeyPair k = demlab::bus::generate_keypair();
+      demlab::bus::write_keypair(file, k);
+      std::printf("%s: CURVE key pair written (mode 0600); public key %s\n", file.c_str(), k.public_key.c_str());
+      return 0;
+    }
     if (cmd == "monitor") return cmd_monitor(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "bench-cosim") return cmd_bench_cosim(Args("demlab " + cmd, argc - 2, argv + 2, {"--json"}));

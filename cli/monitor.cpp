@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "bus/curve.hpp"
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "cli/cli.hpp"
@@ -20,6 +21,8 @@ int cmd_monitor(const Args& args) {
   const std::string chains = args.option("--chains", "");
   const long count = args.integer("--count", 0);
   const long timeout_s = args.integer("--timeout-s", 0);
+  const std::string curve_keys = args.option("--curve-keys", "");
+  const std::string curve_server = args.option("--curve-server-key", "");
   args.reject_unknown();
   bus::check_endpoint(ep, "demlab monitor ENDPOINT");
   if (!chains.empty()) bus::check_endpoint(chains, "demlab monitor --chains");
@@ -29,7 +32,14 @@ int cmd_monitor(const Args& args) {
   so.rcvhwm = 64;
   bus::configure(sub, so);
   bus::configure(csub, so);
-  for (const char* t : {"progress", "heartbeat", "event", "snapshot"}) sub.set(zmq::sockopt::subscribe, t);
+  if (!curve_keys.empty()) {
+    if (curve_server.empty()) throw InputError("demlab monitor: --curve-keys needs --curve-server-key");
+    const bus::KeyPair k = bus::read_keypair(curve_keys);
+    const std::string server = bus::resolve_server_key(curve_server);
+    bus::make_curve_client(sub, k, server);
+    bus::make_curve_client(csub, k, server);
+  }
+  for (const char* t : {"progress", "heartbeat", "event"}) sub.set(zmq::sockopt::subscribe, t);
   sub.connect(ep);
   if (!chains.empty()) {
     csub.set(zmq::sockopt::subscribe, "chains");

@@ -17,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "bus/curve.hpp"
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "cli/cli.hpp"
@@ -113,7 +114,9 @@ int cmd_run(const Args& args) {
   const int threads = static_cast<int>(args.integer("--threads", 0));
   const std::string transport = args.option("--transport", "tcp");
   const long snapshot_every = args.integer("--snapshot-every", 0);
+  const bool curve = args.flag("--curve");
   args.reject_unknown();
+  if (curve && transport != "tcp") throw InputError("demlab run: --curve needs --transport tcp");
   if (transport != "tcp" && transport != "ipc")
     throw InputError("demlab run: --transport '" + transport + "'; use tcp (loopback) or ipc");
   const std::vector<double> ladder = scn::load_ladder(sc);
@@ -140,31 +143,52 @@ int cmd_run(const Args& args) {
     bind_d = base + "-data";
     bind_a = base + "-chains";
   }
-  const pid_t solver = spawn({solver_bin, "--bind-control", bind_c, "--bind-data", bind_d, "--endpoints-file",
-                              (eps / "solver.endpoints").string(), "--lost-checkpoint",
-                              fs::absolute(out / "checkpoints" / "lost.ckpt").string()},
-                             out / "logs" / "dem-solver.log");
+  // --curve: a server key pair (solver and analyzer), a client key pair (controller, monitors), and the
+  // allow-list of the two public keys; every TCP connection is then encrypted and authenticated
+  std::vector<std::string> srv_curve, ana_curve, cli_curve;
+  if (curve) {
+    const fs::path kd = out / "keys";
+    fs::create_directories(kd);
+    const bus::KeyPair server = bus::generate_keypair(), client = bus::generate_keypair();
+    bus::write_keypair((kd / "server.key").string(), server);
+    bus::write_keypair((kd / "client.key").string(), client);
+    std::ofstream((kd / "allow.txt").string()) << "# client public keys allowed in\n" << client.public_key << "\n" << server.public_key << "\n";
+    srv_curve = {"--curve-keys", (kd / "server.key").string(), "--curve-allow", (kd / "allow.txt").string()};
+    ana_curve = srv_curve;
+    ana_curve.insert(ana_curve.end(), {"--curve-server-key", server.public_key});
+    cli_curve = {"--curve-keys", (kd / "client.key").string(), "--curve-server-key", server.public_key};
+  }
+  std::vector<std::string> sargs{solver_bin, "--bind-control", bind_c, "--bind-data", bind_d, "--endpoints-file",
+                                 (eps / "solver.endpoints").string(), "--lost-checkpoint",
+                                 fs::absolute(out / "checkpoints" / "lost.ckpt").string()};
+  sargs.insert(sargs.end(), srv_curve.begin(), srv_curve.end());
+  const pid_t solver = spawn(sargs, out / "logs" / "dem-solver.log");
   const std::string control = wait_endpoint(eps / "solver.endpoints", "control", solver, "dem-solver", 20000);
   const std::string data = wait_endpoint(eps / "solver.endpoints", "data", solver, "dem-solver", 20000);
-  const pid_t analyzer = spawn({ana_bin, "--connect-data", data, "--bind", bind_a, "--endpoints-file",
-                                (eps / "analyzer.endpoints").string(), "--idle-exit-ms", "600000"},
-                               out / "logs" / "analyzer.log");
+  std::vector<std::string> aargs{ana_bin, "--connect-data", data, "--bind", bind_a, "--endpoints-file",
+                                 (eps / "analyzer.endpoints").string(), "--idle-exit-ms", "600000"};
+  aargs.insert(aargs.end(), ana_curve.begin(), ana_curve.end());
+  const pid_t analyzer = spawn(aargs, out / "logs" / "analyzer.log");
   const std::string chains = wait_endpoint(eps / "analyzer.endpoints", "chains", analyzer, "analyzer", 20000);
   std::vector<std::string> cargs{ctl_bin, fs::absolute(path).string(), "--connect-control", control, "--connect-data", data,
                                  "--connect-chains", chains, "--out", fs::absolute(out).string()};
   if (resume) cargs.push_back("--resume");
+  cargs.insert(cargs.end(), cli_curve.begin(), cli_curve.end());
   if (threads > 0) cargs.insert(cargs.end(), {"--threads", std::to_string(threads)});
   if (snapshot_every > 0) cargs.insert(cargs.end(), {"--snapshot-every", std::to_string(snapshot_every)});
   const pid_t controller = spawn(cargs, out / "logs" / "load-controller.log");
   std::printf("demlab run: %s, %d load steps up to %.4g kPa; results in %s (logs in %s/logs)\n"
-              "demlab run: watch it live with `demlab monitor %s --chains %s`\n", sc.name.c_str(),
-              static_cast<int>(ladder.size()), ladder.back(), out.string().c_str(), out.string().c_str(), data.c_str(), chains.c_str());
+              "demlab run: watch it live with `demlab monitor %s --chains %s%s`\n", sc.name.c_str(),
+              static_cast<int>(ladder.size()), ladder.back(), out.string().c_str(), out.string().c_str(), data.c_str(), chains.c_str(),
+              curve ? (" --curve-keys " + (out / "keys" / "client.key").string() + " --curve-server-key " + (out / "keys" / "server.key").string()).c_str() : "");
   std::fflush(stdout);
 
   // progress from the solver's data socket
   zmq::context_t ctx(1);
   zmq::socket_t sub(ctx, zmq::socket_type::sub);
   bus::configure(sub);
+  if (curve) bus::make_curve_client(sub, bus::read_keypair((out / "keys" / "client.key").string()),
+                                    bus::read_keypair((out / "keys" / "server.key").string()).public_key);
   sub.set(zmq::sockopt::subscribe, "progress");
   sub.connect(data);
   const bool tty = isatty(1);

@@ -5,7 +5,7 @@ target_include_directories(demlab_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
-add_library(demlab_bus STATIC bus/protocol.cpp bus/socket.cpp)
+add_library(demlab_bus STATIC bus/protocol.cpp bus/socket.cpp bus/curve.cpp)
 target_include_directories(demlab_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demlab_bus PUBLIC demlab_proto demlab_util PkgConfig::ZMQ)
 

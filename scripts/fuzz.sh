@@ -5,7 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-20}
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DDEMLAB_FUZZ=ON -DDEMLAB_NATIVE=OFF > build-fuzz.log 2>&1 || { cat build-fuzz.log; exit 1; }
+  -DDEMLAB_FUZZ=ON -DDEMLAB_NATIVE=OFF -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" > build-fuzz.log 2>&1 || { cat build-fuzz.log; exit 1; }
 cmake --build build-fuzz --target envelope_fuzzer make_fuzz_corpus >> build-fuzz.log 2>&1 || { tail -50 build-fuzz.log; exit 1; }
 corpus=build-fuzz/corpus
 mkdir -p "$corpus"

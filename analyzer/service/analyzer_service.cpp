@@ -5,6 +5,7 @@
 #include <fstream>
 #include <thread>
 
+#include "bus/curve.hpp"
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "core/chains.hpp"
@@ -47,7 +48,16 @@ int run_analyzer(const AnalyzerOptions& opt) {
   bus::check_endpoint(opt.connect_data, "--connect-data");
   bus::check_endpoint(opt.bind, "--bind");
   zmq::context_t ctx(1);
+  std::unique_ptr<bus::ZapHandler> zap;
   zmq::socket_t sub(ctx, zmq::socket_type::sub), pub(ctx, zmq::socket_type::pub);
+  if (!opt.curve_keys.empty()) {
+    if (opt.curve_allow.empty() || opt.curve_server_key.empty())
+      throw InputError("analyzer: --curve-keys needs --curve-allow and --curve-server-key");
+    const bus::KeyPair k = bus::read_keypair(opt.curve_keys);
+    zap = std::make_unique<bus::ZapHandler>(ctx, bus::read_allow_list(opt.curve_allow));
+    bus::make_curve_server(pub, k);
+    bus::make_curve_client(sub, k, bus::resolve_server_key(opt.curve_server_key));
+  }
   bus::SocketOptions so;
   so.rcvhwm = 4;  // keep at most a few snapshots queued: a slow analyzer skips, it does not hoard memory
   bus::configure(sub, so);

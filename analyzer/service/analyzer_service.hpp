@@ -17,6 +17,9 @@ struct AnalyzerOptions {
   int heartbeat_ms = 1000;
   int idle_exit_ms = 0;                  // exit after this long without any solver message (0 = never)
   int delay_ms = 0;                      // test hook: sleep per snapshot (a slow analyzer)
+  std::string curve_keys;                // CURVE: key pair (client of the solver, server of the reports)
+  std::string curve_allow;               // CURVE: clients allowed on the report socket
+  std::string curve_server_key;          // CURVE: the solver's public key
 };
 
 int run_analyzer(const AnalyzerOptions& opt);

@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
     o.stress_filter = !a.flag("--no-stress-filter");
     o.idle_exit_ms = static_cast<int>(a.integer("--idle-exit-ms", 0));
     o.delay_ms = static_cast<int>(a.integer("--delay-ms", 0));
+    o.curve_keys = a.option("--curve-keys", "");
+    o.curve_allow = a.option("--curve-allow", "");
+    o.curve_server_key = a.option("--curve-server-key", "");
     a.reject_unknown();
     if (o.connect_data.empty()) throw demlab::InputError("analyzer: --connect-data EP (the dem-solver's data socket) is required");
     return demlab::ana::run_analyzer(o);

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "bus/curve.hpp"
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "core/loading.hpp"
@@ -89,6 +90,12 @@ class Controller {
     bus::configure(control_);
     bus::configure(data_);
     bus::configure(chains_);
+    if (!o.curve_keys.empty()) {
+      if (o.curve_server_key.empty()) throw InputError("load-controller: --curve-keys needs --curve-server-key");
+      const bus::KeyPair k = bus::read_keypair(o.curve_keys);
+      const std::string server = bus::resolve_server_key(o.curve_server_key);
+      for (zmq::socket_t* s : {&control_, &data_, &chains_}) bus::make_curve_client(*s, k, server);
+    }
     control_.connect(o.control);
     data_.set(zmq::sockopt::subscribe, "heartbeat");
     data_.set(zmq::sockopt::subscribe, "progress");

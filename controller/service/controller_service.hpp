@@ -24,6 +24,8 @@ struct ControllerOptions {
   int chains_drain_ms = 3000;       // wait for the last chain reports at the end
   unsigned snapshot_every_steps = 0;
   std::string command_line;         // provenance
+  std::string curve_keys;           // CURVE: this client's key pair file; empty = off
+  std::string curve_server_key;     // CURVE: the servers' public key (Z85 or key file)
 };
 
 // Returns 0 when the run completed (failure detected or program exhausted), 4 when the solver was

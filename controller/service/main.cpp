@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
     o.solver_timeout_ms = static_cast<int>(a.integer("--solver-timeout-ms", o.solver_timeout_ms));
     o.connect_timeout_ms = static_cast<int>(a.integer("--connect-timeout-ms", o.connect_timeout_ms));
     o.snapshot_every_steps = static_cast<unsigned>(a.integer("--snapshot-every", 0));
+    o.curve_keys = a.option("--curve-keys", "");
+    o.curve_server_key = a.option("--curve-server-key", "");
     a.reject_unknown();
     if (o.out_dir.empty()) throw demlab::InputError("load-controller: --out DIR is required");
     for (int k = 0; k < argc; ++k) o.command_line += (k ? " " : "") + std::string(argv[k]);

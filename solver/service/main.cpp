@@ -1,6 +1,7 @@
 // dem-solver: the DEM engine as a co-simulation service (see solver_service.hpp).
 //   dem-solver [--bind-control EP] [--bind-data EP] [--endpoints-file F] [--run-id ID]
 //              [--heartbeat-ms N] [--controller-timeout-ms N] [--orphan-exit-ms N] [--lost-checkpoint PATH]
+//              [--curve-keys KEYFILE --curve-allow ALLOWFILE]   (CURVE encryption + client allow-list)
 #include <cstdio>
 
 #include "service/solver_service.hpp"
@@ -20,6 +21,8 @@ int main(int argc, char** argv) {
     o.controller_timeout_ms = static_cast<int>(a.integer("--controller-timeout-ms", o.controller_timeout_ms));
     o.orphan_exit_ms = static_cast<int>(a.integer("--orphan-exit-ms", o.orphan_exit_ms));
     o.lost_checkpoint = a.option("--lost-checkpoint", "");
+    o.curve_keys = a.option("--curve-keys", "");
+    o.curve_allow = a.option("--curve-allow", "");
     a.reject_unknown();
     if (o.heartbeat_ms < 10 || o.controller_timeout_ms < o.heartbeat_ms)
       throw demlab::InputError("dem-solver: need --heartbeat-ms >= 10 and --controller-timeout-ms >= --heartbeat-ms");

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "bus/curve.hpp"
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "core/checkpoint.hpp"
@@ -57,10 +58,17 @@ class Busy : public std::runtime_error {
 class Service {
  public:
   explicit Service(const SolverOptions& o)
-      : opt_(o), ctx_(1), control_(ctx_, zmq::socket_type::router), data_(ctx_, zmq::socket_type::pub),
+      : opt_(o), ctx_(1), zap_(), control_(ctx_, zmq::socket_type::router), data_(ctx_, zmq::socket_type::pub),
         stamp_("dem-solver", o.run_id.empty() ? make_run_id() : o.run_id) {
     bus::check_endpoint(o.control_bind, "--bind-control");
     bus::check_endpoint(o.data_bind, "--bind-data");
+    if (!o.curve_keys.empty()) {
+      if (o.curve_allow.empty()) throw InputError("dem-solver: --curve-keys needs --curve-allow (the client keys allowed in)");
+      const bus::KeyPair k = bus::read_keypair(o.curve_keys);
+      zap_ = std::make_unique<bus::ZapHandler>(ctx_, bus::read_allow_list(o.curve_allow));
+      bus::make_curve_server(control_, k);
+      bus::make_curve_server(data_, k);
+    }
     bus::configure(control_);
     control_.set(zmq::sockopt::router_mandatory, 0);
     bus::SocketOptions po;
@@ -526,6 +534,7 @@ class Service {
 
   SolverOptions opt_;
   zmq::context_t ctx_;
+  std::unique_ptr<bus::ZapHandler> zap_;  // before the sockets: destroyed after them, before the context
   zmq::socket_t control_, data_;
   bus::Stamper stamp_;
   std::string control_ep_, data_ep_;

@@ -29,6 +29,8 @@ struct SolverOptions {
   int controller_timeout_ms = 5000;  // silence after which the solver checkpoints
   int orphan_exit_ms = 120000;       // silence after which the solver exits
   std::string lost_checkpoint;       // where to checkpoint when the controller is lost (default: none)
+  std::string curve_keys;            // CURVE: this server's key pair file (both sockets); empty = off
+  std::string curve_allow;           // CURVE: client public keys allowed in (required with curve_keys)
 };
 
 // Runs until Shutdown (returns 0) or until orphaned (returns 3). Throws InputError on bad options.

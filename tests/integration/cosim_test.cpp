@@ -19,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "bus/curve.hpp"
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "h5/results_file.hpp"
@@ -535,6 +536,56 @@ TEST(CoSimulation, AnalyzerRejectsBadInputAndReportsOnAValidSnapshot) {
     }
   }
   FAIL() << "no chain report; analyzer log:\n" << read(d / "analyzer.log");
+}
+
+}  // namespace
+
+namespace {
+
+// CURVE with a ZAP allow-list: an allowed client key gets in, an unknown key and a plain client do not.
+TEST(CoSimulation, CurveRefusesClientsNotOnTheAllowList) {
+  const fs::path d = fresh_dir("curve");
+  const demlab::bus::KeyPair server = demlab::bus::generate_keypair(), good = demlab::bus::generate_keypair(),
+                             bad = demlab::bus::generate_keypair();
+  demlab::bus::write_keypair((d / "server.key").string(), server);
+  std::ofstream(d / "allow.txt") << "# allowed\n" << good.public_key << "\n";
+  Proc solver = spawn({DEMLAB_SOLVER_BIN, "--endpoints-file", (d / "ep").string(), "--curve-keys", (d / "server.key").string(),
+                       "--curve-allow", (d / "allow.txt").string()},
+                      d / "solver.log");
+  const std::string control = endpoint(d / "ep", "control");
+  ASSERT_FALSE(control.empty()) << read(d / "solver.log");
+  auto hello = [&](const demlab::bus::KeyPair* client) {
+    zmq::context_t ctx(1);
+    zmq::socket_t s(ctx, zmq::socket_type::dealer);
+    demlab::bus::configure(s);
+    s.set(zmq::sockopt::linger, 0);
+    s.set(zmq::sockopt::rcvtimeo, 2000);
+    if (client) demlab::bus::make_curve_client(s, *client, server.public_key);
+    s.connect(control);
+    pb::Envelope e;
+    e.mutable_hello()->set_role("load-controller");
+    demlab::bus::Stamper st("load-controller", "");
+    st.stamp(e);
+    demlab::bus::send_frames(s, {e.SerializeAsString()}, true);
+    std::vector<zmq::message_t> parts;
+    pb::Envelope in;
+    if (demlab::bus::recv_frames(s, parts) && in.ParseFromArray(parts[0].data(), static_cast<int>(parts[0].size())))
+      return in.has_hello_reply() && in.hello_reply().accepted();
+    return false;
+  };
+  EXPECT_TRUE(hello(&good));
+  EXPECT_FALSE(hello(&bad));
+  EXPECT_FALSE(hello(nullptr));
+  const std::string log = read(d / "solver.log");
+  EXPECT_NE(log.find("refused a client with public key " + bad.public_key), std::string::npos) << log;
+}
+
+TEST(CoSimulation, CurveRunEndToEnd) {
+  const fs::path d = fresh_dir("curverun");
+  ASSERT_EQ(run_demlab("run " + kTiny + " --out " + (d / "out").string() + " --curve --quiet", d / "run.log"), 0)
+      << read(d / "run.log") << read(d / "out" / "logs" / "load-controller.log");
+  EXPECT_EQ(read(d / "out" / "load_settlement.csv"), reference_table());
+  EXPECT_NE(read(d / "out" / "summary.json").find("\"chain_reports_missing\": 0"), std::string::npos);
 }
 
 }  // namespace

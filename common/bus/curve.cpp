@@ -69,8 +69,9 @@ std::vector<std::string> read_allow_list(const std::string& path) {
   std::vector<std::string> out;
   std::string line;
   for (int n = 1; std::getline(f, line); ++n) {
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
+    // '#' starts a comment only at the start of a line: it is also a Z85 character
+    const auto first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
     std::stringstream ss(line);
     std::string key;
     if (!(ss >> key)) continue;

@@ -5,7 +5,8 @@
 // asked for: loopback runs use plain TCP or ipc.
 //
 // Key files: two lines, "public <Z85>" and "secret <Z85>" (40 characters each). Allow-lists: one
-// client public key (Z85) per line; '#' starts a comment.
+// client public key (Z85) per line; a line starting with '#' is a comment ('#' is also a Z85
+// character, so not inside a line).
 #pragma once
 
 #include <atomic>

@@ -44,7 +44,10 @@ struct FoundationSpec {
   FoundationControl control = FoundationControl::kDeadLoad;
   double servo_gain = 0.0;   // servo: v = G (F_target - F) [m/(s N)]
   double servo_vmax = 0.0;   // servo: |v| cap [m/s]
-  double base_area() const { return width * (y_max - y_min); }
+  double load_area = 0.0;    // area a foundation pressure acts on: B x T, the footprint across the box [m^2]
+  double base_area() const { return width * (y_max - y_min); }  // the block's base (T less two margins) [m^2]
+  // target force of a pressure p [Pa]: p x load_area (LIGGGHTS reference: F = p B T), base area if unset
+  double force_of_pressure(double p) const { return p * (load_area > 0 ? load_area : base_area()); }
 };
 
 struct Model {

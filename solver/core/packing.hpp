@@ -31,6 +31,7 @@ struct LatticeSpec {
 void generate_lattice(const Model& m, State& s, const LatticeSpec& spec);
 
 struct SettleSpec {
+  bool enabled = true;         // false: take the bed as given (an imported, settled dump)
   double v_rms_quiet = 2e-3;   // settled when the rms translational speed falls below this [m/s]
   long chunk_steps = 2000;     // steps between checks
   int max_chunks = 60;         // give up after this many chunks (reported, not thrown)

@@ -184,6 +184,7 @@ void configure_foundation(const Scenario& sc, dem::Model& m) {
   fd.control = f.control == "servo" ? dem::FoundationControl::kServo : dem::FoundationControl::kDeadLoad;
   fd.servo_gain = f.servo_gain;
   fd.servo_vmax = f.servo_vmax;
+  fd.load_area = f.width * sc.box.thickness;
   fd.enabled = true;
   m.validate();
 }

@@ -13,7 +13,14 @@ PrepareReport prepare_run(const Scenario& sc, dem::Model& model, dem::State& sta
       if (progress) progress(phase, step, q);
     };
   };
-  r.settle = dem::settle(model, state, ws, sc.settle, cb("settling"));
+  if (sc.settle.enabled) {
+    r.settle = dem::settle(model, state, ws, sc.settle, cb("settling"));
+  } else {
+    // an imported bed that is already settled (the LIGGGHTS reference starts loading from its restart)
+    dem::prepare(model, state, ws);
+    r.settle.settled = true;
+    r.settle.v_rms = dem::quietness(model, state).v_rms;
+  }
   r.bed = dem::analyze_bed(model, state, sc.box.width, sc.box.thickness, model.materials.find(sc.grains.material));
   if (after_settle) after_settle(state);
 
@@ -21,7 +28,7 @@ PrepareReport prepare_run(const Scenario& sc, dem::Model& model, dem::State& sta
     // the experiment's order: foundation on the surface, seated under the first load of the ladder so
     // beads cannot slip under its edges, then held fixed while the beads are poured beside it
     place_foundation(sc, model, state);
-    state.foundation.target_force = load_ladder(sc).front() * 1e3 * model.foundation.base_area();
+    state.foundation.target_force = model.foundation.force_of_pressure(load_ladder(sc).front() * 1e3);
     dem::prepare(model, state, ws);
     dem::run(model, state, ws, static_cast<long>(sc.surcharge.relax_steps));
     state.foundation.target_force = 0.0;

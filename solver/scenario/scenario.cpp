@@ -355,6 +355,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
   }
   {
     Section s(table_of(root, "settle", path), path, "settle");
+    sc.settle.enabled = s.boolean("enabled", true);
     sc.settle.v_rms_quiet = s.positive("v_rms_quiet", 2e-3, "m/s");
     sc.settle.chunk_steps = s.integer("chunk_steps", 2000, 1, 100'000'000);
     sc.settle.max_chunks = static_cast<int>(s.integer("max_chunks", 60, 1, 1'000'000));

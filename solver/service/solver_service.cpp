@@ -255,7 +255,7 @@ class Service {
     out.set_time_step_s(model_->dt);
     out.set_scenario_name(sc_->name);
     out.set_walls(static_cast<std::uint32_t>(model_->walls.size()));
-    out.set_foundation_area_m2(sc_->foundation.width * (sc_->box.thickness - 2 * sc_->foundation.y_margin));
+    out.set_foundation_area_m2(sc_->foundation.width * sc_->box.thickness);
     for (const auto& n : notes) out.add_warnings(n);
     bus::log_info("configured '" + sc_->name + "': " + std::to_string(state_->n) + " grains");
   }
@@ -324,7 +324,7 @@ class Service {
     h.stop_settlement = a.hold().stop_settlement_m();
     h.reference_z = placement_z_;
     max_chunks_ = h.max_chunks;
-    const double target = a.load_kpa() * 1e3 * model_->foundation.base_area();
+    const double target = model_->foundation.force_of_pressure(a.load_kpa() * 1e3);
     const dem::HoldOutcome o = dem::hold_load(*model_, *state_, *ws_, target, h, [&](int chunk, const dem::HoldOutcome&) {
       between_chunks("holding", dem::quietness(*model_, *state_), chunk, h.max_chunks);
       return !shutdown_;

@@ -13,6 +13,7 @@ int cmd_bench(const Args& args);
 int cmd_run(const Args& args);
 int cmd_monitor(const Args& args);
 int cmd_bench_cosim(const Args& args);
+int cmd_sweep(const Args& args);
 // Path of a demlab program (dem-solver, load-controller, analyzer): DEMLAB_BIN_DIR, next to demlab,
 // the build tree, then PATH. InputError if not found.
 std::string find_program(const std::string& name);

@@ -6,12 +6,17 @@
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <omp.h>
 
 #include "bus/curve.hpp"
 #include "cli/cli.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/sweep.hpp"
 #include "util/errors.hpp"
 
 #ifndef DEMLAB_VERSION
@@ -33,6 +38,10 @@ void usage() {
       "usage: demlab COMMAND [ARGS]\n"
       "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--quiet]\n"
       "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
+      "  sweep SWEEP.toml [-j N] [--out DIR] [--executor local|slurm] [--retries R] [--threads T] [--dry-run]\n"
+      "        one demlab run per parameter set; resumable; manifest.json and aggregate.csv\n"
+      "  check FILE...\n"
+      "        validate scenario and sweep files without running anything\n"
       "  keygen KEYFILE\n"
       "        write a CURVE key pair (public + secret, Z85) for --curve-keys\n"
       "  monitor ENDPOINT [--chains EP] [--count N] [--timeout-s S]\n"
@@ -56,6 +65,28 @@ int main(int argc, char** argv) {
   const std::string cmd = argv[1];
   try {
     if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet", "--curve"}));
+    if (cmd == "check") {
+      // validates scenario and sweep files without running anything
+      Args a("demlab check", argc - 2, argv + 2);
+      a.reject_unknown();
+      if (a.positional_count() == 0) throw demlab::InputError("demlab check: give one or more scenario or sweep files");
+      for (std::size_t k = 0; k < a.positional_count(); ++k) {
+        const std::string f = a.positional(k, "FILE");
+        std::ifstream in(f);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        if (ss.str().find("[sweep]") != std::string::npos) {
+          const auto sw = demlab::scn::load_sweep(f, DEMLAB_VERSION);
+          std::printf("%s: sweep '%s', %zu cases on %s\n", f.c_str(), sw.name.c_str(), sw.cases.size(), sw.base_path.c_str());
+        } else {
+          const auto sc = demlab::scn::load_scenario(f);
+          const auto ladder = demlab::scn::load_ladder(sc);
+          std::printf("%s: scenario '%s', %d grains (%s), %zu load steps %.4g-%.4g kPa\n", f.c_str(), sc.name.c_str(), sc.grains.count,
+                      sc.grains.source.c_str(), ladder.size(), ladder.front(), ladder.back());
+        }
+      }
+      return 0;
+    }
     if (cmd == "keygen") {
       Args a("demlab keygen", argc - 2, argv + 2);
       const std::string file = a.positional(0, "KEYFILE");
@@ -64,6 +95,14 @@ int main(int argc, char** argv) {
       demlab::bus::write_keypair(file, k);
       std::printf("%s: CURVE key pair written (mode 0600); public key %s\n", file.c_str(), k.public_key.c_str());
       return 0;
+    }
+    if (cmd == "sweep") {
+      // -j N is the usual spelling for the concurrency limit
+      std::vector<char*> av(argv + 2, argv + argc);
+      static char jobs[] = "--jobs";
+      for (auto& a : av)
+        if (std::string(a) == "-j") a = jobs;
+      return cmd_sweep(Args("demlab " + cmd, static_cast<int>(av.size()), av.data(), {"--dry-run"}));
     }
     if (cmd == "monitor") return cmd_monitor(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));

@@ -1,0 +1,122 @@
+// demlab sweep with the local executor: one case folder per parameter set, DONE markers, manifest,
+// aggregate table, resume after an interruption, and bad sweep files rejected with the key named.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+const std::string kSweep = std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny-sweep.toml";
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+int demlab(const std::string& args, const fs::path& log) {
+  const int st = std::system((std::string(DEMLAB_BINARY) + " " + args + " > '" + log.string() + "' 2>&1").c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::vector<std::vector<std::string>> csv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream f(p);
+  for (std::string line; std::getline(f, line);) {
+    std::vector<std::string> r;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) r.push_back(c);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+TEST(Sweep, RunsEveryCaseResumesAndAggregates) {
+  const fs::path out = fs::temp_directory_path() / ("demlab-sweep-" + std::to_string(getpid()));
+  fs::remove_all(out);
+  ASSERT_EQ(demlab("sweep " + kSweep + " -j 2 --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");
+  const auto rows = csv(out / "aggregate.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  ASSERT_EQ(rows[0][0], "case");
+  EXPECT_EQ(rows[0][1], "mu");
+  double after[2] = {0, 0};
+  for (int k = 1; k <= 2; ++k) {
+    EXPECT_EQ(rows[k][2], "done");
+    EXPECT_EQ(rows[k][3], "true");  // failure detected
+    after[k - 1] = std::atof(rows[k][5].c_str());
+    EXPECT_TRUE(fs::exists(out / "cases" / rows[k][0] / "DONE"));
+    EXPECT_TRUE(fs::exists(out / "cases" / rows[k][0] / "run" / "results.h5"));
+  }
+  // the paper's friction trend: lower mu, failure at a lower load
+  EXPECT_LT(after[1], after[0]) << "mu = 0.3 failed at " << after[1] << " kPa, mu = 0.59 at " << after[0];
+  const std::string manifest = read(out / "manifest.json");
+  EXPECT_NE(manifest.find("\"commit\""), std::string::npos);
+  EXPECT_NE(manifest.find("\"status\": \"done\""), std::string::npos);
+  // resume: nothing left to run, the table is unchanged
+  const std::string before = read(out / "aggregate.csv");
+  ASSERT_EQ(demlab("sweep " + kSweep + " --out " + out.string(), out.string() + ".2.log"), 0);
+  EXPECT_NE(read(out.string() + ".2.log").find("2 done, 0 to run"), std::string::npos) << read(out.string() + ".2.log");
+  EXPECT_EQ(read(out / "aggregate.csv"), before);
+}
+
+TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
+  const fs::path out = fs::temp_directory_path() / ("demlab-sweep-int-" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    execl(DEMLAB_BINARY, DEMLAB_BINARY, "sweep", kSweep.c_str(), "--threads", "1", "--out", out.c_str(), nullptr);
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  // wait until the first case has completed a few load steps, then kill the whole sweep
+  bool started = false;
+  for (int k = 0; k < 600 && !started; ++k) {
+    std::this_thread::sleep_for(100ms);
+    std::error_code ec;
+    if (!fs::exists(out / "cases", ec)) continue;
+    for (const auto& e : fs::directory_iterator(out / "cases", ec))
+      if (fs::exists(e.path() / "run" / "run_state.json", ec)) started = true;
+  }
+  ASSERT_TRUE(started);
+  kill(-pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_EQ(demlab("sweep " + kSweep + " --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");
+  const auto rows = csv(out / "aggregate.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][2], "done");
+  EXPECT_EQ(rows[2][2], "done");
+}
+
+TEST(Sweep, BadSweepFilesNameTheKey) {
+  const fs::path d = fs::temp_directory_path() / ("demlab-sweep-bad-" + std::to_string(getpid()));
+  fs::create_directories(d);
+  fs::copy_file(std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml", d / "tiny.toml", fs::copy_options::overwrite_existing);
+  std::ofstream(d / "a.toml") << "[sweep]\nbase = \"tiny.toml\"\nbogus = 1\n[[parameter]]\nkey = \"run.seed\"\nvalues = [1]\n";
+  EXPECT_EQ(demlab("sweep " + (d / "a.toml").string() + " --dry-run", d / "a.log"), 2);
+  EXPECT_NE(read(d / "a.log").find("bogus"), std::string::npos) << read(d / "a.log");
+  std::ofstream(d / "b.toml") << "[sweep]\nbase = \"tiny.toml\"\n[[parameter]]\nkey = \"interaction.pdms/pdms.friction\"\nvalues = [-1]\n";
+  EXPECT_EQ(demlab("sweep " + (d / "b.toml").string() + " --dry-run", d / "b.log"), 2);
+  EXPECT_NE(read(d / "b.log").find("friction"), std::string::npos) << read(d / "b.log");
+  std::ofstream(d / "c.toml") << "[sweep]\nbase = \"tiny.toml\"\n[[parameter]]\nkey = \"interaction.pdms/glass.friction\"\nvalues = [0.3]\n";
+  EXPECT_EQ(demlab("sweep " + (d / "c.toml").string() + " --dry-run", d / "c.log"), 2);
+  EXPECT_NE(read(d / "c.log").find("pdms/glass"), std::string::npos) << read(d / "c.log");
+}
+
+}  // namespace

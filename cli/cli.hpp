@@ -1,6 +1,9 @@
 // Command-line plumbing shared by the demlab subcommands.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "util/args.hpp"
 
 namespace demlab::cli {
@@ -14,6 +17,10 @@ int cmd_run(const Args& args);
 int cmd_monitor(const Args& args);
 int cmd_bench_cosim(const Args& args);
 int cmd_sweep(const Args& args);
+int cmd_plot(const Args& args);
+int cmd_report(const Args& args);
+// Runs scripts/plot/demlab_plot.py with the given arguments; returns its exit status.
+int run_plot_script(const std::vector<std::string>& args, bool quiet);
 // Path of a demlab program (dem-solver, load-controller, analyzer): DEMLAB_BIN_DIR, next to demlab,
 // the build tree, then PATH. InputError if not found.
 std::string find_program(const std::string& name);

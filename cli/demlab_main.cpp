@@ -36,10 +36,14 @@ namespace {
 void usage() {
   std::printf(
       "usage: demlab COMMAND [ARGS]\n"
-      "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--quiet]\n"
+      "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--no-figures] [--quiet]\n"
       "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
       "  sweep SWEEP.toml [-j N] [--out DIR] [--executor local|slurm] [--retries R] [--threads T] [--dry-run]\n"
       "        one demlab run per parameter set; resumable; manifest.json and aggregate.csv\n"
+      "  plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]\n"
+      "        figures (PNG) from a results or sweep folder\n"
+      "  report DIR [--out FILE]\n"
+      "        a self-contained HTML report: scenario, figures, tables, the paper's findings beside demlab's\n"
       "  check FILE...\n"
       "        validate scenario and sweep files without running anything\n"
       "  keygen KEYFILE\n"
@@ -64,7 +68,9 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   try {
-    if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet", "--curve"}));
+    if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet", "--curve", "--no-figures"}));
+    if (cmd == "plot") return cmd_plot(Args("demlab " + cmd, argc - 2, argv + 2));
+    if (cmd == "report") return cmd_report(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "check") {
       // validates scenario and sweep files without running anything
       Args a("demlab check", argc - 2, argv + 2);

@@ -115,6 +115,7 @@ int cmd_run(const Args& args) {
   const std::string transport = args.option("--transport", "tcp");
   const long snapshot_every = args.integer("--snapshot-every", 0);
   const bool curve = args.flag("--curve");
+  const bool args_no_figures_ = args.flag("--no-figures");
   args.reject_unknown();
   if (curve && transport != "tcp") throw InputError("demlab run: --curve needs --transport tcp");
   if (transport != "tcp" && transport != "ipc")
@@ -250,6 +251,12 @@ int cmd_run(const Args& args) {
   for (std::string l; std::getline(log, l);)
     if (l.find("error") != std::string::npos) last_error = l;
   std::ifstream summary(out / "summary.json");
+  if (code == 0 && !args_no_figures_) {
+    // the standard figures and the report; a missing plotting stack is a warning, never a failed run
+    const int pc = run_plot_script({"all", out.string()}, true) == 0 ? run_plot_script({"report", out.string()}, true) : 1;
+    if (pc != 0)
+      std::fprintf(stderr, "demlab run: warning: figures not drawn (needs /usr/bin/python3 with python3-matplotlib, python3-h5py; scripts/install-deps.sh)\n");
+  }
   if (code == 0) {
     std::stringstream ss;
     ss << summary.rdbuf();

@@ -13,7 +13,7 @@ PACKAGES=(
   libtomlplusplus-dev
   liggghts openmpi-bin
   clang libclang-rt-14-dev
-  python3
+  python3 python3-matplotlib python3-h5py python3-numpy
 )
 
 missing=()

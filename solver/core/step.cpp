@@ -100,6 +100,7 @@ void step(const Model& m, State& s, Workspace& ws) {
   foundation_final(m, s);
   s.time += m.dt;
   ++s.step;
+  if (ws.hook_interval > 0 && s.step % ws.hook_interval == 0 && ws.step_hook) ws.step_hook(static_cast<long>(s.step));
 }
 
 void run(const Model& m, State& s, Workspace& ws, long n) {

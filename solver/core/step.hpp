@@ -13,6 +13,7 @@
 // Nothing is allocated inside step() once the buffers have grown to the run's size.
 #pragma once
 
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -75,6 +76,10 @@ struct Workspace {
   std::vector<double> foundation_force;  // (3 x entries) [N]
   std::vector<unsigned char> foundation_on_base;  // 1 if the contact is on the base face
   int threads = 0;                    // OpenMP threads used (0 = runtime default)
+  // called after every hook_interval-th step (0 = never): lets a service publish heartbeats from
+  // inside long loops (settling, holds) on the stepping thread, whatever the chunk sizes
+  std::function<void(long)> step_hook;
+  long hook_interval = 0;
 };
 
 enum Stage {

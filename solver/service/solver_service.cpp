@@ -246,6 +246,9 @@ class Service {
     state_ = std::move(st);
     ws_ = std::make_unique<dem::Workspace>();
     dem::set_threads(*ws_, c.threads() > 0 ? c.threads() : sc_->threads);
+    // heartbeats keep coming however slow a chunk is (an oversubscribed machine can take seconds per chunk)
+    ws_->hook_interval = 20;
+    ws_->step_hook = [this](long) { tick(); };
     snapshot_every_ = c.snapshot_every_steps();
     applied_.clear();
     reference_.clear();

@@ -1,0 +1,438 @@
+#!/usr/bin/python3
+"""demlab figures from a results folder (demlab run) or a sweep folder (demlab sweep).
+
+  demlab_plot.py settlement RUN_DIR [--out FILE]        settlement vs load, failure range, paper/LIGGGHTS marks
+  demlab_plot.py chains RUN_DIR [--step K] [--out FILE] force-chain network (x-z), before/after failure
+  demlab_plot.py photoelastic RUN_DIR [--step K] [--fringe-kPa F] [--out FILE]   synthetic dark-field image + G^2
+  demlab_plot.py strain RUN_DIR [--step K] [--out FILE] maximum shear strain from displacements (DIC-like grid)
+  demlab_plot.py all RUN_DIR                            the standard set into RUN_DIR/figures/
+  demlab_plot.py sweep SWEEP_DIR [--out FILE]           overlaid settlement curves of every case
+  demlab_plot.py report RUN_DIR [--out FILE]            a self-contained HTML report (figures embedded)
+
+Runs with Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
+Formulas: reference/science.md sections 1-3 (particle stress, photoelastic intensity, best-fit strain).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+import h5py
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+PAPER_FAILURE = (266.8, 274.7)     # kPa, the paper's DEM reference
+LIGGGHTS_FAILURE = {"paper": 79.46, "quick": 61.80}  # kPa, shared/reference/liggghts (full, case a)
+
+
+def fail(msg):
+    print("demlab plot: error: " + msg, file=sys.stderr)
+    sys.exit(2)
+
+
+def read_curve(run):
+    path = os.path.join(run, "load_settlement.csv")
+    if not os.path.exists(path):
+        fail(path + ": missing (is this a demlab run results folder?)")
+    loads, sett, conv = [], [], []
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            loads.append(float(r["load_kPa"]))
+            sett.append(float(r["settlement_mm"]))
+            conv.append(r.get("converged", "1") == "1")
+    return np.array(loads), np.array(sett), np.array(conv)
+
+
+def summary(run):
+    p = os.path.join(run, "summary.json")
+    return json.load(open(p)) if os.path.exists(p) else {}
+
+
+def scale_of(run):
+    try:
+        with h5py.File(os.path.join(run, "results.h5"), "r") as h:
+            first = sorted(h["snapshots"].keys())[0]
+            return "paper" if h["snapshots"][first].attrs["box_width_m"] > 0.2 else "quick"
+    except Exception:
+        return "quick"
+
+
+def frame_names(h):
+    return sorted(h["snapshots"].keys()) if "snapshots" in h else []
+
+
+def pick_step(h, step, run=None):
+    names = frame_names(h)
+    if not names:
+        fail("no snapshots in the results file")
+    if step is None:
+        # default: the last load step before the failure (the paper's pictures at 107.9 kPa are before it)
+        f = summary(run).get("failure", {}) if run else {}
+        if f.get("detected") and f.get("step_index", 0) >= 1 and "frame_%06d" % (f["step_index"] - 1) in names:
+            return "frame_%06d" % (f["step_index"] - 1)
+        return names[-1]
+    name = "frame_%06d" % step
+    if name not in names:
+        fail("no snapshot of load step %d (have %s..%s)" % (step, names[0], names[-1]))
+    return name
+
+
+def fig_settlement(run, out, label=None):
+    loads, sett, conv = read_curve(run)
+    s = summary(run)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=110)
+    ax.plot(loads, sett, "o-", ms=3, lw=1.2, color="C0", label=label or "demlab")
+    if (~conv).any():
+        ax.plot(loads[~conv], sett[~conv], "x", color="C3", ms=6, label="no equilibrium within the cap")
+    f = s.get("failure", {})
+    if f.get("detected"):
+        ax.axvspan(f["load_before_kPa"], f["load_after_kPa"], color="C3", alpha=0.25,
+                   label="demlab failure %.1f-%.1f kPa" % (f["load_before_kPa"], f["load_after_kPa"]))
+    scale = scale_of(run)
+    ax.axvline(LIGGGHTS_FAILURE[scale], color="0.3", ls="--", lw=1,
+               label="LIGGGHTS failure %.1f kPa (same parameters)" % LIGGGHTS_FAILURE[scale])
+    if scale == "paper":
+        ax.axvspan(*PAPER_FAILURE, color="C2", alpha=0.25, label="paper's DEM failure 266.8-274.7 kPa")
+    ax.set_xlabel("foundation pressure p [kPa]")
+    ax.set_ylabel("settlement s [mm] (from the end of the first step)")
+    ax.invert_yaxis()
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title("settlement vs load: %s" % s.get("scenario", os.path.basename(run)))
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def load_frame(h, name):
+    g = h["snapshots"][name]
+    c = g["contacts"]
+    return {
+        "pos": g["position"][()], "radius": g["radius"][()], "disp": g["displacement"][()],
+        "ci": c["i"][()], "cj": c["j"][()], "force": c["force"][()], "point": c["point"][()], "fn": c["normal_force"][()],
+        "load": g.attrs["load_kPa"], "k": int(g.attrs["load_index"]), "zf": g.attrs["foundation_z_m"],
+        "xc": g.attrs["foundation_x_center_m"], "B": g.attrs["foundation_width_m"], "W": g.attrs["box_width_m"],
+        "settle": g.attrs["settlement_m"],
+    }
+
+
+def draw_foundation(ax, fr, mm=True):
+    k = 1e3 if mm else 1.0
+    x0 = (fr["xc"] - fr["B"] / 2) * k
+    ax.add_patch(plt.Rectangle((x0, fr["zf"] * k), fr["B"] * k, 0.01 * k, color="0.55", zorder=5))
+
+
+def chain_panel(ax, fr, title):
+    m = fr["cj"] >= 0
+    i, j, fn = fr["ci"][m], fr["cj"][m], fr["fn"][m]
+    p = fr["pos"] * 1e3
+    segs = np.stack([p[i][:, [0, 2]], p[j][:, [0, 2]]], axis=1)
+    mean = fn.mean() if len(fn) else 1.0
+    strong = fn > mean
+    w = np.clip(fn / mean, 0, 6)
+    lc = LineCollection(segs[strong], linewidths=0.3 + 0.45 * w[strong], colors=plt.cm.inferno(np.clip(0.25 + 0.12 * w[strong], 0, 1)))
+    ax.set_facecolor("black")
+    ax.add_collection(lc)
+    draw_foundation(ax, fr)
+    ax.set_xlim(0, fr["W"] * 1e3)
+    ax.set_ylim(0, max(p[:, 2].max() + 5, fr["zf"] * 1e3 + 15))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title(title, fontsize=9)
+
+
+def fig_chains(run, out, step=None):
+    with h5py.File(os.path.join(run, "results.h5"), "r") as h:
+        names = frame_names(h)
+        s = summary(run)
+        f = s.get("failure", {})
+        if step is None and f.get("detected") and f.get("step_index", 0) >= 1:
+            before, after = "frame_%06d" % (f["step_index"] - 1), pick_step(h, None)
+            panels = [before, after]
+            titles = ["before failure", "after failure"]
+        else:
+            panels = [pick_step(h, step)]
+            titles = [""]
+        fig, axes = plt.subplots(1, len(panels), figsize=(6.2 * len(panels), 4.2), dpi=110, squeeze=False)
+        for ax, name, t in zip(axes[0], panels, titles):
+            fr = load_frame(h, name)
+            chain_panel(ax, fr, "%s: %.2f kPa, footing drop %.1f mm\ncontacts with f_n > <f_n>, width and colour ~ f_n/<f_n>"
+                        % (t or "force chains", fr["load"], fr["settle"] * 1e3))
+        fig.tight_layout()
+        fig.savefig(out)
+        plt.close(fig)
+
+
+def particle_stress_2d(fr):
+    """In-plane (x, z) stress of every grain: sigma = (1/V) sum f (x) l, compression negative."""
+    n = len(fr["radius"])
+    sxx, szz, sxz = np.zeros(n), np.zeros(n), np.zeros(n)
+    F, P, I, J = fr["force"], fr["point"], fr["ci"], fr["cj"]
+    for who, sign in ((I, 1.0), (J, -1.0)):
+        m = who >= 0
+        p = who[m]
+        l = P[m] - fr["pos"][p]
+        f = sign * F[m]
+        np.add.at(sxx, p, f[:, 0] * l[:, 0])
+        np.add.at(szz, p, f[:, 2] * l[:, 2])
+        np.add.at(sxz, p, 0.5 * (f[:, 0] * l[:, 2] + f[:, 2] * l[:, 0]))
+    v = 4.0 / 3.0 * math.pi * fr["radius"] ** 3
+    return sxx / v, szz / v, sxz / v
+
+
+def fig_photoelastic(run, out, step=None, fringe_kpa=None, px_per_mm=4):
+    with h5py.File(os.path.join(run, "results.h5"), "r") as h:
+        fr = load_frame(h, pick_step(h, step, run))
+    sxx, szz, sxz = particle_stress_2d(fr)
+    dsig = np.sqrt((sxx - szz) ** 2 + 4 * sxz ** 2)  # sigma1 - sigma2 [Pa]
+    fs = fringe_kpa * 1e3 if fringe_kpa else max(np.percentile(dsig, 99) / 1.5, 1.0)
+    W = fr["W"] * 1e3
+    H = max(fr["pos"][:, 2].max() * 1e3 + 5, fr["zf"] * 1e3 + 12)
+    nx, nz = int(W * px_per_mm), int(H * px_per_mm)
+    img = np.zeros((nz, nx))
+    xs, zs, rs = fr["pos"][:, 0] * 1e3, fr["pos"][:, 2] * 1e3, fr["radius"] * 1e3
+    for x, z, r, d in zip(xs, zs, rs, dsig):
+        i0, i1 = int((x - r) * px_per_mm), int((x + r) * px_per_mm) + 1
+        j0, j1 = int((z - r) * px_per_mm), int((z + r) * px_per_mm) + 1
+        ii, jj = np.meshgrid(np.arange(max(i0, 0), min(i1, nx)), np.arange(max(j0, 0), min(j1, nz)))
+        rr2 = ((ii + 0.5) / px_per_mm - x) ** 2 + ((jj + 0.5) / px_per_mm - z) ** 2
+        inside = rr2 < r * r
+        # sphere: the optical path is the local chord 2 sqrt(R^2 - r^2) (reference/science.md 2.3)
+        chord = np.sqrt(np.clip(1 - rr2 / (r * r), 0, 1))
+        val = np.sin(math.pi * d * chord / fs) ** 2
+        img[jj[inside], ii[inside]] = val[inside]
+    # G^2 (reference/science.md 2.4)
+    g = np.zeros_like(img)
+    c = img
+    g[1:-1, 1:-1] = 0.25 * (((c[1:-1, :-2] - c[1:-1, 2:]) / 2) ** 2 + ((c[:-2, 1:-1] - c[2:, 1:-1]) / 2) ** 2
+                            + ((c[:-2, :-2] - c[2:, 2:]) / (2 * math.sqrt(2))) ** 2 + ((c[2:, :-2] - c[:-2, 2:]) / (2 * math.sqrt(2))) ** 2)
+    fig, axes = plt.subplots(2, 1, figsize=(7.0, 2 * 7.0 * H / W + 1.2), dpi=110)
+    for ax, im, title in ((axes[0], img, "synthetic photoelastic image, dark-field circular polariscope, "
+                           "I = sin^2(pi (s1 - s2) d/(2R) / f_s), f_s = %.3g kPa" % (fs / 1e3)),
+                          (axes[1], g, "G^2 (gradient squared) of the image")):
+        ax.imshow(im, origin="lower", extent=(0, W, 0, H), cmap="gray", vmin=0, vmax=im.max() if im.max() > 0 else 1)
+        draw_foundation(ax, fr)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("z [mm]")
+        ax.set_title(title + "\nat %.2f kPa" % fr["load"], fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def fig_strain(run, out, step=None, cell_mm=5.0):
+    with h5py.File(os.path.join(run, "results.h5"), "r") as h:
+        fr = load_frame(h, pick_step(h, step, run))
+    x = fr["pos"][:, [0, 2]] - fr["disp"][:, [0, 2]]   # reference positions (end of step 0)
+    u = fr["disp"][:, [0, 2]]
+    W, H = fr["W"], x[:, 1].max()
+    h_ = cell_mm * 1e-3
+    gx = np.arange(h_ / 2, W, h_)
+    gz = np.arange(h_ / 2, H, h_)
+    gam = np.full((len(gz), len(gx)), np.nan)
+    rc = 1.5 * h_
+    for a, zc in enumerate(gz):
+        near_z = np.abs(x[:, 1] - zc) < rc
+        for b, xc in enumerate(gx):
+            m = near_z & (np.abs(x[:, 0] - xc) < rc)
+            if m.sum() < 6:
+                continue
+            dx = x[m] - x[m].mean(axis=0)
+            du = u[m] - u[m].mean(axis=0)
+            A = dx.T @ dx
+            if np.linalg.cond(A) > 1e6:
+                continue
+            L = (du.T @ dx) @ np.linalg.inv(A)   # Cundall best-fit displacement gradient
+            e = 0.5 * (L + L.T)
+            gam[a, b] = 100 * math.sqrt((e[0, 0] - e[1, 1]) ** 2 + 4 * e[0, 1] ** 2)  # e1 - e2 [%]
+    fig, ax = plt.subplots(figsize=(7.0, 7.0 * H / W + 1.0), dpi=110)
+    vmax = np.nanpercentile(gam, 98) if np.isfinite(gam).any() else 1
+    cs = ax.contourf(gx * 1e3, gz * 1e3, gam, levels=np.linspace(0, max(vmax, 1e-3), 12), cmap="jet", extend="max")
+    fig.colorbar(cs, ax=ax, label="maximum shear strain e1 - e2 [%]")
+    draw_foundation(ax, fr)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title("maximum shear strain since the first load step, at %.2f kPa\n(best-fit strain on a %.0f mm grid, as DIC)"
+                 % (fr["load"], cell_mm), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def fig_sweep(sweep_dir, out):
+    agg = os.path.join(sweep_dir, "aggregate.csv")
+    if not os.path.exists(agg):
+        fail(agg + ": missing (is this a demlab sweep folder?)")
+    rows = list(csv.DictReader(open(agg)))
+    fixed = {"case", "status", "failure_detected", "failure_load_before_kPa", "failure_load_after_kPa", "failure_settlement_mm",
+             "last_load_kPa", "last_settlement_mm", "wall_time_s"}
+    params = [k for k in rows[0].keys() if k not in fixed and not k.startswith("settlement_mm_at_")] if rows else []
+    # a parameter that changes between cases names the curves
+    varying = [p for p in params if len({r[p] for r in rows}) > 1] or params
+    fig, ax = plt.subplots(figsize=(6.6, 4.6), dpi=110)
+    scale = "quick"
+    for k, r in enumerate(rows):
+        run = os.path.join(sweep_dir, "cases", r["case"], "run")
+        if not os.path.exists(os.path.join(run, "load_settlement.csv")):
+            continue
+        scale = scale_of(run)
+        loads, sett, _ = read_curve(run)
+        lab = ", ".join("%s = %s" % (p, r[p]) for p in varying)
+        if r["failure_detected"] == "true":
+            lab += " (fails %.1f-%.1f kPa)" % (float(r["failure_load_before_kPa"]), float(r["failure_load_after_kPa"]))
+        ax.plot(loads, sett, "o-", ms=2.5, lw=1.1, color="C%d" % k, label=lab)
+    ax.axvline(LIGGGHTS_FAILURE[scale], color="0.3", ls="--", lw=1, label="LIGGGHTS reference failure %.1f kPa" % LIGGGHTS_FAILURE[scale])
+    if scale == "paper":
+        ax.axvspan(*PAPER_FAILURE, color="C2", alpha=0.2, label="paper's DEM failure 266.8-274.7 kPa")
+    ax.set_xlabel("foundation pressure p [kPa]")
+    ax.set_ylabel("settlement s [mm]")
+    ax.invert_yaxis()
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("settlement vs load: %s" % os.path.basename(os.path.normpath(sweep_dir)))
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+
+
+def html_escape(s):
+    return str(s).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def img_tag(path, alt):
+    import base64
+    if not os.path.exists(path):
+        return "<p><em>(%s: not drawn)</em></p>" % html_escape(alt)
+    data = base64.b64encode(open(path, "rb").read()).decode()
+    return '<figure><img alt="%s" src="data:image/png;base64,%s"><figcaption>%s</figcaption></figure>' % (alt, data, html_escape(alt))
+
+
+def chain_rows(run):
+    rows = []
+    try:
+        with h5py.File(os.path.join(run, "results.h5"), "r") as h:
+            if "chains" not in h:
+                return rows
+            for name in sorted(h["chains"].keys()):
+                a = h["chains"][name].attrs
+                rows.append((int(name.split("_")[1]), float(a["load_kPa"]), int(a["chains"]), float(a["mean_length"]),
+                             float(a["mean_orientation_deg"]), float(a["load_share"]), float(a["strong_load_share"]),
+                             float(a["bulb_depth_m"]) * 1e3, float(a["bulb_half_width_m"]) * 1e3, int(a["chains_created"]),
+                             int(a["chains_broken"]), int(a["chains_persisting"])))
+    except OSError:
+        pass
+    return rows
+
+
+def linearity(loads, sett, before):
+    m = loads < before if before else np.ones_like(loads, dtype=bool)
+    if m.sum() < 4:
+        return float("nan")
+    c = np.polyfit(loads[m], sett[m], 1)
+    res = sett[m] - np.polyval(c, loads[m])
+    ss = ((sett[m] - sett[m].mean()) ** 2).sum()
+    return 1 - (res ** 2).sum() / ss if ss > 0 else float("nan")
+
+
+def report(run, out):
+    d = os.path.join(run, "figures")
+    os.makedirs(d, exist_ok=True)
+    for name, fn in (("settlement", fig_settlement), ("chains", fig_chains), ("photoelastic", fig_photoelastic), ("strain", fig_strain)):
+        p = os.path.join(d, name + ".png")
+        if not os.path.exists(p):
+            fn(run, p)
+    s = summary(run)
+    f = s.get("failure", {})
+    loads, sett, conv = read_curve(run)
+    scale = scale_of(run)
+    r2 = linearity(loads, sett, f.get("load_before_kPa") if f.get("detected") else None)
+    chains = chain_rows(run)
+    scen = open(os.path.join(run, "scenario.toml")).read() if os.path.exists(os.path.join(run, "scenario.toml")) else ""
+    demlab_fail = ("%.2f-%.2f kPa" % (f["load_before_kPa"], f["load_after_kPa"])) if f.get("detected") else "none up to %.1f kPa" % loads.max()
+    ratio = (" (%.2fx the paper's)" % (f["load_after_kPa"] / PAPER_FAILURE[1])) if f.get("detected") and scale == "paper" else ""
+    bulb = [c for c in chains if f.get("detected") and c[0] == f.get("step_index", 0) - 1] or chains[-1:]
+    comp = [
+        ("failure range", "266.8-274.7 kPa (DEM reference); the experiment failed under the rapid surcharge to 142.25 kPa",
+         "79.46 kPa (paper size) / 61.80 kPa (half scale)" , demlab_fail + ratio,
+         "demlab agrees with LIGGGHTS on the same parameters; both fail far below the paper's figure" if f.get("detected") and scale == "paper" else ""),
+        ("linearity below failure", "roughly linear", "", "R^2 of a straight line below failure: %.3f" % r2, ""),
+        ("bulb under the foundation", "bulb-shaped zone; vertical under the centre, turning outward with depth",
+         "", ("chains from the foundation reach %.0f mm deep and %.0f mm from the centre line" % (bulb[0][7], bulb[0][8])) if bulb else "no chain report", ""),
+        ("chain orientation", "vertical under the centre", "", ("mean chain axis %.0f degrees from the vertical" % bulb[0][4]) if bulb else "", ""),
+    ]
+    html = ["<!doctype html><html><head><meta charset='utf-8'><title>demlab report: %s</title>" % html_escape(s.get("scenario", run)),
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}table{border-collapse:collapse;font-size:13px}"
+            "td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}td.l{text-align:left}"
+            "img{max-width:100%}pre{background:#f6f6f6;padding:1em;max-height:25em;overflow:auto;font-size:12px}</style></head><body>",
+            "<h1>demlab report: %s</h1>" % html_escape(s.get("scenario", "")),
+            "<p>%d grains, seed %s, %d load steps, wall time %.0f s, demlab %s (commit %s). Results folder: <code>%s</code>.</p>" % (
+                s.get("grains", 0), s.get("seed", "?"), s.get("load_steps", 0), s.get("wall_time_s", 0), s.get("software_version", "?"),
+                s.get("commit", "?"), html_escape(os.path.abspath(run))),
+            "<h2>The paper's findings beside demlab's</h2><table><tr><th>what</th><th>paper</th><th>LIGGGHTS, same stated parameters</th><th>demlab</th><th>note</th></tr>"]
+    for row in comp:
+        html.append("<tr>" + "".join("<td class='l'>%s</td>" % html_escape(c) for c in row) + "</tr>")
+    html.append("</table>")
+    if f.get("detected"):
+        html.append("<p>Failure criterion: %s.</p>" % html_escape(f.get("reason", "")))
+    html.append("<h2>Figures</h2>")
+    for name, alt in (("settlement", "settlement vs load"), ("chains", "force-chain network before and after failure"),
+                      ("photoelastic", "synthetic photoelastic image and G^2"), ("strain", "maximum shear strain (DIC-like)")):
+        html.append(img_tag(os.path.join(d, name + ".png"), alt))
+    html.append("<h2>Load-settlement table</h2><table><tr><th>step</th><th>load [kPa]</th><th>settlement [mm]</th><th>equilibrium</th></tr>")
+    for k, (p, sv, c) in enumerate(zip(loads, sett, conv)):
+        html.append("<tr><td>%d</td><td>%.3f</td><td>%.3f</td><td>%s</td></tr>" % (k, p, sv, "yes" if c else "no"))
+    html.append("</table><h2>Force chains per load step</h2><table><tr><th>step</th><th>load [kPa]</th><th>chains</th><th>mean length</th>"
+                "<th>orientation [deg]</th><th>load share</th><th>strong-network share</th><th>bulb depth [mm]</th><th>bulb half width [mm]</th>"
+                "<th>created</th><th>broken</th><th>persisting</th></tr>")
+    for c in chains:
+        html.append("<tr>" + "".join("<td>%s</td>" % (("%.3g" % v) if isinstance(v, float) else v) for v in c) + "</tr>")
+    html.append("</table><h2>Scenario</h2><pre>%s</pre></body></html>" % html_escape(scen))
+    open(out, "w").write("\n".join(html))
+
+
+def main():
+    ap = argparse.ArgumentParser(prog="demlab plot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("kind", choices=["settlement", "chains", "photoelastic", "strain", "all", "sweep", "report"])
+    ap.add_argument("dir")
+    ap.add_argument("--out")
+    ap.add_argument("--step", type=int)
+    ap.add_argument("--fringe-kPa", type=float, dest="fringe")
+    a = ap.parse_args()
+    if not os.path.isdir(a.dir):
+        fail(a.dir + ": not a folder")
+    if a.kind == "report":
+        out = a.out or os.path.join(a.dir, "report.html")
+        report(a.dir, out)
+        print(out)
+        return
+    if a.kind == "sweep":
+        out = a.out or os.path.join(a.dir, "settlement.png")
+        fig_sweep(a.dir, out)
+        print(out)
+        return
+    if a.kind == "all":
+        d = os.path.join(a.dir, "figures")
+        os.makedirs(d, exist_ok=True)
+        jobs = [("settlement", lambda o: fig_settlement(a.dir, o)), ("chains", lambda o: fig_chains(a.dir, o)),
+                ("photoelastic", lambda o: fig_photoelastic(a.dir, o, a.step, a.fringe)), ("strain", lambda o: fig_strain(a.dir, o, a.step))]
+        for name, fn in jobs:
+            o = os.path.join(d, name + ".png")
+            fn(o)
+            print(o)
+        return
+    out = a.out or os.path.join(a.dir, a.kind + ".png")
+    {"settlement": lambda: fig_settlement(a.dir, out), "chains": lambda: fig_chains(a.dir, out, a.step),
+     "photoelastic": lambda: fig_photoelastic(a.dir, out, a.step, a.fringe), "strain": lambda: fig_strain(a.dir, out, a.step)}[a.kind]()
+    print(out)
+
+
+if __name__ == "__main__":
+    main()

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -92,15 +94,24 @@ std::string wait_endpoint(const fs::path& file, const std::string& key, pid_t pi
   throw std::runtime_error(who + " did not report its endpoints within " + std::to_string(timeout_ms / 1000) + " s");
 }
 
+std::map<pid_t, long> g_peak_rss_kb;  // ru_maxrss of the children reaped so far
+
+pid_t reap(pid_t pid, int* status, int flags) {
+  struct rusage ru {};
+  const pid_t r = wait4(pid, status, flags, &ru);
+  if (r == pid) g_peak_rss_kb[pid] = ru.ru_maxrss;
+  return r;
+}
+
 int wait_child(pid_t pid, int timeout_ms) {
   const std::int64_t t_end = bus::now_ms() + timeout_ms;
   int status = 0;
   while (bus::now_ms() < t_end) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (reap(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
+  reap(pid, &status, 0);
   return 137;
 }
 
@@ -204,7 +215,7 @@ int cmd_run(const Args& args) {
       return 130;
     }
     int status = 0;
-    if (waitpid(controller, &status, WNOHANG) == controller) {
+    if (reap(controller, &status, WNOHANG) == controller) {
       code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       break;
     }
@@ -251,6 +262,15 @@ int cmd_run(const Args& args) {
   for (std::string l; std::getline(log, l);)
     if (l.find("error") != std::string::npos) last_error = l;
   std::ifstream summary(out / "summary.json");
+  {
+    // peak memory of each process (getrusage of the reaped children), for the record
+    std::ofstream r(out / "logs" / "resources.json");
+    r << "{\"peak_rss_MB\": {\"dem-solver\": " << g_peak_rss_kb[solver] / 1024.0 << ", \"load-controller\": "
+      << g_peak_rss_kb[controller] / 1024.0 << ", \"analyzer\": " << g_peak_rss_kb[analyzer] / 1024.0 << "}}\n";
+    if (!quiet)
+      std::printf("demlab run: peak memory: dem-solver %.0f MB, load-controller %.0f MB, analyzer %.0f MB\n", g_peak_rss_kb[solver] / 1024.0,
+                  g_peak_rss_kb[controller] / 1024.0, g_peak_rss_kb[analyzer] / 1024.0);
+  }
   if (code == 0 && !args_no_figures_) {
     // the standard figures and the report; a missing plotting stack is a warning, never a failed run
     const int pc = run_plot_script({"all", out.string()}, true) == 0 ? run_plot_script({"report", out.string()}, true) : 1;

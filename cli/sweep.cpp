@@ -80,9 +80,9 @@ struct CaseState {
 };
 
 // Runs one case folder with `demlab run` (resuming it if it was interrupted) and writes DONE when complete.
-int run_case_dir(const fs::path& dir, int threads) {
+int run_case_dir(const fs::path& dir, int threads, const std::string& self) {
   const fs::path run = dir / "run";
-  std::vector<std::string> argv{fs::canonical("/proc/self/exe").string(), "run", (dir / "scenario.toml").string(), "--out",
+  std::vector<std::string> argv{self, "run", (dir / "scenario.toml").string(), "--out",
                                 run.string(), "--quiet"};
   argv.push_back(fs::exists(run / "run_state.json") ? "--resume" : "--overwrite");
   if (threads > 0) argv.insert(argv.end(), {"--threads", std::to_string(threads)});
@@ -98,11 +98,13 @@ int run_case_dir(const fs::path& dir, int threads) {
 }  // namespace
 
 int cmd_sweep(const Args& args) {
+  // resolved once: a rebuild during a long sweep replaces the file, and /proc/self/exe then names a deleted one
+  const std::string self = fs::canonical("/proc/self/exe").string();
   if (args.has("--run-case")) {  // one case, as a Slurm task or a pool worker runs it
     const fs::path dir = args.option("--run-case", "");
     const int threads = static_cast<int>(args.integer("--threads", 0));
     args.reject_unknown();
-    return run_case_dir(dir, threads);
+    return run_case_dir(dir, threads, self);
   }
   const std::string path = args.positional(0, "SWEEP.toml");
   const int jobs = static_cast<int>(args.integer("--jobs", 1));
@@ -228,7 +230,7 @@ int cmd_sweep(const Args& args) {
        << "\n#SBATCH --cpus-per-task=" << threads << "\n#SBATCH --output=" << fs::absolute(out / "slurm").string() << "/task_%a.log\n";
     if (!partition.empty()) sh << "#SBATCH --partition=" << partition << "\n";
     sh << "dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " << fs::absolute(out / "slurm" / "cases.txt").string() << ")\n"
-       << "exec " << fs::canonical("/proc/self/exe").string() << " sweep --run-case \"$dir\" --threads " << threads << "\n";
+       << "exec " << self << " sweep --run-case \"$dir\" --threads " << threads << "\n";
     write_atomic(out / "slurm" / "array.sh", sh.str());
     if (todo.empty()) return 0;
     const std::string cmd = "sbatch --parsable --wait " + (out / "slurm" / "array.sh").string() + " > " + (out / "slurm" / "sbatch.out").string() + " 2>&1";
@@ -253,22 +255,24 @@ int cmd_sweep(const Args& args) {
                    (out / "slurm" / "sbatch.out").string().c_str());
   } else {
     std::map<pid_t, std::string> running;
+    std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
     std::size_t next = 0;
     std::vector<std::string> queue = todo;
     while (next < queue.size() || !running.empty()) {
       while (running.size() < static_cast<std::size_t>(jobs) && next < queue.size()) {
         const std::string id = queue[next++];
         CaseState& s = state[id];
-        if (s.attempts > retries) {
+        if (tries[id] > retries) {
           s.status = "failed";
           continue;
         }
+        tries[id] += 1;
         s.attempts += 1;
         write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
         s.status = "running";
         s.started = utc_now();
         const pid_t pid = fork();
-        if (pid == 0) _exit(run_case_dir(out / "cases" / id, static_cast<int>(threads)));
+        if (pid == 0) _exit(run_case_dir(out / "cases" / id, static_cast<int>(threads), self));
         running[pid] = id;
         std::printf("demlab sweep: started %s (attempt %d)\n", id.c_str(), s.attempts);
         std::fflush(stdout);
@@ -286,7 +290,7 @@ int cmd_sweep(const Args& args) {
       s.ended = utc_now();
       if (fs::exists(out / "cases" / id / "DONE")) {
         s.status = "done";
-      } else if (s.attempts <= retries) {
+      } else if (tries[id] <= retries) {
         s.status = "pending";
         queue.push_back(id);  // retry
       } else {

@@ -204,6 +204,17 @@ TEST(CoSimulation, RunToFailureWritesACompleteResultsFolder) {
   const std::string xmf = read(out / "results.xmf");
   EXPECT_NE(xmf.find("results.h5:/snapshots/frame_000000/position"), std::string::npos);
   EXPECT_NE(xmf.find("Polyline"), std::string::npos);
+  // the standard figures and the report (demlab plot all, demlab report)
+  for (const char* f : {"settlement", "chains", "photoelastic", "strain"}) {
+    const fs::path png = out / "figures" / (std::string(f) + ".png");
+    ASSERT_TRUE(fs::exists(png)) << png << "\n" << read(d / "run.log");
+    EXPECT_GT(fs::file_size(png), 10000u) << png;
+    EXPECT_EQ(read(png).substr(1, 3), "PNG");
+  }
+  const std::string html = read(out / "report.html");
+  EXPECT_NE(html.find("266.8-274.7 kPa"), std::string::npos);
+  EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
+  EXPECT_NE(html.find("Load-settlement table"), std::string::npos);
 }
 
 TEST(CoSimulation, SameScenarioSameTable) {

@@ -13,6 +13,7 @@ PACKAGES=(
   libtomlplusplus-dev
   liggghts openmpi-bin
   clang libclang-rt-14-dev
+  slurm-wlm munge
   python3 python3-matplotlib python3-h5py python3-numpy
 )
 

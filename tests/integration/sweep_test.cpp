@@ -120,3 +120,38 @@ TEST(Sweep, BadSweepFilesNameTheKey) {
 }
 
 }  // namespace
+
+namespace {
+
+// The Slurm executor for real: a single-node Slurm (scripts/slurm-local.sh, Debian's slurm-wlm and
+// munge) runs the sweep as a job array; every case must end done with the same table the local
+// executor gives.
+TEST(Sweep, SlurmExecutorRunsTheCasesAsAJobArray) {
+  if (geteuid() != 0) GTEST_SKIP() << "the single-node Slurm of this test needs root (CI runs as root)";
+  if (!fs::exists("/usr/sbin/slurmctld") || !fs::exists("/usr/sbin/munged"))
+    GTEST_SKIP() << "slurm-wlm / munge not installed (scripts/install-deps.sh installs them)";
+  const fs::path d = fs::temp_directory_path() / ("demlab-slurm-" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string script = std::string(DEMLAB_SOURCE_DIR) + "/scripts/slurm-local.sh";
+  ASSERT_EQ(std::system(("bash " + script + " start " + (d / "slurm").string() + " > " + (d / "start.log").string() + " 2>&1").c_str()), 0)
+      << read(d / "start.log") << read(d / "slurm" / "slurmctld.log");
+  setenv("SLURM_CONF", (d / "slurm" / "slurm.conf").c_str(), 1);
+  const int code = demlab("sweep " + kSweep + " --executor slurm -j 2 --threads 1 --out " + (d / "slurm-out").string(), d / "sweep.log");
+  const int local = demlab("sweep " + kSweep + " -j 2 --threads 1 --out " + (d / "local-out").string(), d / "local.log");
+  std::system(("bash " + script + " stop " + (d / "slurm").string()).c_str());
+  unsetenv("SLURM_CONF");
+  ASSERT_EQ(code, 0) << read(d / "sweep.log") << read(d / "slurm-out" / "slurm" / "sbatch.out");
+  ASSERT_EQ(local, 0) << read(d / "local.log");
+  EXPECT_NE(read(d / "slurm-out" / "slurm" / "array.sh").find("#SBATCH --array=0-1%2"), std::string::npos);
+  const auto rows = csv(d / "slurm-out" / "aggregate.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  for (int k = 1; k <= 2; ++k) {
+    EXPECT_EQ(rows[k][2], "done");
+    const fs::path a = d / "slurm-out" / "cases" / rows[k][0] / "run" / "load_settlement.csv";
+    const fs::path b = d / "local-out" / "cases" / rows[k][0] / "run" / "load_settlement.csv";
+    EXPECT_EQ(read(a), read(b)) << rows[k][0];
+  }
+}
+
+}  // namespace

@@ -74,6 +74,8 @@ std::string check_command(const pb::Command& c) {
       if (h.max_chunks() < 1 || h.min_chunks() > h.max_chunks()) return "command apply_load: hold needs 1 <= min_chunks <= max_chunks";
       if (!std::isfinite(h.tolerance_m()) || h.tolerance_m() <= 0) return "command apply_load: hold.tolerance_m must be > 0";
       if (!std::isfinite(h.stop_settlement_m()) || h.stop_settlement_m() < 0) return "command apply_load: hold.stop_settlement_m must be >= 0";
+      if (!std::isfinite(h.relative_tolerance()) || h.relative_tolerance() < 0 || h.relative_tolerance() >= 1)
+        return "command apply_load: hold.relative_tolerance must be in [0, 1)";
       return {};
     }
     case pb::Command::kCheckpoint:

@@ -301,6 +301,7 @@ class Controller {
       h->set_min_chunks(static_cast<std::uint32_t>(sc_.hold.min_chunks));
       h->set_max_chunks(static_cast<std::uint32_t>(sc_.hold.max_chunks));
       h->set_tolerance_m(sc_.hold.tolerance);
+      h->set_relative_tolerance(sc_.hold.relative_tolerance);
       h->set_stop_settlement_m(stop_settlement_);
     }, in_flight_);
     record_result(r.reply().load_result(), true);

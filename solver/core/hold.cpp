@@ -1,5 +1,6 @@
 #include "core/hold.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "util/errors.hpp"
@@ -14,6 +15,7 @@ HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_for
   s.foundation.target_force = target_force;
   const double down = target_force - m.foundation.mass * m.gravity.z();
   HoldOutcome out;
+  const double z_start = s.foundation.z;
   for (int c = 1; c <= spec.max_chunks; ++c) {
     const double z0 = s.foundation.z;
     double fsum = 0.0;
@@ -29,7 +31,8 @@ HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_for
       out.stopped = true;
       break;
     }
-    if (c >= spec.min_chunks && out.last_move < spec.tolerance) {
+    const double quiet = std::max(spec.tolerance, spec.relative_tolerance * std::fabs(z_start - s.foundation.z));
+    if (c >= spec.min_chunks && out.last_move < quiet) {
       out.converged = true;
       break;
     }

@@ -1,7 +1,9 @@
 // Holding a foundation load until equilibrium: the LIGGGHTS reference's hold rule (shared/reference/
 // liggghts/README.md, protocol step 5). The load is set, the run advances in chunks, and the hold ends
 //   converged  when at least min_chunks chunks ran and the foundation moved less than `tolerance`
-//              in the last chunk;
+//              in the last chunk, or less than `relative_tolerance` x its drop since the load was
+//              applied (the adaptive part: a grain bed with CDT rolling resistance never comes to
+//              rest, its footing creeps by more than 1 um a chunk for ever, science.md 4.3);
 //   stopped    when the foundation dropped more than stop_settlement below its reference height;
 //   capped     after max_chunks chunks otherwise (not converged).
 // Who decides what the outcome means (failure or not) is the load-controller's business.
@@ -20,6 +22,7 @@ struct HoldSpec {
   int min_chunks = 3;
   int max_chunks = 60;
   double tolerance = 1e-6;        // [m] foundation movement per chunk
+  double relative_tolerance = 0;  // [-] of the drop since the load was applied (0 = off)
   double stop_settlement = 0.0;   // [m] below reference_z; 0 = never stop
   double reference_z = 0.0;       // foundation base height the settlement is measured from [m]
 };

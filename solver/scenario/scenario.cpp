@@ -443,6 +443,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     if (h.max_chunks < h.min_chunks)
       throw InputError(s.where("max_chunks") + ": must be >= min_chunks = " + std::to_string(h.min_chunks));
     h.tolerance = s.positive("tolerance", 1e-6, "m");
+    h.relative_tolerance = s.in_range("relative_tolerance", 0.0, 0.0, 1.0, false, true, "");
     h.stop_settlement = s.non_negative("stop_settlement", 0.0, "m");
     s.finish();
   }

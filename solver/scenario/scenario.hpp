@@ -84,6 +84,7 @@ struct HoldScn {
   int min_chunks = 3;
   int max_chunks = 60;
   double tolerance = 1e-6;         // quiet when the foundation moved less than this in a chunk [m]
+  double relative_tolerance = 0;   // ... or less than this share of its drop under the step's load [-]
   double stop_settlement = 0;      // stop the run beyond this settlement [m] (0 = B/2)
 };
 

@@ -324,6 +324,7 @@ class Service {
     h.min_chunks = static_cast<int>(a.hold().min_chunks());
     h.max_chunks = static_cast<int>(a.hold().max_chunks());
     h.tolerance = a.hold().tolerance_m();
+    h.relative_tolerance = a.hold().relative_tolerance();
     h.stop_settlement = a.hold().stop_settlement_m();
     h.reference_z = placement_z_;
     max_chunks_ = h.max_chunks;

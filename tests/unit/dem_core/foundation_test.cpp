@@ -2,6 +2,8 @@
 // bed (force balance: the grains carry the load plus the foundation's weight).
 #include <gtest/gtest.h>
 
+#include "core/hold.hpp"
+#include "util/errors.hpp"
 #include "core/measures.hpp"
 #include "core/neighbor/neighbor.hpp"
 #include "core/packing.hpp"
@@ -140,6 +142,51 @@ TEST_F(FoundationOnBed, MoreLoadMeansMoreSettlement) {
   s.foundation.target_force = 0.6;
   run(m, s, ws, 6000);
   EXPECT_LT(s.foundation.z, z1 - 1e-6) << "settlement must grow with the load";
+}
+
+}  // namespace
+}  // namespace demlab::dem
+
+namespace demlab::dem {
+namespace {
+
+// The hold rule (core/hold.hpp): converges once the footing is quiet, never before min_chunks, stops
+// at the settlement limit, and the relative tolerance ends a creeping hold that the absolute one
+// cannot (a footing moving 1.5 um per chunk for ever).
+TEST_F(FoundationOnBed, HoldRuleConvergesStopsAndAdapts) {
+  place(FoundationControl::kServo, 0.0, 0.0);
+  HoldSpec h;
+  h.chunk_steps = 250;
+  h.min_chunks = 3;
+  h.max_chunks = 80;
+  h.tolerance = 1e-6;
+  h.reference_z = s.foundation.z;
+  const HoldOutcome a = hold_load(m, s, ws, 0.2, h);
+  EXPECT_TRUE(a.converged);
+  EXPECT_GE(a.chunks, 3);
+  EXPECT_LT(a.last_move, 1e-6);
+  EXPECT_NEAR(a.force_ratio, 1.0, 0.05);
+  // an impossible absolute tolerance never converges; the relative one does, after min_chunks
+  HoldSpec strict = h;
+  strict.tolerance = 1e-15;
+  strict.max_chunks = 6;
+  const HoldOutcome b = hold_load(m, s, ws, 0.3, strict);
+  EXPECT_FALSE(b.converged);
+  EXPECT_EQ(b.chunks, 6);
+  HoldSpec rel = strict;
+  rel.max_chunks = 40;
+  rel.relative_tolerance = 0.05;
+  const double z0 = s.foundation.z;
+  const HoldOutcome c = hold_load(m, s, ws, 0.4, rel);
+  EXPECT_TRUE(c.converged);
+  EXPECT_LT(c.last_move, 0.05 * std::fabs(z0 - s.foundation.z) + 1e-18);
+  // a settlement limit below the current drop stops the next hold at once
+  HoldSpec stop = h;
+  stop.stop_settlement = 1e-9;
+  const HoldOutcome d = hold_load(m, s, ws, 0.4, stop);
+  EXPECT_TRUE(d.stopped);
+  EXPECT_EQ(d.chunks, 1);
+  EXPECT_THROW(hold_load(m, s, ws, 0.4, HoldSpec{250, 5, 3, 1e-6, 0, 0, 0}), demlab::InputError);  // min > max
 }
 
 }  // namespace

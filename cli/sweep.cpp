@@ -306,10 +306,10 @@ int cmd_sweep(const Args& args) {
     failed += s.status == "failed";
     done += s.status == "done";
   }
-  if (done > 0 && run_plot_script({"sweep", out.string()}, true) != 0)
+  if (done > 0 && (run_plot_script({"sweep", out.string()}, true) != 0 || run_plot_script({"report", out.string()}, true) != 0))
     std::fprintf(stderr, "demlab sweep: warning: settlement.png not drawn (needs python3-matplotlib)\n");
-  std::printf("demlab sweep: %d of %zu cases done, %d failed; %s/aggregate.csv, %s/settlement.png\n", done, sw.cases.size(), failed,
-              out.string().c_str(), out.string().c_str());
+  std::printf("demlab sweep: %d of %zu cases done, %d failed; %s/{aggregate.csv,settlement.png,report.html}\n", done, sw.cases.size(),
+              failed, out.string().c_str());
   return failed ? 5 : 0;
 }
 

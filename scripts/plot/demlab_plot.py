@@ -7,7 +7,7 @@
   demlab_plot.py strain RUN_DIR [--step K] [--out FILE] maximum shear strain from displacements (DIC-like grid)
   demlab_plot.py all RUN_DIR                            the standard set into RUN_DIR/figures/
   demlab_plot.py sweep SWEEP_DIR [--out FILE]           overlaid settlement curves of every case
-  demlab_plot.py report RUN_DIR [--out FILE]            a self-contained HTML report (figures embedded)
+  demlab_plot.py report RUN_DIR|SWEEP_DIR [--out FILE]  a self-contained HTML report (figures embedded)
 
 Runs with Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
 Formulas: reference/science.md sections 1-3 (particle stress, photoelastic intensity, best-fit strain).
@@ -289,7 +289,7 @@ def fig_sweep(sweep_dir, out):
         if r["failure_detected"] == "true":
             lab += " (fails %.1f-%.1f kPa)" % (float(r["failure_load_before_kPa"]), float(r["failure_load_after_kPa"]))
         ax.plot(loads, sett, "o-", ms=2.5, lw=1.1, color="C%d" % k, label=lab)
-    ax.axvline(LIGGGHTS_FAILURE[scale], color="0.3", ls="--", lw=1, label="LIGGGHTS reference failure %.1f kPa" % LIGGGHTS_FAILURE[scale])
+    ax.axvline(LIGGGHTS_FAILURE[scale], color="0.3", ls="--", lw=1, label="LIGGGHTS reference failure %.1f kPa (mu = 0.59)" % LIGGGHTS_FAILURE[scale])
     if scale == "paper":
         ax.axvspan(*PAPER_FAILURE, color="C2", alpha=0.2, label="paper's DEM failure 266.8-274.7 kPa")
     ax.set_xlabel("foundation pressure p [kPa]")
@@ -398,6 +398,40 @@ def report(run, out):
     open(out, "w").write("\n".join(html))
 
 
+def sweep_report(sweep_dir, out):
+    agg = os.path.join(sweep_dir, "aggregate.csv")
+    if not os.path.exists(agg):
+        fail(agg + ": missing (is this a demlab sweep folder?)")
+    png = os.path.join(sweep_dir, "settlement.png")
+    fig_sweep(sweep_dir, png)
+    rows = list(csv.DictReader(open(agg)))
+    man = json.load(open(os.path.join(sweep_dir, "manifest.json"))) if os.path.exists(os.path.join(sweep_dir, "manifest.json")) else {}
+    html = ["<!doctype html><html><head><meta charset='utf-8'><title>demlab sweep: %s</title>" % html_escape(man.get("sweep", sweep_dir)),
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;font-size:13px}"
+            "td,th{border:1px solid #bbb;padding:3px 7px}th{background:#eee}img{max-width:100%}</style></head><body>",
+            "<h1>demlab sweep: %s</h1>" % html_escape(man.get("sweep", "")),
+            "<p>Base scenario <code>%s</code>, %s of the parameters, %d cases, demlab %s (commit %s), executor %s.</p>" % (
+                html_escape(man.get("base", "?")), html_escape(man.get("combine", "?")), len(rows), man.get("software_version", "?"),
+                man.get("commit", "?"), man.get("executor", "?")),
+            img_tag(png, "settlement vs load, every case"),
+            "<h2>Aggregate</h2><table><tr>" + "".join("<th>%s</th>" % html_escape(k) for k in (rows[0].keys() if rows else [])) + "</tr>"]
+    for r in rows:
+        cells = []
+        for k, v in r.items():
+            if k == "case" and os.path.exists(os.path.join(sweep_dir, "cases", v, "run", "report.html")):
+                v = "<a href='cases/%s/run/report.html'>%s</a>" % (v, v)
+            else:
+                try:
+                    v = "%.4g" % float(v)
+                except ValueError:
+                    v = html_escape(v)
+            cells.append("<td>%s</td>" % v)
+        html.append("<tr>" + "".join(cells) + "</tr>")
+    html.append("</table><p>Paper: lower friction gives more settlement at the same load and failure at a lower pressure; "
+                "with CDT rolling resistance (mu_r = 0.1-0.2) no failure up to 400 kPa. Compare the table above.</p></body></html>")
+    open(out, "w").write("\n".join(html))
+
+
 def main():
     ap = argparse.ArgumentParser(prog="demlab plot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("kind", choices=["settlement", "chains", "photoelastic", "strain", "all", "sweep", "report"])
@@ -410,7 +444,10 @@ def main():
         fail(a.dir + ": not a folder")
     if a.kind == "report":
         out = a.out or os.path.join(a.dir, "report.html")
-        report(a.dir, out)
+        if os.path.exists(os.path.join(a.dir, "aggregate.csv")):
+            sweep_report(a.dir, out)
+        else:
+            report(a.dir, out)
         print(out)
         return
     if a.kind == "sweep":

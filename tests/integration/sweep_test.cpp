@@ -64,6 +64,8 @@ TEST(Sweep, RunsEveryCaseResumesAndAggregates) {
   }
   // the paper's friction trend: lower mu, failure at a lower load
   EXPECT_LT(after[1], after[0]) << "mu = 0.3 failed at " << after[1] << " kPa, mu = 0.59 at " << after[0];
+  EXPECT_TRUE(fs::exists(out / "settlement.png"));
+  EXPECT_NE(read(out / "report.html").find("Aggregate"), std::string::npos);
   const std::string manifest = read(out / "manifest.json");
   EXPECT_NE(manifest.find("\"commit\""), std::string::npos);
   EXPECT_NE(manifest.find("\"status\": \"done\""), std::string::npos);

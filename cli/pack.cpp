@@ -16,22 +16,12 @@
 #include "scenario/prepare.hpp"
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
+#include "util/files.hpp"
 #include "util/json.hpp"
 
 namespace demlab::cli {
 
 namespace {
-void write_text(const std::filesystem::path& p, const std::string& text) {
-  const auto tmp = p.string() + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw InputError(p.string() + ": cannot write");
-    f << text;
-    if (!f) throw InputError(p.string() + ": write failed");
-  }
-  std::filesystem::rename(tmp, p);
-}
-
 void bed_json(JsonWriter& j, const dem::BedReport& b) {
   j.begin_object();
   j.field("grains", b.grains);
@@ -73,7 +63,7 @@ int cmd_pack(const Args& args) {
   scn::create_grains(sc, model, state, &notes);
   for (const auto& n : notes) std::fprintf(stderr, "demlab: warning: %s\n", n.c_str());
   std::filesystem::create_directories(out);
-  write_text(out / "scenario.toml", sc.text);
+  write_atomic(out / "scenario.toml", sc.text);
 
   dem::Workspace ws;
   dem::set_threads(ws, threads);
@@ -147,7 +137,7 @@ int cmd_pack(const Args& args) {
   j.field("neighbor_builds", static_cast<long long>(state.neighbor_builds));
   j.field("wall_time_s", wall);
   j.end_object();
-  write_text(out / "packing.json", j.str() + "\n");
+  write_atomic(out / "packing.json", j.str() + "\n");
   std::printf("wrote %s/{scenario.toml,settled.dump,prepared.dump,prepared.ckpt,packing.json} in %.1f s\n",
               out.string().c_str(), wall);
   if (state.warnings.any())

@@ -24,6 +24,7 @@
 #include "cli/cli.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
+#include "util/files.hpp"
 #include "util/json.hpp"
 
 #ifndef DEMLAB_VERSION
@@ -38,30 +39,6 @@ namespace demlab::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void write_atomic(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << text;
-    if (!f) throw InputError(p.string() + ": cannot write");
-  }
-  fs::rename(tmp, p);
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return b;
-}
 
 std::string json_field(const std::string& s, const std::string& key) {
   const auto p = s.find("\"" + key + "\"");
@@ -91,7 +68,7 @@ int run_case_dir(const fs::path& dir, int threads, const std::string& self) {
   cmd += ">> '" + (dir / "run.log").string() + "' 2>&1";
   const int st = std::system(cmd.c_str());
   const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
-  if (code == 0 && json_field(read_text(run / "summary.json"), "complete") == "true") write_atomic(dir / "DONE", utc_now() + "\n");
+  if (code == 0 && json_field(read_file_or_empty(run / "summary.json"), "complete") == "true") write_atomic(dir / "DONE", utc_now() + "\n");
   return code;
 }
 
@@ -129,10 +106,10 @@ int cmd_sweep(const Args& args) {
   for (const auto& c : sw.cases) {
     const fs::path d = out / "cases" / c.id;
     fs::create_directories(d);
-    if (!fs::exists(d / "scenario.toml") || read_text(d / "scenario.toml") != c.scenario_text) write_atomic(d / "scenario.toml", c.scenario_text);
+    if (!fs::exists(d / "scenario.toml") || read_file_or_empty(d / "scenario.toml") != c.scenario_text) write_atomic(d / "scenario.toml", c.scenario_text);
     CaseState s;
     if (fs::exists(d / "DONE")) s.status = "done";
-    const std::string a = read_text(d / "attempts");
+    const std::string a = read_file_or_empty(d / "attempts");
     s.attempts = a.empty() ? 0 : std::atoi(a.c_str());
     state[c.id] = s;
   }
@@ -180,7 +157,7 @@ int cmd_sweep(const Args& args) {
       t << c.id;
       for (const auto& [k, v] : c.assignment) t << "," << v;
       const fs::path run = out / "cases" / c.id / "run";
-      const std::string s = read_text(run / "summary.json");
+      const std::string s = read_file_or_empty(run / "summary.json");
       t << "," << state[c.id].status << "," << json_field(s, "detected") << "," << json_field(s, "load_before_kPa") << ","
         << json_field(s, "load_after_kPa") << "," << json_field(s, "settlement_mm");
       // settlements at the chosen loads, from the case's CSV

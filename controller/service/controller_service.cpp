@@ -16,6 +16,7 @@
 #include "h5/results_file.hpp"
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
+#include "util/files.hpp"
 #include "util/json.hpp"
 
 #ifndef DEMLAB_VERSION
@@ -32,34 +33,9 @@ namespace {
 namespace pb = bus::pb;
 namespace fs = std::filesystem;
 
-void write_atomic(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    if (!f) throw InputError(p.string() + ": cannot write");
-  }
-  fs::rename(tmp, p);
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) throw InputError(p.string() + ": cannot read");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 std::string hostname() {
   char b[256] = {0};
   gethostname(b, sizeof b - 1);
-  return b;
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   return b;
 }
 

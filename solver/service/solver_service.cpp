@@ -22,6 +22,7 @@
 #include "scenario/scenario.hpp"
 #include "service/snapshot.hpp"
 #include "util/errors.hpp"
+#include "util/files.hpp"
 
 #ifndef DEMLAB_VERSION
 #define DEMLAB_VERSION "0.0.0"
@@ -38,16 +39,6 @@ std::string make_run_id() {
   std::ostringstream os;
   os << std::hex << rd() << rd();
   return os.str();
-}
-
-void write_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    if (!f) throw InputError(path + ": cannot write");
-  }
-  std::filesystem::rename(tmp, path);
 }
 
 class Busy : public std::runtime_error {

@@ -279,6 +279,11 @@ class Controller {
       h->set_tolerance_m(sc_.hold.tolerance);
       h->set_relative_tolerance(sc_.hold.relative_tolerance);
       h->set_stop_settlement_m(stop_settlement_);
+      if (sc_.loading.rate_kPa_per_s > 0) {
+        // loading_rate: the step's increment over the rate (the first step counts from zero load)
+        const double dp = k == 0 ? p : p - ladder_[k - 1];
+        h->set_fixed_time_s(dp / sc_.loading.rate_kPa_per_s);
+      }
     }, in_flight_);
     record_result(r.reply().load_result(), true);
     fetch_snapshot(k, p);

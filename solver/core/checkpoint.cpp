@@ -13,7 +13,7 @@ namespace demlab::dem {
 namespace {
 
 constexpr char kMagic[8] = {'D', 'E', 'M', 'L', 'A', 'B', 'C', 'K'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: creep history, effects in the fingerprint
 
 struct Fnv {
   std::uint64_t h = 1469598103934665603ULL;
@@ -103,11 +103,13 @@ void write_surface(Writer& w, const SurfaceList& l) {
   w.vec(l.idx);
   w.vec(l.shear);
   w.vec(l.roll);
+  w.vec(l.creep);
 }
 void read_surface(Reader& r, SurfaceList& l) {
   r.vec(l.idx);
   r.vec(l.shear);
   r.vec(l.roll);
+  r.vec(l.creep);
 }
 
 }  // namespace
@@ -121,6 +123,13 @@ std::uint64_t model_fingerprint(const Model& m) {
   f.pod(m.gravity.x());
   f.pod(m.gravity.y());
   f.pod(m.gravity.z());
+  f.pod(m.effects.fluid_density);
+  f.pod(m.effects.fluid_viscosity);
+  f.pod(m.effects.lubrication_min_gap);
+  f.pod(m.effects.lubrication_max_gap);
+  f.pod(m.effects.cohesion_energy_density);
+  f.pod(m.effects.creep_fraction);
+  f.pod(m.effects.creep_time);
   for (int a = 0; a < m.materials.size(); ++a) {
     const Material& mat = m.materials.material(a);
     f.pod(mat.youngs);
@@ -190,6 +199,7 @@ void write_checkpoint(const Model& m, const State& s, const std::string& path) {
   w.vec(s.pairs.col);
   w.vec(s.pairs.shear);
   w.vec(s.pairs.roll);
+  w.vec(s.pairs.creep);
   w.pod(static_cast<std::uint64_t>(s.walls.size()));
   for (const auto& l : s.walls) write_surface(w, l);
   write_surface(w, s.foundation_contacts);
@@ -254,6 +264,7 @@ void read_checkpoint(const Model& m, State& s, const std::string& path) {
   r.vec(t.pairs.col);
   r.vec(t.pairs.shear);
   r.vec(t.pairs.roll);
+  r.vec(t.pairs.creep);
   const auto nw = r.count(1024);
   t.walls.resize(nw);
   for (auto& l : t.walls) read_surface(r, l);

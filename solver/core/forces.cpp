@@ -67,8 +67,54 @@ void merge_tallies(const std::vector<Tally>& t, Warnings& w) {
   }
 }
 
+// --- optional physics (Model::effects, science.md 7); compiled out of the dry fast path (kFx) ---
+
+constexpr double kPi = 3.14159265358979323846;
+
+// SJKR contact area between overlapping spheres at centre distance r (LIGGGHTS cohesion sjkr) [m^2].
+inline double sjkr_area_pair(double r, double ri, double rj) {
+  return -kPi / 4.0 * ((r - ri - rj) * (r + ri - rj) * (r - ri + rj) * (r + ri + rj)) / (r * r);
+}
+// The same for a sphere whose centre is at distance d < R from a plane: the intersection disk [m^2].
+inline double sjkr_area_plane(double d, double ri) { return kPi * std::max(ri * ri - d * d, 0.0); }
+
+// Cohesion and creep on one touching contact, after the dry law. `area` is its SJKR area, q its creep
+// history (null when creep is off). Both act along the normal only (central forces: no torque).
+inline void contact_effects(const EffectsSpec& fx, double creep_keep, const PairParams& p, const PairGeometry& geo,
+                            double area, double* q, ContactForce& cf) {
+  double dfn = -fx.cohesion_energy_density * area;
+  if (q) {
+    // standard linear solid on the Hertz force, F_el = K (u - c q) with u = delta^1.5, K = 4/3 Y* sqrt(R*):
+    // q relaxes towards u with time tau, so a held contact creeps from E_0 to E_inf = (1 - c) E_0.
+    const double u = geo.delta * std::sqrt(geo.delta);
+    *q = u - (u - *q) * creep_keep;
+    const double k_hertz = 4.0 / 3.0 * p.y_eff * std::sqrt(geo.r_eff);
+    dfn -= k_hertz * std::min(fx.creep_fraction * *q, u);
+  }
+  cf.force += dfn * geo.n;
+  cf.fn += dfn;
+}
+
+// Body forces of grain i: weight less buoyancy, the applied load, and Stokes drag (force and torque).
+template <bool kFx>
+inline void body_forces(const Model& m, const State& s, int i, V3& f, V3& t) {
+  const double* ext = s.external_force.data() + 3 * i;
+  const Vec3& g = m.gravity;
+  double w = s.mass[i];
+  if constexpr (kFx) {
+    const double r = s.radius[i];
+    w -= m.effects.fluid_density * (4.0 / 3.0 * kPi * r * r * r);
+    const double cd = 6.0 * kPi * m.effects.fluid_viscosity * r, cr = 8.0 * kPi * m.effects.fluid_viscosity * r * r * r;
+    f = V3(ext[0] + w * g.x(), ext[1] + w * g.y(), ext[2] + w * g.z()) - cd * col3(s.v.data(), i);
+    t = -cr * col3(s.omega.data(), i);
+    return;
+  }
+  f = V3(ext[0] + w * g.x(), ext[1] + w * g.y(), ext[2] + w * g.z());
+  t = V3::Zero();
+}
+
 // Loop 1 body: the pairs of row i.
-template <class Law>
+template <class Law, bool kFx>
 inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i, Tally& tally) {
   const double* x = s.x.data();
   const double* v = s.v.data();
@@ -80,13 +126,13 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
   const int* cpos = ws.col_pos.data();
   double* shear = s.pairs.shear.data();
   double* roll = s.pairs.roll.empty() ? nullptr : s.pairs.roll.data();
-  const double* ext = s.external_force.data();
-  const Vec3& g = m.gravity;
+  double* creep = s.pairs.creep.empty() ? nullptr : s.pairs.creep.data();
+  const EffectsSpec& fx = m.effects;
 
   const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
   const double ri = rad[i];
-  V3 fi(ext[3 * i] + mass[i] * g.x(), ext[3 * i + 1] + mass[i] * g.y(), ext[3 * i + 2] + mass[i] * g.z());
-  V3 ti = V3::Zero();
+  V3 fi, ti;
+  body_forces<kFx>(m, s, i, fi, ti);
   for (int k = s.pairs.row[i]; k < s.pairs.row[i + 1]; ++k) {
     const int j = col[k];
     const int c = cpos[k];
@@ -97,6 +143,23 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
       // not touching: no force, history kept. LIGGGHTS 3.8.0 calls surfacesClose (which zeroes it) only
       // within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
       // dropped at the next list build instead (build_lists).
+      if constexpr (kFx) {
+        const double h = std::sqrt(r2) - rs;
+        if (fx.drag() && h < fx.lubrication_max_gap) {
+          // lubrication between close spheres: F = -6 pi eta R*^2 v_n / h along the line of centres
+          const double r = h + rs;
+          const V3 n(d0 / r, d1 / r, d2 / r);
+          const double vn = (col3(v, i) - col3(v, j)).dot(n);
+          const double re = effective_radius(ri, rad[j]);
+          const V3 f = (-6.0 * kPi * fx.fluid_viscosity * re * re * vn / std::max(h, fx.lubrication_min_gap)) * n;
+          fi += f;
+          double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
+          put3(slot, 0, -f);
+          put3(slot, 1, V3::Zero());
+          ws.col_touch[c] = 1;
+          continue;
+        }
+      }
       if (ws.col_touch[c]) ws.col_touch[c] = 0;  // most open pairs stay open: read, don't dirty the line
       continue;
     }
@@ -106,7 +169,10 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
                                                     col3(v, i), col3(v, j), col3(w, i), col3(w, j));
     tally.overlap_seen(geo.delta, std::min(ri, rad[j]), m.overlap_warn_fraction, std::min(s.id[i], s.id[j]));
     ContactHistory h{shear + 3 * k, roll ? roll + 3 * k : nullptr};
-    const ContactForce cf = Law::evaluate(m.materials.pair(mat[i], mat[j]), geo, h, m.dt, opt);
+    const PairParams& pp = m.materials.pair(mat[i], mat[j]);
+    ContactForce cf = Law::evaluate(pp, geo, h, m.dt, opt);
+    if constexpr (kFx)
+      contact_effects(fx, ws.creep_keep, pp, geo, sjkr_area_pair(r, ri, rad[j]), creep ? creep + k : nullptr, cf);
     fi += cf.force;
     ti += cf.torque_i;
     double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
@@ -119,7 +185,7 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
 }
 
 // Loop 2 body: finish particle i. kKick: also the final half kick and the state checks of a step.
-template <class Law, bool kKick>
+template <class Law, bool kKick, bool kFx>
 inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i, Tally& tally) {
   V3 f = col3(s.force.data(), i);
   V3 t = col3(s.torque.data(), i);
@@ -143,12 +209,17 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
     if (!(dist < ri)) {
       sh[0] = sh[1] = sh[2] = 0.0;
       if (rh) rh[0] = rh[1] = rh[2] = 0.0;
+      if (kFx && !list.creep.empty()) list.creep[e] = 0.0;
       continue;
     }
     const PairGeometry geo = sphere_wall_geometry(pw.normal, dist, ri, s.mass[i], col3(s.v.data(), i),
                                                   col3(s.omega.data(), i), V3::Zero());
     tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
-    const ContactForce cf = Law::evaluate(m.materials.pair(s.material[i], pw.material), geo, ContactHistory{sh, rh}, m.dt, opt);
+    const PairParams& pp = m.materials.pair(s.material[i], pw.material);
+    ContactForce cf = Law::evaluate(pp, geo, ContactHistory{sh, rh}, m.dt, opt);
+    if constexpr (kFx)
+      contact_effects(m.effects, ws.creep_keep, pp, geo, sjkr_area_plane(dist, ri),
+                      list.creep.empty() ? nullptr : list.creep.data() + e, cf);
     f += cf.force;
     t += cf.torque_i;
   }
@@ -165,6 +236,7 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
       sh[0] = sh[1] = sh[2] = 0.0;
       if (rh) rh[0] = rh[1] = rh[2] = 0.0;
       out[0] = out[1] = out[2] = 0.0;
+      if (kFx && !list.creep.empty()) list.creep[e] = 0.0;
       ws.foundation_on_base[e] = 0;
     } else {
       if (dist <= 0.0) {
@@ -175,8 +247,11 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
       const PairGeometry geo = sphere_wall_geometry(nrm, d, ri, s.mass[i], col3(s.v.data(), i),
                                                     col3(s.omega.data(), i), V3(0.0, 0.0, s.foundation.vz));
       tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
-      const ContactForce cf = Law::evaluate(m.materials.pair(s.material[i], m.foundation.material), geo,
-                                            ContactHistory{sh, rh}, m.dt, opt);
+      const PairParams& pp = m.materials.pair(s.material[i], m.foundation.material);
+      ContactForce cf = Law::evaluate(pp, geo, ContactHistory{sh, rh}, m.dt, opt);
+      if constexpr (kFx)
+        contact_effects(m.effects, ws.creep_keep, pp, geo, sjkr_area_plane(d, ri),
+                        list.creep.empty() ? nullptr : list.creep.data() + e, cf);
       f += cf.force;
       t += cf.torque_i;
       put3(out, 0, -cf.force);
@@ -224,9 +299,10 @@ void reduce_foundation(const Model& m, State& s, const Workspace& ws) {
   }
 }
 
-template <class Law, bool kKick>
+template <class Law, bool kKick, bool kFx>
 void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
   LawOptions opt = m.law;
+  if constexpr (kFx) ws.creep_keep = m.effects.creep() && !setup ? std::exp(-m.dt / m.effects.creep_time) : 1.0;
   opt.shear_update = !setup;
   const int n = s.n;
   const bool par = n > kParallelMin;
@@ -236,25 +312,33 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
   {
     WarningTally& tl = ws.tallies[omp_get_thread_num()];
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) pair_row<Law>(m, s, ws, opt, i, tl);
+    for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, i, tl);
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) finish_particle<Law, kKick>(m, s, ws, opt, i, tl);
+    for (int i = 0; i < n; ++i) finish_particle<Law, kKick, kFx>(m, s, ws, opt, i, tl);
   }
   merge_tallies(ws.tallies, s.warnings);
   reduce_foundation(m, s, ws);
+}
+
+template <class Law, bool kKick>
+void force_pass_law(const Model& m, State& s, Workspace& ws, bool setup) {
+  if (m.effects.any())
+    force_pass_with<Law, kKick, true>(m, s, ws, setup);
+  else
+    force_pass_with<Law, kKick, false>(m, s, ws, setup);
 }
 
 template <bool kKick>
 void force_pass(const Model& m, State& s, Workspace& ws, bool setup) {
   switch (m.rolling) {
     case RollingModelKind::kNone:
-      force_pass_with<LiggghtsHertzMindlin, kKick>(m, s, ws, setup);
+      force_pass_law<LiggghtsHertzMindlin, kKick>(m, s, ws, setup);
       break;
     case RollingModelKind::kCdt:
-      force_pass_with<LiggghtsHertzMindlinCdt, kKick>(m, s, ws, setup);
+      force_pass_law<LiggghtsHertzMindlinCdt, kKick>(m, s, ws, setup);
       break;
     case RollingModelKind::kEpsd2:
-      force_pass_with<HertzMindlinEpsd2, kKick>(m, s, ws, setup);
+      force_pass_law<HertzMindlinEpsd2, kKick>(m, s, ws, setup);
       break;
   }
 }

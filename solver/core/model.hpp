@@ -50,6 +50,23 @@ struct FoundationSpec {
   double force_of_pressure(double p) const { return p * (load_area > 0 ? load_area : base_area()); }
 };
 
+// Physics beyond dry Hertz-Mindlin grains, each off at its zero default (science.md 7; the gap
+// diagnosis switches them on one at a time). Units as written; ranges are checked by the scenario.
+struct EffectsSpec {
+  double fluid_density = 0.0;           // buoyancy: immersion liquid density rho_f, F_b = -rho_f V g [kg/m^3]
+  double fluid_viscosity = 0.0;         // fluid_drag: eta_f; Stokes drag -3 pi eta d v and -pi eta d^3 w on
+                                        // every grain, lubrication -6 pi eta R*^2 v_n / h on open pairs [Pa s]
+  double lubrication_min_gap = 1e-5;    // h is clipped to at least this (surface roughness) [m]
+  double lubrication_max_gap = 0.0;     // lubrication acts on open pairs with gap below this [m] (0 = none)
+  double cohesion_energy_density = 0.0; // adhesion: SJKR, an attractive -k A on touching contacts [J/m^3]
+  double creep_fraction = 0.0;          // viscoelastic_creep: c = 1 - E_inf/E_0 of a standard linear
+                                        // solid on the Hertz force (Lee-Radok in u = delta^1.5) [-]
+  double creep_time = 0.05;             // its relaxation time tau [s]
+  bool drag() const { return fluid_viscosity > 0.0; }
+  bool creep() const { return creep_fraction > 0.0; }
+  bool any() const { return fluid_density > 0.0 || drag() || cohesion_energy_density > 0.0 || creep(); }
+};
+
 struct Model {
   MaterialTable materials;            // materials and mixed pair parameters (finalized)
   std::vector<PlaneWall> walls;       // fixed planar walls
@@ -59,6 +76,7 @@ struct Model {
   double skin = 0.0;                  // Verlet skin [m]
   RollingModelKind rolling = RollingModelKind::kNone;
   LawOptions law;                     // contact-law switches
+  EffectsSpec effects;                // optional physics (all off by default)
   Vec3 box_lo{0, 0, 0};               // domain bounds for the "left the box" check [m]
   Vec3 box_hi{0, 0, 0};               // [m]
   double overlap_warn_fraction = 0.1; // overlap/R above which a contact is counted as excessive [-]

@@ -20,6 +20,7 @@ struct PairList {
   std::vector<int> col;          // neighbour index j per pair (npairs)
   std::vector<double> shear;     // tangential displacement xi per pair [m] (3 x npairs)
   std::vector<double> roll;      // EPSD2 spring torque per pair [N m] (3 x npairs, or empty)
+  std::vector<double> creep;     // relaxed part q of u = delta^1.5 per pair [m^1.5] (npairs, or empty)
   int size() const { return static_cast<int>(col.size()); }
 };
 
@@ -28,6 +29,7 @@ struct SurfaceList {
   std::vector<int> idx;          // particle indices, ascending
   std::vector<double> shear;     // [m] (3 x entries)
   std::vector<double> roll;      // [N m] (3 x entries, or empty)
+  std::vector<double> creep;     // [m^1.5] (entries, or empty)
   int size() const { return static_cast<int>(idx.size()); }
 };
 

@@ -86,6 +86,7 @@ dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings) {
   m.skin = sc.skin;
   m.rolling = dem::rolling_model_from_name(sc.rolling_model, sc.path + ": [contact] rolling_model");
   m.law.limit_force = sc.limit_force;
+  m.effects = sc.effects;
   m.overlap_warn_fraction = sc.overlap_warn_fraction;
   const double W = sc.box.width, T = sc.box.thickness;
   m.walls = {

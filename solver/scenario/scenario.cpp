@@ -216,7 +216,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
   }
   static const std::set<std::string> kTop = {"run",        "material", "interaction", "contact", "box",
                                              "grains",     "time",     "neighbor",    "settle",  "foundation",
-                                             "surcharge",  "loading",  "hold",        "failure",    "output"};
+                                             "surcharge",  "loading",  "hold",        "failure",    "effects", "output"};
   for (const auto& [k, v] : root) {
     if (!kTop.count(std::string(k.str()))) {
       std::string list;
@@ -426,6 +426,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     l.coarse_step_kPa = s.positive("coarse_step_kPa", 1.962, "kPa");
     l.max_kPa = s.positive("max_kPa", 400.0, "kPa");
     l.surcharge_kPa = s.numbers("surcharge_kPa");
+    l.rate_kPa_per_s = s.in_range("rate_kPa_per_s", 0.0, 0.0, 1e7, false, false, "kPa/s");
     for (std::size_t i = 1; i < l.steps_kPa.size(); ++i)
       if (!(l.steps_kPa[i] > l.steps_kPa[i - 1]))
         throw InputError(s.where("steps_kPa") + ": loads must increase; element " + std::to_string(i + 1) + " = " +
@@ -454,6 +455,25 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     f.min_trend_steps = static_cast<int>(s.integer("min_trend_steps", 3, 1, 1000));
     f.force_ratio_min = s.in_range("force_ratio_min", 0.7, 0.0, 1.0, false, false, "");
     f.post_failure_steps = static_cast<int>(s.integer("post_failure_steps", 0, 0, 1000));
+    s.finish();
+  }
+  {
+    Section s(table_of(root, "effects", path), path, "effects");
+    dem::EffectsSpec& e = sc.effects;
+    e.fluid_density = s.in_range("fluid_density", 0.0, 0.0, 3000.0, false, false, "kg/m^3");
+    e.fluid_viscosity = s.in_range("fluid_viscosity", 0.0, 0.0, 5.0, false, false, "Pa s");
+    e.lubrication_min_gap = s.in_range("lubrication_min_gap", 1e-5, 0.0, 1e-2, true, false, "m");
+    e.lubrication_max_gap = s.in_range("lubrication_max_gap", 1e-4, 0.0, 1e-2, false, false, "m");
+    e.cohesion_energy_density = s.in_range("cohesion_energy_density", 0.0, 0.0, 1e7, false, false, "J/m^3");
+    e.creep_fraction = s.in_range("creep_fraction", 0.0, 0.0, 0.95, false, false, "");
+    e.creep_time = s.in_range("creep_time", 0.05, 0.0, 1e6, true, false, "s");
+    for (const auto& mat : sc.materials)
+      if (mat.name == sc.grains.material && e.fluid_density >= mat.density)
+        throw InputError(s.where("fluid_density") + " = " + Section::fmt(e.fluid_density) + ": the grains (" + mat.name +
+                         ", " + Section::fmt(mat.density) + " kg/m^3) would float; it must be below their density");
+    if (e.lubrication_max_gap > sc.skin)
+      throw InputError(s.where("lubrication_max_gap") + " = " + Section::fmt(e.lubrication_max_gap) +
+                       ": must not exceed the neighbour skin (" + Section::fmt(sc.skin) + " m), or close pairs are missed");
     s.finish();
   }
   {

@@ -77,6 +77,8 @@ struct LoadingScn {
   double start_kPa = 5.886, fine_step_kPa = 0.981, fine_until_kPa = 14.715;
   double coarse_step_kPa = 1.962, max_kPa = 400.0;
   std::vector<double> surcharge_kPa;  // rapid steps appended after max_kPa (experiment schedule)
+  double rate_kPa_per_s = 0;       // loading_rate: hold each step for (its increment / rate) of simulated
+                                   // time instead of to equilibrium (0 = quasi-static) [kPa/s]
 };
 
 struct HoldScn {
@@ -117,6 +119,7 @@ struct Scenario {
   LoadingScn loading;
   HoldScn hold;
   FailureScn failure;
+  dem::EffectsSpec effects;        // [effects]: optional physics, all off by default
   std::string output_dir;
 };
 

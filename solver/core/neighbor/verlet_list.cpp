@@ -107,26 +107,43 @@ void for_each_candidate(const State& s, const Grid& g, const Workspace& ws, doub
 }
 
 // Copies history from an old sorted list into a new sorted list (matching keys), zero elsewhere.
-void merge_history(const int* old_key, int old_n, const double* old_shear, const double* old_roll,
-                   const int* new_key, int new_n, double* new_shear, double* new_roll) {
+// Shear and rolling history have 3 values per entry, creep history one; null arrays are skipped.
+struct HistoryIn {
+  const double* shear;
+  const double* roll;
+  const double* creep;
+};
+struct HistoryOut {
+  double* shear;
+  double* roll;
+  double* creep;
+};
+
+void merge_history(const int* old_key, int old_n, HistoryIn old_h, const int* new_key, int new_n, HistoryOut new_h) {
   int a = 0;
   for (int b = 0; b < new_n; ++b) {
     while (a < old_n && old_key[a] < new_key[b]) ++a;
     const bool hit = a < old_n && old_key[a] == new_key[b];
-    for (int c = 0; c < 3; ++c) new_shear[3 * b + c] = hit ? old_shear[3 * a + c] : 0.0;
-    if (new_roll)
-      for (int c = 0; c < 3; ++c) new_roll[3 * b + c] = (hit && old_roll) ? old_roll[3 * a + c] : 0.0;
+    for (int c = 0; c < 3; ++c) new_h.shear[3 * b + c] = hit ? old_h.shear[3 * a + c] : 0.0;
+    if (new_h.roll)
+      for (int c = 0; c < 3; ++c) new_h.roll[3 * b + c] = (hit && old_h.roll) ? old_h.roll[3 * a + c] : 0.0;
+    if (new_h.creep) new_h.creep[b] = (hit && old_h.creep) ? old_h.creep[a] : 0.0;
   }
 }
 
-void rebuild_surface(SurfaceList& list, SurfaceList& scratch, bool with_roll,
+const double* data_or_null(const std::vector<double>& v) { return v.empty() ? nullptr : v.data(); }
+
+void rebuild_surface(SurfaceList& list, SurfaceList& scratch, bool with_roll, bool with_creep,
                      const std::vector<int>& candidates) {
   scratch.idx = candidates;
   scratch.shear.resize(3 * candidates.size());
   scratch.roll.resize(with_roll ? 3 * candidates.size() : 0);
-  merge_history(list.idx.data(), list.size(), list.shear.data(),
-                list.roll.empty() ? nullptr : list.roll.data(), scratch.idx.data(), scratch.size(),
-                scratch.shear.data(), with_roll ? scratch.roll.data() : nullptr);
+  scratch.creep.resize(with_creep ? candidates.size() : 0);
+  merge_history(list.idx.data(), list.size(),
+                HistoryIn{list.shear.data(), data_or_null(list.roll), data_or_null(list.creep)},
+                scratch.idx.data(), scratch.size(),
+                HistoryOut{scratch.shear.data(), with_roll ? scratch.roll.data() : nullptr,
+                           with_creep ? scratch.creep.data() : nullptr});
   std::swap(list, scratch);
 }
 
@@ -218,6 +235,7 @@ bool lists_need_rebuild(const Model& m, const State& s, double maxd2) {
 void build_lists(const Model& m, State& s, Workspace& ws) {
   const int n = s.n;
   const bool with_roll = m.rolling == RollingModelKind::kEpsd2;
+  const bool with_creep = m.effects.creep();
   double rmax = 0.0;
   for (int i = 0; i < n; ++i) rmax = std::max(rmax, s.radius[i]);
   const double cutoff = 2.0 * rmax + m.skin;
@@ -237,6 +255,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
   next.col.resize(np);
   next.shear.resize(3 * static_cast<std::size_t>(np));
   next.roll.resize(with_roll ? 3 * static_cast<std::size_t>(np) : 0);
+  next.creep.resize(with_creep ? static_cast<std::size_t>(np) : 0);
   const PairList& old = s.pairs;
   // old lists are merged whenever they exist: after grow_state the first old_n particles keep their
   // indices (and their history); resize_state clears the lists
@@ -250,9 +269,11 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
     const int b = next.row[i];
     if (i < old_n) {
       const int a = old.row[i];
-      merge_history(old.col.data() + a, old.row[i + 1] - a, old.shear.data() + 3 * a,
-                    old.roll.empty() ? nullptr : old.roll.data() + 3 * a, out, cnt,
-                    next.shear.data() + 3 * b, with_roll ? next.roll.data() + 3 * b : nullptr);
+      const HistoryIn from{old.shear.data() + 3 * a, old.roll.empty() ? nullptr : old.roll.data() + 3 * a,
+                             old.creep.empty() ? nullptr : old.creep.data() + a};
+      const HistoryOut to{next.shear.data() + 3 * b, with_roll ? next.roll.data() + 3 * b : nullptr,
+                           with_creep ? next.creep.data() + b : nullptr};
+      merge_history(old.col.data() + a, old.row[i + 1] - a, from, out, cnt, to);
       // LIGGGHTS 3.8.0 neighbour build: the history is carried over only for pairs touching now
       // (r < R_i + R_j); an open pair's history, kept since it opened (pair_row), is dropped here.
       for (int q = 0; q < cnt; ++q) {
@@ -261,10 +282,12 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
         if ((s.x.col(i) - s.x.col(j)).squaredNorm() < rs * rs) continue;
         std::fill(next.shear.data() + 3 * (b + q), next.shear.data() + 3 * (b + q + 1), 0.0);
         if (with_roll) std::fill(next.roll.data() + 3 * (b + q), next.roll.data() + 3 * (b + q + 1), 0.0);
+        if (with_creep) next.creep[b + q] = 0.0;
       }
     } else {
       std::fill(next.shear.data() + 3 * b, next.shear.data() + 3 * (b + cnt), 0.0);
       if (with_roll) std::fill(next.roll.data() + 3 * b, next.roll.data() + 3 * (b + cnt), 0.0);
+      if (with_creep) std::fill(next.creep.data() + b, next.creep.data() + b + cnt, 0.0);
     }
   }
   std::swap(s.pairs, next);
@@ -279,7 +302,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
       const double d = pw.normal.dot(s.x.col(i)) - pw.offset;
       if (d < s.radius[i] + m.skin) cand.push_back(i);  // NaN compares false: excluded
     }
-    rebuild_surface(s.walls[w], ws.next_surface, with_roll, cand);
+    rebuild_surface(s.walls[w], ws.next_surface, with_roll, with_creep, cand);
   }
 
   // --- foundation ---
@@ -291,7 +314,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
       if (d < s.radius[i] + m.skin) cand.push_back(i);
     }
   }
-  rebuild_surface(s.foundation_contacts, ws.next_surface, with_roll, cand);
+  rebuild_surface(s.foundation_contacts, ws.next_surface, with_roll, with_creep, cand);
   s.foundation.z_at_build = s.foundation.z;
 
   s.x_at_build = s.x;

@@ -1,0 +1,196 @@
+// The optional physics of Model::effects (science.md 7), each against its own closed form:
+//   buoyancy   free fall at g (1 - rho_f / rho_p);
+//   drag       Stokes terminal velocity and exponential approach, rotational decay;
+//   lubrication F = 6 pi eta R*^2 v_n / h between two approaching spheres;
+//   adhesion   the SJKR force k A (A from the lens geometry) and the static overlap of a grain on a floor;
+//   creep      a grain under a dead load creeps as a standard linear solid, u(t) = F/K + c F/(K (1 - c))
+//              (1 - exp(-(1 - c) t / tau)), u = delta^1.5, including across a neighbour-list rebuild.
+// The expectations are written from the formulas, not from solver/core/forces.cpp.
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "support/physics_cases.hpp"
+
+namespace demlab::test::phys {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+const dem::Material kPdms{"pdms", 2.0e6, 0.45, 970.0};
+constexpr double kR = 1.7e-3;   // grain radius [m]
+constexpr double kG = 9.81;
+
+// One grain far above a floor (no contact), gravity on.
+void free_grain(SpherePlaneCase& c, const dem::EffectsSpec& fx, const Vec3& v0 = Vec3::Zero(), const Vec3& w0 = Vec3::Zero()) {
+  setup_sphere_plane(c, kPdms, rigid_wall_for(kPdms), {0.5, 0.5, 0.0}, kR, 1e-5, 0.5e-3, v0, w0, 1.0);
+  c.model.gravity = Vec3(0, 0, -kG);
+  c.model.effects = fx;
+  dem::set_threads(c.ws, 1);
+  dem::prepare(c.model, c.state, c.ws);
+}
+
+TEST(Buoyancy, FreeFallAtReducedGravity) {
+  dem::EffectsSpec fx;
+  fx.fluid_density = 800.0;
+  SpherePlaneCase c;
+  free_grain(c, fx);
+  const int n = 2000;
+  dem::run(c.model, c.state, c.ws, n);
+  const double t = n * c.model.dt;
+  const double g_eff = kG * (1.0 - fx.fluid_density / kPdms.density);
+  EXPECT_NEAR(c.state.v(2, 0), -g_eff * t, 1e-12);
+  EXPECT_NEAR(c.state.v(0, 0), 0.0, 1e-15);
+}
+
+TEST(FluidDrag, StokesTerminalVelocityAndApproach) {
+  dem::EffectsSpec fx;
+  fx.fluid_density = 500.0;
+  fx.fluid_viscosity = 0.5;   // tau = m / (6 pi eta R) = 2.1 ms
+  SpherePlaneCase c;
+  free_grain(c, fx, Vec3::Zero(), Vec3(0, 300.0, 0));
+  const double m = sphere_mass(kR, kPdms.density), vol = 4.0 / 3.0 * kPi * kR * kR * kR;
+  const double tau = m / (6 * kPi * fx.fluid_viscosity * kR);
+  const double v_t = (m - fx.fluid_density * vol) * kG / (6 * kPi * fx.fluid_viscosity * kR);
+  const double tau_r = 0.4 * m * kR * kR / (8 * kPi * fx.fluid_viscosity * kR * kR * kR);
+  const int n = static_cast<int>(std::lround(tau / c.model.dt));
+  dem::run(c.model, c.state, c.ws, n);
+  double t = n * c.model.dt;
+  // velocity Verlet with a velocity-dependent force: first-order accurate in dt/tau = 5e-3
+  EXPECT_NEAR(c.state.v(2, 0), -v_t * (1 - std::exp(-t / tau)), 5e-3 * v_t);
+  EXPECT_NEAR(c.state.omega(1, 0), 300.0 * std::exp(-t / tau_r), 5e-3 * 300.0);
+  dem::run(c.model, c.state, c.ws, 9 * n);
+  t = 10 * n * c.model.dt;
+  EXPECT_NEAR(c.state.v(2, 0), -v_t * (1 - std::exp(-t / tau)), 1e-3 * v_t);
+}
+
+// Two grains at gap h approaching at speed v, no gravity: the force of the first pass.
+TEST(FluidDrag, LubricationBetweenApproachingSpheres) {
+  dem::EffectsSpec fx;
+  fx.fluid_viscosity = 0.1;
+  fx.lubrication_max_gap = 2e-4;
+  fx.lubrication_min_gap = 1e-5;
+  for (double h : {5e-6, 3e-5, 1.5e-4, 3e-4}) {
+    dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1e-6, 0.5e-3);
+    m.effects = fx;
+    m.validate();
+    dem::State s;
+    dem::Workspace ws;
+    dem::resize_state(s, 2);
+    const double r2 = 1.2e-3;
+    dem::set_particle(m, s, 0, 0, 0, kR, Vec3(0, 0, 0));
+    dem::set_particle(m, s, 1, 1, 0, r2, Vec3(kR + r2 + h, 0, 0));
+    dem::update_derived(s);
+    const double v = 0.02;
+    s.v.col(0) = Vec3(v, 0, 0);   // closing at 2v
+    s.v.col(1) = Vec3(-v, 0, 0);
+    dem::set_threads(ws, 1);
+    dem::prepare(m, s, ws);
+    const double re = kR * r2 / (kR + r2);
+    const double lub = h < fx.lubrication_max_gap
+                           ? 6 * kPi * fx.fluid_viscosity * re * re * (2 * v) / std::max(h, fx.lubrication_min_gap)
+                           : 0.0;
+    const double stokes0 = 6 * kPi * fx.fluid_viscosity * kR * v;
+    // grain 0 moves in +x towards grain 1: both forces push it back (-x)
+    EXPECT_NEAR(s.force(0, 0), -lub - stokes0, 1e-12 + 1e-9 * lub) << "h = " << h;
+    EXPECT_NEAR(s.force(0, 0) + s.force(0, 1), -stokes0 - 6 * kPi * fx.fluid_viscosity * r2 * (-v), 1e-12) << "h = " << h;
+  }
+}
+
+TEST(Adhesion, SjkrForceOfALens) {
+  dem::EffectsSpec fx;
+  fx.cohesion_energy_density = 2e4;   // [J/m^3]
+  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1e-6, 0.5e-3);
+  m.effects = fx;
+  m.validate();
+  dem::Model dry = m;
+  dry.effects = {};
+  const double delta = 0.02 * kR;
+  dem::State s, d;
+  dem::Workspace ws, wd;
+  for (dem::State* st : {&s, &d}) {
+    dem::resize_state(*st, 2);
+    dem::set_particle(m, *st, 0, 0, 0, kR, Vec3(0, 0, 0));
+    dem::set_particle(m, *st, 1, 1, 0, kR, Vec3(2 * kR - delta, 0, 0));
+    dem::update_derived(*st);
+  }
+  dem::set_threads(ws, 1);
+  dem::set_threads(wd, 1);
+  dem::prepare(m, s, ws);
+  dem::prepare(dry, d, wd);
+  // equal spheres at distance r: the contact disk has radius^2 = R^2 - (r/2)^2
+  const double r = 2 * kR - delta;
+  const double area = kPi * (kR * kR - 0.25 * r * r);
+  EXPECT_NEAR(s.force(0, 0) - d.force(0, 0), fx.cohesion_energy_density * area, 1e-9 * fx.cohesion_energy_density * area);
+  EXPECT_LT(d.force(0, 0), 0.0) << "dry: grain 0 is pushed away from grain 1 (-x); adhesion pulls it back (+x)";
+}
+
+// A grain on a floor comes to rest where K delta^1.5 - k pi (R^2 - (R - delta)^2) = m g.
+TEST(Adhesion, StaticOverlapOnAFloor) {
+  dem::EffectsSpec fx;
+  fx.cohesion_energy_density = 2e4;
+  SpherePlaneCase c;
+  const dem::Material wall = rigid_wall_for(kPdms);
+  setup_sphere_plane(c, kPdms, wall, {0.5, 0.3, 0.0}, kR, 1e-6, 0.5e-3, Vec3::Zero(), Vec3::Zero(), -1e-6);
+  c.model.gravity = Vec3(0, 0, -kG);
+  c.model.effects = fx;
+  dem::set_threads(c.ws, 1);
+  dem::prepare(c.model, c.state, c.ws);
+  dem::run(c.model, c.state, c.ws, 200000);
+  const double k_h = 4.0 / 3.0 * y_star(kPdms, wall) * std::sqrt(kR), w = sphere_mass(kR, kPdms.density) * kG;
+  double d = std::pow(w / k_h, 2.0 / 3.0);
+  for (int it = 0; it < 50; ++it) {   // Newton on f(d) = K d^1.5 - k pi (2 R d - d^2) - w
+    const double f = k_h * std::pow(d, 1.5) - fx.cohesion_energy_density * kPi * (2 * kR * d - d * d) - w;
+    const double df = 1.5 * k_h * std::sqrt(d) - fx.cohesion_energy_density * kPi * (2 * kR - 2 * d);
+    d -= f / df;
+  }
+  const double dry = std::pow(w / k_h, 2.0 / 3.0);
+  ASSERT_GT(d, 1.5 * dry) << "the case must be adhesion-dominated to test anything";
+  EXPECT_NEAR(plane_overlap(c.state), d, 1e-3 * d);
+}
+
+// A grain pressed on a floor by a dead load F creeps as a standard linear solid.
+TEST(ViscoelasticCreep, SettlementUnderADeadLoadFollowsTheStandardLinearSolid) {
+  dem::EffectsSpec fx;
+  fx.creep_fraction = 0.4;
+  fx.creep_time = 0.01;
+  const dem::Material wall = rigid_wall_for(kPdms);
+  const double k_h = 4.0 / 3.0 * y_star(kPdms, wall) * std::sqrt(kR);
+  const double f = 0.05;                              // dead load, >> the grain's weight (no gravity)
+  const double u0 = f / k_h;
+  SpherePlaneCase c;
+  setup_sphere_plane(c, kPdms, wall, {0.5, 0.2, 0.0}, kR, 1e-6, 0.5e-3, Vec3::Zero(), Vec3::Zero(), -std::pow(u0, 2.0 / 3.0));
+  c.model.effects = fx;
+  c.state.external_force.col(0) = Vec3(0, 0, -f);
+  dem::set_threads(c.ws, 1);
+  dem::prepare(c.model, c.state, c.ws);
+  const double rate = (1 - fx.creep_fraction) / fx.creep_time;
+  const auto u_of = [&](double t) { return u0 + fx.creep_fraction * u0 / (1 - fx.creep_fraction) * (1 - std::exp(-rate * t)); };
+  double t = 0;
+  for (double t_next : {0.5 * fx.creep_time, 1.0 * fx.creep_time, 2.0 * fx.creep_time, 6.0 * fx.creep_time}) {
+    const long n = std::lround((t_next - t) / c.model.dt);
+    dem::run(c.model, c.state, c.ws, n / 2);
+    dem::invalidate_lists(c.state);   // the history must survive a list rebuild
+    dem::run(c.model, c.state, c.ws, n - n / 2);
+    t = t_next;
+    const double u = std::pow(plane_overlap(c.state), 1.5);
+    EXPECT_NEAR(u, u_of(t), 3e-3 * u_of(t)) << "t = " << t;
+  }
+  // relaxed: u -> F / (K (1 - c)), 1.67x the instantaneous value
+  EXPECT_GT(std::pow(plane_overlap(c.state), 1.5), 1.6 * u0);
+}
+
+TEST(Effects, AllOffIsTheDryLawBitForBit) {
+  SpherePlaneCase a, b;
+  dem::EffectsSpec fx;
+  fx.creep_time = 3.0;   // a non-default value of a parameter whose effect is off
+  free_grain(a, {});
+  free_grain(b, fx);
+  dem::run(a.model, a.state, a.ws, 100);
+  dem::run(b.model, b.state, b.ws, 100);
+  EXPECT_EQ(a.state.v(2, 0), b.state.v(2, 0));
+  EXPECT_EQ(a.state.x(2, 0), b.state.x(2, 0));
+}
+
+}  // namespace
+}  // namespace demlab::test::phys

@@ -51,6 +51,7 @@ add_subdirectory(common)
 add_subdirectory(solver)
 add_subdirectory(controller)
 add_subdirectory(analyzer)
+add_subdirectory(gap)
 add_subdirectory(benchmarks)
 add_subdirectory(cli)
 

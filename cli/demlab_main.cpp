@@ -40,6 +40,10 @@ void usage() {
       "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
       "  sweep SWEEP.toml [-j N] [--out DIR] [--executor local|slurm] [--retries R] [--threads T] [--dry-run]\n"
       "        one demlab run per parameter set; resumable; manifest.json and aggregate.csv\n"
+      "  gap --observed OBS --scenario BASE.toml [--effects LIST] [--holdout SPEC] [--seeds K] [-j N] [--executor local|slurm] --out DIR\n"
+      "        sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)\n"
+      "  gap selftest --scenario BASE.toml [--trials N] [--seed S] [--noise-mm E] [-j N] --out DIR\n"
+      "        blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json\n"
       "  plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]\n"
       "        figures (PNG) from a results or sweep folder\n"
       "  report DIR [--out FILE]\n"
@@ -108,7 +112,14 @@ int main(int argc, char** argv) {
       static char jobs[] = "--jobs";
       for (auto& a : av)
         if (std::string(a) == "-j") a = jobs;
-      return cmd_sweep(Args("demlab " + cmd, static_cast<int>(av.size()), av.data(), {"--dry-run"}));
+      return cmd_sweep(Args("demlab " + cmd, static_cast<int>(av.size()), av.data(), {"--dry-run", "--no-figures"}));
+    }
+    if (cmd == "gap") {
+      std::vector<char*> av(argv + 2, argv + argc);
+      static char jobs[] = "--jobs";
+      for (auto& a : av)
+        if (std::string(a) == "-j") a = jobs;
+      return cmd_gap(Args("demlab " + cmd, static_cast<int>(av.size()), av.data()));
     }
     if (cmd == "monitor") return cmd_monitor(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));

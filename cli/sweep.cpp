@@ -22,10 +22,12 @@
 #include <unistd.h>
 
 #include "cli/cli.hpp"
+#include "cli/executor.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
 #include "util/files.hpp"
 #include "util/json.hpp"
+#include "util/json_read.hpp"
 
 #ifndef DEMLAB_VERSION
 #define DEMLAB_VERSION "0.0.0"
@@ -40,36 +42,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string json_field(const std::string& s, const std::string& key) {
-  const auto p = s.find("\"" + key + "\"");
-  if (p == std::string::npos) return "";
-  auto q = s.find(':', p) + 1;
-  while (q < s.size() && s[q] == ' ') ++q;
-  if (q < s.size() && s[q] == '"') return s.substr(q + 1, s.find('"', q + 1) - q - 1);
-  return s.substr(q, s.find_first_of(",}\n", q) - q);
-}
-
-struct CaseState {
-  std::string status = "pending";  // pending, running, done, failed
-  int attempts = 0;
-  int exit_code = -1;
-  std::string started, ended;
-};
-
-// Runs one case folder with `demlab run` (resuming it if it was interrupted) and writes DONE when complete.
-int run_case_dir(const fs::path& dir, int threads, const std::string& self) {
-  const fs::path run = dir / "run";
-  std::vector<std::string> argv{self, "run", (dir / "scenario.toml").string(), "--out",
-                                run.string(), "--quiet"};
-  argv.push_back(fs::exists(run / "run_state.json") ? "--resume" : "--overwrite");
-  if (threads > 0) argv.insert(argv.end(), {"--threads", std::to_string(threads)});
-  std::string cmd;
-  for (const auto& a : argv) cmd += "'" + a + "' ";
-  cmd += ">> '" + (dir / "run.log").string() + "' 2>&1";
-  const int st = std::system(cmd.c_str());
-  const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
-  if (code == 0 && json_field(read_file_or_empty(run / "summary.json"), "complete") == "true") write_atomic(dir / "DONE", utc_now() + "\n");
-  return code;
+// A summary.json value as the aggregate table writes it: numbers with 10 digits, booleans as
+// true/false, empty when absent.
+std::string summary_cell(const JsonValue& j, const std::string& key) {
+  const JsonValue* v = j.at(key);
+  if (!v) return "";
+  if (v->kind == JsonValue::Kind::kBool) return v->boolean ? "true" : "false";
+  if (v->kind == JsonValue::Kind::kString) return v->string;
+  if (!v->is_number()) return "";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", v->number);
+  return b;
 }
 
 }  // namespace
@@ -80,8 +63,9 @@ int cmd_sweep(const Args& args) {
   if (args.has("--run-case")) {  // one case, as a Slurm task or a pool worker runs it
     const fs::path dir = args.option("--run-case", "");
     const int threads = static_cast<int>(args.integer("--threads", 0));
+    const bool figures = !args.flag("--no-figures");
     args.reject_unknown();
-    return run_case_dir(dir, threads, self);
+    return run_case_dir(dir, threads, self, figures);
   }
   const std::string path = args.positional(0, "SWEEP.toml");
   const int jobs = static_cast<int>(args.integer("--jobs", 1));
@@ -102,16 +86,12 @@ int cmd_sweep(const Args& args) {
   std::printf("demlab sweep: %s: %zu cases (%s of %zu parameters) from %s, results in %s\n", sw.name.c_str(), sw.cases.size(),
               sw.combine.c_str(), sw.parameters.size(), sw.base_path.c_str(), out.string().c_str());
   fs::create_directories(out / "cases");
-  std::map<std::string, CaseState> state;
+  std::map<std::string, CaseStatus> state;
   for (const auto& c : sw.cases) {
     const fs::path d = out / "cases" / c.id;
     fs::create_directories(d);
     if (!fs::exists(d / "scenario.toml") || read_file_or_empty(d / "scenario.toml") != c.scenario_text) write_atomic(d / "scenario.toml", c.scenario_text);
-    CaseState s;
-    if (fs::exists(d / "DONE")) s.status = "done";
-    const std::string a = read_file_or_empty(d / "attempts");
-    s.attempts = a.empty() ? 0 : std::atoi(a.c_str());
-    state[c.id] = s;
+    state[c.id] = case_status(d);
   }
 
   auto write_outputs = [&] {
@@ -130,7 +110,7 @@ int cmd_sweep(const Args& args) {
     m.field("updated_utc", utc_now());
     m.key("cases").begin_array();
     for (const auto& c : sw.cases) {
-      const CaseState& s = state[c.id];
+      const CaseStatus& s = state[c.id];
       m.begin_object();
       m.field("id", c.id);
       m.key("parameters").begin_object();
@@ -157,9 +137,16 @@ int cmd_sweep(const Args& args) {
       t << c.id;
       for (const auto& [k, v] : c.assignment) t << "," << v;
       const fs::path run = out / "cases" / c.id / "run";
-      const std::string s = read_file_or_empty(run / "summary.json");
-      t << "," << state[c.id].status << "," << json_field(s, "detected") << "," << json_field(s, "load_before_kPa") << ","
-        << json_field(s, "load_after_kPa") << "," << json_field(s, "settlement_mm");
+      JsonValue s;
+      if (fs::exists(run / "summary.json")) {
+        try {
+          s = read_json_file((run / "summary.json").string());
+        } catch (const InputError& e) {
+          std::fprintf(stderr, "demlab sweep: warning: %s\n", e.what());
+        }
+      }
+      t << "," << state[c.id].status << "," << summary_cell(s, "failure.detected") << "," << summary_cell(s, "failure.load_before_kPa")
+        << "," << summary_cell(s, "failure.load_after_kPa") << "," << summary_cell(s, "failure.settlement_mm");
       // settlements at the chosen loads, from the case's CSV
       std::map<long, std::string> at;
       std::ifstream csv(run / "load_settlement.csv");
@@ -177,7 +164,7 @@ int cmd_sweep(const Args& args) {
         const auto it = at.find(std::lround(p * 1000));
         t << "," << (it == at.end() ? "" : it->second);
       }
-      t << "," << json_field(s, "last_load_kPa") << "," << json_field(s, "last_settlement_mm") << "," << json_field(s, "wall_time_s") << "\n";
+      t << "," << summary_cell(s, "last_load_kPa") << "," << summary_cell(s, "last_settlement_mm") << "," << summary_cell(s, "wall_time_s") << "\n";
     }
     write_atomic(out / "aggregate.csv", t.str());
   };
@@ -196,88 +183,15 @@ int cmd_sweep(const Args& args) {
     return 0;
   }
 
-  if (executor == "slurm") {
-    // a job array over the cases still to run; each task runs one case folder
-    fs::create_directories(out / "slurm");
-    std::ostringstream list;
-    for (const auto& id : todo) list << fs::absolute(out / "cases" / id).string() << "\n";
-    write_atomic(out / "slurm" / "cases.txt", list.str());
-    std::ostringstream sh;
-    sh << "#!/bin/bash\n#SBATCH --job-name=" << sw.name << "\n#SBATCH --array=0-" << (todo.empty() ? 0 : todo.size() - 1) << "%" << jobs
-       << "\n#SBATCH --cpus-per-task=" << threads << "\n#SBATCH --output=" << fs::absolute(out / "slurm").string() << "/task_%a.log\n";
-    if (!partition.empty()) sh << "#SBATCH --partition=" << partition << "\n";
-    sh << "dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " << fs::absolute(out / "slurm" / "cases.txt").string() << ")\n"
-       << "exec " << self << " sweep --run-case \"$dir\" --threads " << threads << "\n";
-    write_atomic(out / "slurm" / "array.sh", sh.str());
-    if (todo.empty()) return 0;
-    const std::string cmd = "sbatch --parsable --wait " + (out / "slurm" / "array.sh").string() + " > " + (out / "slurm" / "sbatch.out").string() + " 2>&1";
-    std::printf("demlab sweep: submitting %s\n", (out / "slurm" / "array.sh").string().c_str());
-    std::fflush(stdout);
-    for (const auto& id : todo) {
-      state[id].status = "running";
-      state[id].started = utc_now();
-    }
-    write_outputs();
-    const int st = std::system(cmd.c_str());
-    for (const auto& id : todo) {
-      CaseState& s = state[id];
-      s.attempts += 1;
-      write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
-      s.status = fs::exists(out / "cases" / id / "DONE") ? "done" : "failed";
-      s.ended = utc_now();
-    }
-    write_outputs();
-    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
-      std::fprintf(stderr, "demlab sweep: sbatch ended with status %d; see %s\n", WIFEXITED(st) ? WEXITSTATUS(st) : -1,
-                   (out / "slurm" / "sbatch.out").string().c_str());
-  } else {
-    std::map<pid_t, std::string> running;
-    std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
-    std::size_t next = 0;
-    std::vector<std::string> queue = todo;
-    while (next < queue.size() || !running.empty()) {
-      while (running.size() < static_cast<std::size_t>(jobs) && next < queue.size()) {
-        const std::string id = queue[next++];
-        CaseState& s = state[id];
-        if (tries[id] > retries) {
-          s.status = "failed";
-          continue;
-        }
-        tries[id] += 1;
-        s.attempts += 1;
-        write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
-        s.status = "running";
-        s.started = utc_now();
-        const pid_t pid = fork();
-        if (pid == 0) _exit(run_case_dir(out / "cases" / id, static_cast<int>(threads), self));
-        running[pid] = id;
-        std::printf("demlab sweep: started %s (attempt %d)\n", id.c_str(), s.attempts);
-        std::fflush(stdout);
-        write_outputs();
-      }
-      int st = 0;
-      const pid_t pid = wait(&st);
-      if (pid < 0) break;
-      const auto it = running.find(pid);
-      if (it == running.end()) continue;
-      const std::string id = it->second;
-      running.erase(it);
-      CaseState& s = state[id];
-      s.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      s.ended = utc_now();
-      if (fs::exists(out / "cases" / id / "DONE")) {
-        s.status = "done";
-      } else if (tries[id] <= retries) {
-        s.status = "pending";
-        queue.push_back(id);  // retry
-      } else {
-        s.status = "failed";
-      }
-      std::printf("demlab sweep: %s %s (exit %d)\n", id.c_str(), s.status.c_str(), s.exit_code);
-      std::fflush(stdout);
-      write_outputs();
-    }
-  }
+  ExecConfig ec;
+  ec.executor = executor;
+  ec.jobs = jobs;
+  ec.threads = static_cast<int>(threads);
+  ec.retries = retries;
+  ec.partition = partition;
+  ec.self = self;
+  ec.job_name = sw.name;
+  execute_cases(out, todo, state, ec, write_outputs);
   int failed = 0, done = 0;
   for (const auto& [id, s] : state) {
     failed += s.status == "failed";

@@ -1,5 +1,5 @@
 # demlab_util: errors and small helpers shared by every target (no third-party headers).
-add_library(demlab_util STATIC util/errors.cpp util/args.cpp util/files.cpp)
+add_library(demlab_util STATIC util/errors.cpp util/args.cpp util/files.cpp util/json_read.cpp)
 target_include_directories(demlab_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.

@@ -35,6 +35,13 @@ if(TARGET dem_scenario)
   endif()
 endif()
 
+if(TARGET demlab_gap)
+  file(GLOB DEMLAB_UNIT_GAP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/gap/*_test.cpp)
+  if(DEMLAB_UNIT_GAP_TESTS)
+    demlab_add_test(unit_gap SOURCES ${DEMLAB_UNIT_GAP_TESTS} LIBS demlab_gap LABELS unit)
+  endif()
+endif()
+
 # Integration: the real demlab binary, run as a user runs it.
 file(GLOB DEMLAB_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 if(DEMLAB_INTEGRATION_TESTS)

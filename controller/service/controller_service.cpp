@@ -17,6 +17,7 @@
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
 #include "util/files.hpp"
+#include "util/json_read.hpp"
 #include "util/json.hpp"
 
 #ifndef DEMLAB_VERSION
@@ -279,10 +280,10 @@ class Controller {
       h->set_tolerance_m(sc_.hold.tolerance);
       h->set_relative_tolerance(sc_.hold.relative_tolerance);
       h->set_stop_settlement_m(stop_settlement_);
-      if (sc_.loading.rate_kPa_per_s > 0) {
-        // loading_rate: the step's increment over the rate (the first step counts from zero load)
-        const double dp = k == 0 ? p : p - ladder_[k - 1];
-        h->set_fixed_time_s(dp / sc_.loading.rate_kPa_per_s);
+      if (sc_.loading.rate_kPa_per_s > 0 && k > 0) {
+        // loading_rate: the step's increment over the rate. The first step, which seats the footing
+        // on the bed, is held to equilibrium as usual.
+        h->set_fixed_time_s((p - ladder_[k - 1]) / sc_.loading.rate_kPa_per_s);
       }
     }, in_flight_);
     record_result(r.reply().load_result(), true);
@@ -482,18 +483,18 @@ class Controller {
 
   std::size_t resume() {
     const fs::path st = fs::path(opt_.out_dir) / "run_state.json";
-    const std::string text = read_file(st);
-    auto field = [&](const std::string& key) {
-      const auto p = text.find("\"" + key + "\"");
-      if (p == std::string::npos) throw InputError(st.string() + ": no '" + key + "'");
-      auto q = text.find(':', p) + 1;
-      while (text[q] == ' ') ++q;
-      if (text[q] == '"') return text.substr(q + 1, text.find('"', q + 1) - q - 1);
-      return text.substr(q, text.find_first_of(",}\n", q) - q);
+    const JsonValue j = read_json_file(st.string());
+    auto need = [&](const std::string& key) -> const JsonValue& {
+      const JsonValue* v = j.find(key);
+      if (!v) throw InputError(st.string() + ": no '" + key + "'");
+      return *v;
     };
-    const std::size_t n = static_cast<std::size_t>(std::stoul(field("completed_steps")));
-    const std::string ck = field("checkpoint");
-    resumed_wall_ = std::stod(field("wall_time_s"));
+    const double completed = need("completed_steps").number;
+    if (!need("completed_steps").is_number() || completed < 0)
+      throw InputError(st.string() + ": 'completed_steps' must be a non-negative number");
+    const std::size_t n = static_cast<std::size_t>(completed);
+    const std::string ck = need("checkpoint").string;
+    resumed_wall_ = need("wall_time_s").number;
     const std::string saved = read_file(fs::path(opt_.out_dir) / "scenario.toml");
     if (saved != sc_.text)
       throw InputError(opt_.scenario_path + ": differs from the scenario of the run in " + opt_.out_dir + " (scenario.toml); resume needs the same file");

@@ -8,6 +8,7 @@
   demlab_plot.py all RUN_DIR                            the standard set into RUN_DIR/figures/
   demlab_plot.py sweep SWEEP_DIR [--out FILE]           overlaid settlement curves of every case
   demlab_plot.py report RUN_DIR|SWEEP_DIR [--out FILE]  a self-contained HTML report (figures embedded)
+  demlab_plot.py gap GAP_DIR                            gap.json -> overlay.png, residuals.png, report.html
 
 Runs with Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
 Formulas: reference/science.md sections 1-3 (particle stress, photoelastic intensity, best-fit strain).
@@ -432,9 +433,107 @@ def sweep_report(sweep_dir, out):
     open(out, "w").write("\n".join(html))
 
 
+def gap_figures(gap_dir):
+    g = json.load(open(os.path.join(gap_dir, "gap.json")))
+    rows = [r for r in g["where"]["rows"] if r["observable"] == "settlement"]
+    best = g["diagnosis"].get("best_candidate") or (g.get("gap_after") or {}).get("effect")
+    p = np.array([r["load_kPa"] for r in rows])
+    obs = np.array([r["observed"] for r in rows])
+    sig = np.array([r["sigma"] for r in rows])
+    base = np.array([r["baseline"] for r in rows])
+    held = np.array([r["held_out"] for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.fill_between(p, base - sig, base + sig, color="0.85", label="baseline +/- 1 sigma (seeds + observation)")
+    ax.plot(p, base, "-", color="0.3", label="baseline (mean of %d seeds)" % g.get("seeds", 1))
+    if best and "best" in rows[0]:
+        ax.plot(p, [r["best"] for r in rows], "-", color="tab:red", label="with %s (fitted)" % best)
+    ax.errorbar(p[~held], obs[~held], fmt="o", color="tab:blue", ms=4, label="observed, fitted")
+    ax.errorbar(p[held], obs[held], fmt="s", mfc="none", color="tab:blue", ms=5, label="observed, held out")
+    fl = [r for r in g["where"]["rows"] if r["observable"] == "failure_load"]
+    if fl:
+        ax.axvline(fl[0]["observed"], color="tab:blue", ls=":", label="observed failure %.1f kPa" % fl[0]["observed"])
+        ax.axvline(fl[0]["baseline"], color="0.3", ls=":", label="baseline failure %.1f kPa" % fl[0]["baseline"])
+    ax.set_xlabel("foundation pressure [kPa]")
+    ax.set_ylabel("settlement [mm]")
+    ax.set_title("observed vs simulated: diagnosis %s" % g["diagnosis"]["effect"])
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(gap_dir, "overlay.png"), dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    z = (obs - base) / sig
+    ax.bar(p, z, width=0.6 * (p[1] - p[0]) if len(p) > 1 else 1, color=["tab:orange" if h else "tab:blue" for h in held])
+    if best and "best" in rows[0]:
+        zb = (obs - np.array([r["best"] for r in rows])) / sig
+        ax.plot(p, zb, "o-", color="tab:red", ms=3, label="after adding %s" % best)
+        ax.legend(fontsize=7)
+    ax.axhline(0, color="k", lw=0.5)
+    for y in (-2, 2):
+        ax.axhline(y, color="0.6", lw=0.5, ls="--")
+    ax.set_xlabel("foundation pressure [kPa]")
+    ax.set_ylabel("z = (observed - baseline) / sigma")
+    ax.set_title("residuals (blue: fitted rows, orange: held out)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(gap_dir, "residuals.png"), dpi=110)
+    plt.close(fig)
+    return g
+
+
+def gap_report(gap_dir, out):
+    g = gap_figures(gap_dir)
+    d = g["diagnosis"]
+    e = html_escape
+    html = ["<!doctype html><html><head><meta charset='utf-8'><title>demlab gap</title>",
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;font-size:13px}"
+            "td,th{border:1px solid #bbb;padding:3px 7px}th{background:#eee}img{max-width:100%}</style></head><body>",
+            "<h1>demlab gap diagnosis</h1>",
+            "<p>Observed <code>%s</code> (%s); baseline <code>%s</code> on %d packing seeds; held out: <code>%s</code>; "
+            "demlab %s (commit %s); %.0f s.</p>" % (e(g["observed"]), e(g["observed_source"]), e(g["scenario"]), g["seeds"], e(g["holdout"]),
+                                                    e(g["software_version"]), e(g["commit"]), g["wall_time_s"]),
+            "<h2>Diagnosis: %s (%s), confidence %.2f</h2>" % (e(d["effect"]), e(d["kind"]), d["confidence"])]
+    if d.get("parameters"):
+        pr = d["parameters"]
+        html.append("<p>Fitted magnitude %.4g %s (interval %.4g-%.4g; baseline %.4g).</p>" % (
+            pr["magnitude"], e(pr["unit"]), pr["interval"][0], pr["interval"][1], pr["baseline"]))
+    if d.get("indistinguishable_from"):
+        html.append("<p>Cannot be told apart on these observables from: %s.</p>" % e(", ".join(d["indistinguishable_from"])))
+    ga = g.get("gap_after") or {}
+    html.append("<p>Held-out gap (rms z): before %.2f, after %s.</p>" % (
+        g["gap_before"]["heldout_rms_z"], ("%.2f with %s (shrink %.0f %%)" % (ga["heldout_rms_z"], e(ga["effect"]), 100 * ga["shrink"])) if ga else "-"))
+    html.append(img_tag(os.path.join(gap_dir, "overlay.png"), "observed and simulated settlement"))
+    html.append(img_tag(os.path.join(gap_dir, "residuals.png"), "residual z-scores by load"))
+    html.append("<h2>Where</h2><p>Baseline chi2 %.1f on %d rows, p = %.3g (%s).</p><table><tr><th>stage</th><th>observable</th>"
+                "<th>rows</th><th>mean residual</th><th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>" % (
+                    g["where"]["chi2"], g["where"]["rows"], g["where"]["p_value"],
+                    "within noise" if g["where"]["within_noise"] else "a significant gap"))
+    for w in g["where"]["by_stage"]:
+        html.append("<tr><td>%s</td><td>%s</td><td>%d</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (
+            e(w["stage"]), e(w["observable"]), w["rows"], w["mean_residual"], e(w["unit"]), w["rms_z"], w["max_abs_z"], 100 * w["chi2_share"]))
+    html.append("</table><p>%s</p>" % e(g["where"]["regions_note"]))
+    html.append("<h2>Ranking</h2><table><tr><th>candidate</th><th>kind</th><th>score LM</th><th>p</th><th>one-step</th>"
+                "<th>fitted</th><th>interval</th><th>held-out rms z</th><th>explained (held out)</th><th>dAIC</th><th>confirmed</th></tr>")
+    for r in g["ranking"]:
+        sc = r["score"]
+        if r["refit"]:
+            fit = "%.4g" % r["parameters"]["magnitude"]
+            iv = "%.4g-%.4g" % tuple(r["interval"])
+            ho = "%.2f" % r["heldout_error"]
+            ex = "%.0f %%" % (100 * r["explained_share"])
+            aic = "%.1f" % r["delta_aic"]
+        else:
+            fit = iv = ho = ex = aic = "-"
+        html.append("<tr><td>%s</td><td>%s</td><td>%.2f</td><td>%.2g</td><td>%.4g</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>" % (
+            e(r["effect"]), e(r["kind"]), sc["lm"], sc["p_value"], sc["one_step_magnitude"], fit, iv, ho, ex, aic, "yes" if r["confirmed"] else "no"))
+    html.append("</table><p>Score test: the candidate's sensitivity from its screening run against the baseline on the same packing "
+                "seed, with what recalibrating friction and stiffness absorbs projected out (science.md 6.3), on the fitted rows. "
+                "Leaders are refitted in 1-D on the fitted rows and confirmed on every seed; the held-out error is on rows the fit never saw. "
+                "Schema and method: docs/gap.md.</p></body></html>")
+    open(out, "w").write("\n".join(html))
+
+
 def main():
     ap = argparse.ArgumentParser(prog="demlab plot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("kind", choices=["settlement", "chains", "photoelastic", "strain", "all", "sweep", "report"])
+    ap.add_argument("kind", choices=["settlement", "chains", "photoelastic", "strain", "all", "sweep", "report", "gap"])
     ap.add_argument("dir")
     ap.add_argument("--out")
     ap.add_argument("--step", type=int)
@@ -442,6 +541,11 @@ def main():
     a = ap.parse_args()
     if not os.path.isdir(a.dir):
         fail(a.dir + ": not a folder")
+    if a.kind == "gap":
+        out = a.out or os.path.join(a.dir, "report.html")
+        gap_report(a.dir, out)
+        print(out)
+        return
     if a.kind == "report":
         out = a.out or os.path.join(a.dir, "report.html")
         if os.path.exists(os.path.join(a.dir, "aggregate.csv")):

@@ -1,0 +1,127 @@
+#include "cli/executor.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "util/files.hpp"
+#include "util/json_read.hpp"
+
+namespace demlab::cli {
+
+namespace fs = std::filesystem;
+
+int run_case_dir(const fs::path& dir, int threads, const std::string& self, bool figures) {
+  const fs::path run = dir / "run";
+  std::vector<std::string> argv{self, "run", (dir / "scenario.toml").string(), "--out", run.string(), "--quiet"};
+  argv.push_back(fs::exists(run / "run_state.json") ? "--resume" : "--overwrite");
+  if (threads > 0) argv.insert(argv.end(), {"--threads", std::to_string(threads)});
+  if (!figures) argv.push_back("--no-figures");
+  std::string cmd;
+  for (const auto& a : argv) cmd += "'" + a + "' ";
+  cmd += ">> '" + (dir / "run.log").string() + "' 2>&1";
+  const int st = std::system(cmd.c_str());
+  const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  if (code == 0 && fs::exists(run / "summary.json") && read_json_file((run / "summary.json").string()).bool_or("complete", false))
+    write_atomic(dir / "DONE", utc_now() + "\n");
+  return code;
+}
+
+CaseStatus case_status(const fs::path& dir) {
+  CaseStatus s;
+  if (fs::exists(dir / "DONE")) s.status = "done";
+  const std::string a = read_file_or_empty(dir / "attempts");
+  s.attempts = a.empty() ? 0 : std::atoi(a.c_str());
+  return s;
+}
+
+void execute_cases(const fs::path& out, const std::vector<std::string>& todo, std::map<std::string, CaseStatus>& state,
+                   const ExecConfig& cfg, const std::function<void()>& on_change) {
+  if (cfg.executor == "slurm") {
+    // a job array over the cases still to run; each task runs one case folder
+    fs::create_directories(out / "slurm");
+    std::ostringstream list;
+    for (const auto& id : todo) list << fs::absolute(out / "cases" / id).string() << "\n";
+    write_atomic(out / "slurm" / "cases.txt", list.str());
+    std::ostringstream sh;
+    sh << "#!/bin/bash\n#SBATCH --job-name=" << cfg.job_name << "\n#SBATCH --array=0-" << (todo.empty() ? 0 : todo.size() - 1) << "%" << cfg.jobs
+       << "\n#SBATCH --cpus-per-task=" << cfg.threads << "\n#SBATCH --output=" << fs::absolute(out / "slurm").string() << "/task_%a.log\n";
+    if (!cfg.partition.empty()) sh << "#SBATCH --partition=" << cfg.partition << "\n";
+    sh << "dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " << fs::absolute(out / "slurm" / "cases.txt").string() << ")\n"
+       << "exec " << cfg.self << " sweep --run-case \"$dir\" --threads " << cfg.threads << (cfg.figures ? "" : " --no-figures") << "\n";
+    write_atomic(out / "slurm" / "array.sh", sh.str());
+    if (todo.empty()) return;
+    const std::string cmd = "sbatch --parsable --wait " + (out / "slurm" / "array.sh").string() + " > " + (out / "slurm" / "sbatch.out").string() + " 2>&1";
+    std::printf("demlab: submitting %s\n", (out / "slurm" / "array.sh").string().c_str());
+    std::fflush(stdout);
+    for (const auto& id : todo) {
+      state[id].status = "running";
+      state[id].started = utc_now();
+    }
+    on_change();
+    const int st = std::system(cmd.c_str());
+    for (const auto& id : todo) {
+      CaseStatus& s = state[id];
+      s.attempts += 1;
+      write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
+      s.status = fs::exists(out / "cases" / id / "DONE") ? "done" : "failed";
+      s.ended = utc_now();
+    }
+    on_change();
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
+      std::fprintf(stderr, "demlab: sbatch ended with status %d; see %s\n", WIFEXITED(st) ? WEXITSTATUS(st) : -1,
+                   (out / "slurm" / "sbatch.out").string().c_str());
+  } else {
+    std::map<pid_t, std::string> running;
+    std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
+    std::size_t next = 0;
+    std::vector<std::string> queue = todo;
+    while (next < queue.size() || !running.empty()) {
+      while (running.size() < static_cast<std::size_t>(cfg.jobs) && next < queue.size()) {
+        const std::string id = queue[next++];
+        CaseStatus& s = state[id];
+        if (tries[id] > cfg.retries) {
+          s.status = "failed";
+          continue;
+        }
+        tries[id] += 1;
+        s.attempts += 1;
+        write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
+        s.status = "running";
+        s.started = utc_now();
+        const pid_t pid = fork();
+        if (pid == 0) _exit(run_case_dir(out / "cases" / id, cfg.threads, cfg.self, cfg.figures));
+        running[pid] = id;
+        if (cfg.verbose) std::printf("demlab %s: started %s (attempt %d)\n", cfg.job_name.c_str(), id.c_str(), s.attempts);
+        std::fflush(stdout);
+        on_change();
+      }
+      int st = 0;
+      const pid_t pid = wait(&st);
+      if (pid < 0) break;
+      const auto it = running.find(pid);
+      if (it == running.end()) continue;
+      const std::string id = it->second;
+      running.erase(it);
+      CaseStatus& s = state[id];
+      s.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      s.ended = utc_now();
+      if (fs::exists(out / "cases" / id / "DONE")) {
+        s.status = "done";
+      } else if (tries[id] <= cfg.retries) {
+        s.status = "pending";
+        queue.push_back(id);  // retry
+      } else {
+        s.status = "failed";
+      }
+      if (cfg.verbose) std::printf("demlab %s: %s %s (exit %d)\n", cfg.job_name.c_str(), id.c_str(), s.status.c_str(), s.exit_code);
+      std::fflush(stdout);
+      on_change();
+    }
+  }
+}
+
+}  // namespace demlab::cli

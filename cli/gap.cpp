@@ -1,0 +1,788 @@
+// `demlab gap --observed OBS --scenario BASE.toml [--effects LIST] [--holdout SPEC] [--seeds K]
+//             [--leaders L] [-j N] [--executor local|slurm] [--cache DIR] --out DIR`
+// `demlab gap selftest --scenario BASE.toml [--trials N] [--seed S] [--noise-mm E] ... --out DIR`
+//
+// The diagnosis of docs/gap.md: the baseline on K packing seeds (the noise), a screening run per
+// candidate (sensitivity, score test with friction and stiffness recalibration projected out), 1-D
+// refits of the leaders on the fitted rows, confirmation on every seed, the held-out gap before and
+// after, and the verdict. Every DEM run is a case folder in the cache (named by a hash of its resolved
+// scenario), run by the sweep executors; a second invocation reuses every finished run.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <unistd.h>
+
+#include "cli/cli.hpp"
+#include "cli/executor.hpp"
+#include "core/gap.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/sweep.hpp"
+#include "util/errors.hpp"
+#include "util/files.hpp"
+#include "util/json.hpp"
+
+#ifndef DEMLAB_VERSION
+#define DEMLAB_VERSION "0.0.0"
+#endif
+#ifndef DEMLAB_GIT_COMMIT
+#define DEMLAB_GIT_COMMIT "unknown"
+#endif
+
+namespace demlab::cli {
+
+namespace fs = std::filesystem;
+using Eigen::VectorXd;
+
+namespace {
+
+double number_option(const Args& a, const std::string& key, double def) {
+  const std::string v = a.option(key, "");
+  if (v.empty()) return def;
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  if (end == v.c_str() || *end) throw InputError(std::string("demlab gap: ") + key + " '" + v + "' is not a number");
+  return x;
+}
+
+// ------------------------------------------------------------------------------------------------
+// The run cache: one case folder per resolved scenario text.
+
+class RunCache {
+ public:
+  RunCache(fs::path root, ExecConfig cfg) : root_(std::move(root)), cfg_(std::move(cfg)) { fs::create_directories(root_ / "cases"); }
+
+  // Registers a run; returns its id. The scenario is validated here, so a bad override fails before anything runs.
+  std::string add(const std::string& text, const std::string& base_path) {
+    try {
+      scn::parse_scenario(text, base_path);
+    } catch (const InputError& e) {
+      throw InputError(std::string("demlab gap: a derived scenario is invalid: ") + e.what());
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(scn::fnv1a64(std::string(DEMLAB_VERSION) + "\n" + text)));
+    const std::string id = std::string("run-") + hex;
+    const fs::path d = root_ / "cases" / id;
+    if (!fs::exists(d / "scenario.toml")) {
+      fs::create_directories(d);
+      write_atomic(d / "scenario.toml", text);
+    }
+    return id;
+  }
+
+  // Runs every listed id that is not done yet, with a progress bar.
+  void run(const std::vector<std::string>& ids, const std::string& phase) {
+    std::vector<std::string> todo;
+    std::set<std::string> seen;
+    for (const auto& id : ids) {
+      if (!seen.insert(id).second) continue;
+      state_[id] = case_status(root_ / "cases" / id);
+      if (state_[id].status != "done") todo.push_back(id);
+    }
+    const std::size_t total = seen.size();
+    auto bar = [&] {
+      std::size_t done = 0, running = 0, failed = 0;
+      for (const auto& id : seen) {
+        const std::string& st = state_[id].status;
+        done += st == "done";
+        running += st == "running";
+        failed += st == "failed";
+      }
+      const int w = 30;
+      const int filled = total ? static_cast<int>(w * done / total) : w;
+      std::fprintf(stderr, "%s[%s%s] %zu/%zu runs done, %zu running%s  %s%s", isatty(2) ? "\r" : "", std::string(filled, '#').c_str(),
+                   std::string(w - filled, '.').c_str(), done, total, running, failed ? (", " + std::to_string(failed) + " failed").c_str() : "",
+                   phase.c_str(), isatty(2) ? "   " : "\n");
+      std::fflush(stderr);
+    };
+    if (todo.empty()) return;
+    bar();
+    ExecConfig c = cfg_;
+    c.verbose = false;
+    execute_cases(root_, todo, state_, c, bar);
+    if (isatty(2)) std::fprintf(stderr, "\n");
+    for (const auto& id : ids)
+      if (state_[id].status != "done")
+        throw std::runtime_error("demlab gap: run " + id + " failed (exit " + std::to_string(state_[id].exit_code) + "); see " +
+                                 (root_ / "cases" / id / "run.log").string() + ". Finished runs are kept: run the command again to retry.");
+  }
+
+  gap::RunResult result(const std::string& id) const { return gap::read_run((root_ / "cases" / id / "run").string()); }
+  fs::path dir(const std::string& id) const { return root_ / "cases" / id; }
+  const fs::path& root() const { return root_; }
+
+ private:
+  fs::path root_;
+  ExecConfig cfg_;
+  std::map<std::string, CaseStatus> state_;
+};
+
+// ------------------------------------------------------------------------------------------------
+
+struct Settings {
+  std::string scenario_path;
+  std::string base_text, base_dir;
+  scn::Scenario base;
+  std::vector<std::string> effects;   // candidate names to consider (empty: all)
+  gap::Holdout holdout;
+  std::string holdout_spec;
+  int seeds = 3;
+  int leaders = 3;
+  int confirm = 2;
+  int max_search = 2;
+};
+
+struct CandidateResult {
+  gap::Candidate cand;
+  gap::Score score;
+  std::vector<std::pair<double, VectorXd>> evaluated;   // on seed 0
+  bool refit = false, confirmed = false;
+  gap::Profile profile;
+  double fitted = 0;
+  VectorXd prediction;                                  // seed-mean (confirmed) or CRN-corrected
+  double chi2_train = 0, chi2_test = 0, gap_after = 0, explained_test = 0, delta_aic = 0;
+  std::vector<std::string> runs;
+};
+
+struct Diagnosis {
+  std::vector<gap::Feature> features;
+  std::vector<bool> train, test;
+  VectorXd observed, sigma, base_mean;
+  std::vector<VectorXd> base_seeds;
+  double x2_all = 0, p_all = 1, x2_train = 0, x2_test = 0, gap_before = 0;
+  std::vector<CandidateResult> cands;
+  std::string effect = "none", kind = "none";
+  double confidence = 0;
+  int best = -1;
+  std::vector<std::string> indistinguishable;
+  double wall_s = 0;
+  int runs_total = 0;
+};
+
+std::string seeded(const Settings& s, const std::vector<std::pair<std::string, std::string>>& ov, int seed_index) {
+  auto o = ov;
+  o.push_back({"run.seed", std::to_string(s.base.seed + static_cast<std::uint64_t>(seed_index))});
+  return scn::apply_overrides(s.base_text, s.scenario_path, o, s.base_dir);
+}
+
+double ladder_step(const scn::Scenario& sc) {
+  const auto l = scn::load_ladder(sc);
+  double step = sc.loading.coarse_step_kPa;
+  for (std::size_t k = 1; k < l.size(); ++k) step = std::min(step, l[k] - l[k - 1]);
+  return l.size() > 1 ? std::max(step, sc.loading.coarse_step_kPa) : step;
+}
+
+VectorXd mean_of(const std::vector<VectorXd>& v) {
+  VectorXd m = VectorXd::Zero(v.front().size());
+  for (const auto& x : v) m += x;
+  return m / static_cast<double>(v.size());
+}
+
+Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& cache) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Diagnosis d;
+  d.features = gap::make_features(obs, st.holdout);
+  const std::size_t n = d.features.size();
+  d.observed.resize(static_cast<Eigen::Index>(n));
+  for (std::size_t k = 0; k < n; ++k) {
+    d.observed[static_cast<Eigen::Index>(k)] = d.features[k].observed;
+    d.train.push_back(!d.features[k].held_out);
+    d.test.push_back(d.features[k].held_out);
+  }
+  const long n_train = std::count(d.train.begin(), d.train.end(), true), n_test = static_cast<long>(n) - n_train;
+  if (n_train < 2) throw InputError("demlab gap: --holdout " + st.holdout_spec + " leaves " + std::to_string(n_train) + " rows to fit; at least 2 are needed");
+  if (n_test < 1) throw InputError("demlab gap: --holdout " + st.holdout_spec + " holds nothing out; the held-out gap needs at least one row");
+  const double p0 = obs.curve.load_kPa.front();
+
+  // candidates
+  for (const auto& c : gap::catalogue(st.base)) {
+    if (!st.effects.empty() && std::find(st.effects.begin(), st.effects.end(), c.name) == st.effects.end()) continue;
+    CandidateResult r;
+    r.cand = c;
+    d.cands.push_back(r);
+  }
+  if (d.cands.empty()) throw InputError("demlab gap: --effects selects no candidate this scenario allows");
+
+  // phase 1: baseline on every seed, one screening run per candidate on seed 0
+  std::vector<std::string> base_ids, ids;
+  for (int k = 0; k < st.seeds; ++k) base_ids.push_back(cache.add(seeded(st, {}, k), st.scenario_path));
+  ids = base_ids;
+  std::vector<std::string> screen_ids;
+  for (auto& c : d.cands) {
+    screen_ids.push_back(cache.add(seeded(st, c.cand.overrides(c.cand.screen), 0), st.scenario_path));
+    ids.push_back(screen_ids.back());
+  }
+  cache.run(ids, "baseline x" + std::to_string(st.seeds) + " + screening");
+  for (const auto& id : base_ids) d.base_seeds.push_back(gap::predict(d.features, cache.result(id), p0));
+  d.base_mean = mean_of(d.base_seeds);
+  d.sigma = gap::noise_sigma(d.features, d.base_seeds, ladder_step(st.base));
+  const VectorXd r = d.observed - d.base_mean;
+  std::vector<bool> all(n, true);
+  d.x2_all = gap::chi2(r, d.sigma, all);
+  d.p_all = gap::chi2_sf(d.x2_all, static_cast<int>(n));
+  d.x2_train = gap::chi2(r, d.sigma, d.train);
+  d.x2_test = gap::chi2(r, d.sigma, d.test);
+  d.gap_before = gap::rms_z(r, d.sigma, d.test);
+
+  // sensitivities (common random numbers: seed 0 against seed 0)
+  const VectorXd& b0 = d.base_seeds.front();
+  std::vector<VectorXd> sens;
+  for (std::size_t c = 0; c < d.cands.size(); ++c) {
+    auto& x = d.cands[c];
+    const VectorXd y = gap::predict(d.features, cache.result(screen_ids[c]), p0);
+    x.evaluated = {{x.cand.baseline, b0}, {x.cand.screen, y}};
+    x.runs = {base_ids.front(), screen_ids[c]};
+    sens.push_back((y - b0) / (x.cand.screen - x.cand.baseline));
+  }
+  for (std::size_t c = 0; c < d.cands.size(); ++c) {
+    std::vector<int> theta;
+    for (std::size_t j = 0; j < d.cands.size(); ++j)
+      if (j != c && (d.cands[j].cand.name == "friction" || d.cands[j].cand.name == "stiffness")) theta.push_back(static_cast<int>(j));
+    Eigen::MatrixXd s_theta(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(theta.size()));
+    for (std::size_t j = 0; j < theta.size(); ++j) s_theta.col(static_cast<Eigen::Index>(j)) = sens[static_cast<std::size_t>(theta[j])];
+    d.cands[c].score = gap::score_test(r, sens[c], s_theta, d.sigma, d.train);
+  }
+
+  // phase 2: refit the leaders on seed 0 (1-D search on the fitted rows)
+  std::vector<int> order(d.cands.size());
+  for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return d.cands[a].score.lm > d.cands[b].score.lm; });
+  const int n_lead = std::min<int>(st.leaders, static_cast<int>(order.size()));
+  const VectorXd crn = d.base_mean - b0;   // seed 0 -> seed mean, from the baseline
+  for (int it = 0; it <= st.max_search; ++it) {
+    std::vector<std::pair<int, double>> next;
+    for (int q = 0; q < n_lead; ++q) {
+      CandidateResult& x = d.cands[order[q]];
+      x.refit = true;
+      const double span = x.cand.hi - x.cand.lo, tol = 0.04 * span;
+      double want;
+      if (it == 0) {
+        want = std::clamp(x.cand.baseline + x.score.step, x.cand.lo, x.cand.hi);
+      } else {
+        x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.sigma, d.train, x.cand.lo, x.cand.hi);
+        double emin = x.evaluated.front().first, emax = emin;
+        for (const auto& e : x.evaluated) emin = std::min(emin, e.first), emax = std::max(emax, e.first);
+        want = x.profile.best;
+        // at the edge of what was evaluated: step outwards (doubling the distance from the baseline)
+        if (std::fabs(want - emax) < 1e-12 && emax < x.cand.hi) want = std::min(x.cand.hi, emax + std::max(emax - x.cand.baseline, tol));
+        else if (std::fabs(want - emin) < 1e-12 && emin > x.cand.lo) want = std::max(x.cand.lo, emin - std::max(x.cand.baseline - emin, tol));
+      }
+      if (it == st.max_search) continue;
+      bool near = false;
+      for (const auto& e : x.evaluated) near = near || std::fabs(e.first - want) < tol;
+      if (!near) next.push_back({order[q], want});
+    }
+    if (next.empty() || it == st.max_search) break;
+    std::vector<std::string> batch;
+    for (const auto& [c, eta] : next) batch.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(eta), 0), st.scenario_path));
+    cache.run(batch, "refits, round " + std::to_string(it + 1));
+    for (std::size_t k = 0; k < next.size(); ++k) {
+      CandidateResult& x = d.cands[next[k].first];
+      x.evaluated.push_back({next[k].second, gap::predict(d.features, cache.result(batch[k]), p0)});
+      x.runs.push_back(batch[k]);
+    }
+  }
+  for (int q = 0; q < n_lead; ++q) {
+    CandidateResult& x = d.cands[order[q]];
+    x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.sigma, d.train, x.cand.lo, x.cand.hi);
+    // the best evaluated magnitude nearest the profile's minimum (a run exists there)
+    double best = x.evaluated.front().first, dist = 1e300;
+    for (const auto& e : x.evaluated)
+      if (std::fabs(e.first - x.profile.best) < dist) dist = std::fabs(e.first - x.profile.best), best = e.first;
+    x.fitted = dist < 0.04 * (x.cand.hi - x.cand.lo) ? best : x.profile.best;
+    x.prediction = gap::interpolate(x.evaluated, x.fitted) + crn;
+    x.chi2_test = gap::chi2(d.observed - x.prediction, d.sigma, d.test);
+  }
+
+  // phase 3: confirm the best refits on every seed at the fitted magnitude
+  std::vector<int> lead(order.begin(), order.begin() + n_lead);
+  std::sort(lead.begin(), lead.end(), [&](int a, int b) { return d.cands[a].chi2_test < d.cands[b].chi2_test; });
+  const int n_conf = std::min<int>(st.confirm, n_lead);
+  std::vector<std::string> batch;
+  std::vector<std::pair<int, int>> where;   // (candidate, seed)
+  for (int q = 0; q < n_conf; ++q)
+    for (int k = 0; k < st.seeds; ++k) {
+      batch.push_back(cache.add(seeded(st, d.cands[lead[q]].cand.overrides(d.cands[lead[q]].fitted), k), st.scenario_path));
+      where.push_back({lead[q], k});
+    }
+  cache.run(batch, "confirmation on every seed");
+  std::map<int, std::vector<VectorXd>> conf;
+  for (std::size_t k = 0; k < batch.size(); ++k) {
+    conf[where[k].first].push_back(gap::predict(d.features, cache.result(batch[k]), p0));
+    d.cands[where[k].first].runs.push_back(batch[k]);
+  }
+  for (auto& [c, ys] : conf) {
+    d.cands[c].prediction = mean_of(ys);
+    d.cands[c].confirmed = true;
+  }
+  for (auto& x : d.cands) {
+    if (!x.refit) continue;
+    const VectorXd rr = d.observed - x.prediction;
+    x.chi2_train = gap::chi2(rr, d.sigma, d.train);
+    x.chi2_test = gap::chi2(rr, d.sigma, d.test);
+    x.gap_after = gap::rms_z(rr, d.sigma, d.test);
+    x.explained_test = d.x2_test > 0 ? 1.0 - x.chi2_test / d.x2_test : 0.0;
+    x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
+  }
+
+  // the verdict
+  int best = -1;
+  for (std::size_t c = 0; c < d.cands.size(); ++c)
+    if (d.cands[c].confirmed && (best < 0 || d.cands[c].chi2_test < d.cands[best].chi2_test)) best = static_cast<int>(c);
+  d.best = best;
+  // held-out weights exp(-chi2/2) over the confirmed candidates and the baseline ("none")
+  double wsum = std::exp(-0.5 * (d.x2_test - (best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test)));
+  const double ref = best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test;
+  for (const auto& x : d.cands)
+    if (x.confirmed) wsum += std::exp(-0.5 * (x.chi2_test - ref));
+  const bool within_noise = d.p_all > 0.01;
+  if (within_noise || best < 0) {
+    d.effect = "none";
+    d.kind = "none";
+    d.confidence = std::exp(-0.5 * (d.x2_test - ref)) / wsum;
+    if (within_noise) d.confidence = std::max(d.confidence, 1.0 - std::min(1.0, static_cast<double>(d.cands.size()) *
+                                                                               std::min_element(d.cands.begin(), d.cands.end(), [](const auto& a, const auto& b) {
+                                                                                 return a.score.p_value < b.score.p_value;
+                                                                               })->score.p_value));
+  } else {
+    const CandidateResult& b = d.cands[best];
+    const double shrink = d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0;
+    const bool explains = shrink >= 0.5 || gap::chi2_sf(b.chi2_test, static_cast<int>(n_test)) > 0.01;
+    d.effect = explains ? b.cand.name : "unexplained";
+    d.kind = explains ? b.cand.kind : "unexplained";
+    d.confidence = std::exp(-0.5 * (b.chi2_test - ref)) / wsum;
+    for (std::size_t c = 0; c < d.cands.size(); ++c) {
+      if (static_cast<int>(c) == best) continue;
+      const auto& x = d.cands[c];
+      const bool close = x.refit && x.chi2_test - b.chi2_test < std::max(2.0, 0.1 * b.chi2_test);
+      const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.sigma, d.train)) > 0.9;
+      if (close || same) d.indistinguishable.push_back(x.cand.name);
+    }
+  }
+  d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return d;
+}
+
+// ------------------------------------------------------------------------------------------------
+// gap.json (schema: docs/gap.md)
+
+void write_gap_json(const fs::path& out, const Settings& st, const gap::Observations& obs, const Diagnosis& d) {
+  JsonWriter j;
+  j.begin_object();
+  j.field("schema", std::string("demlab.gap/1"));
+  j.field("software_version", std::string(DEMLAB_VERSION));
+  j.field("commit", std::string(DEMLAB_GIT_COMMIT));
+  j.field("created_utc", utc_now());
+  j.field("observed", fs::absolute(obs.path).string());
+  j.field("observed_source", obs.source);
+  j.field("scenario", fs::absolute(st.scenario_path).string());
+  j.field("seeds", st.seeds);
+  j.field("holdout", st.holdout_spec.empty() ? std::string("last=0.333,failure_load") : st.holdout_spec);
+  j.field("wall_time_s", d.wall_s);
+  // where
+  j.key("where").begin_object();
+  j.field("chi2", d.x2_all);
+  j.field("rows", static_cast<int>(d.features.size()));
+  j.field("p_value", d.p_all);
+  j.field("within_noise", d.p_all > 0.01);
+  j.key("by_stage").begin_array();
+  for (const std::string stage : {"elastic", "approach", "failure"}) {
+    for (const std::string obsname : {"settlement", "failure_load"}) {
+      std::vector<bool> m(d.features.size());
+      int cnt = 0;
+      double mean = 0, maxz = 0;
+      for (std::size_t k = 0; k < d.features.size(); ++k) {
+        m[k] = d.features[k].stage == stage && d.features[k].observable == obsname;
+        if (!m[k]) continue;
+        const auto i = static_cast<Eigen::Index>(k);
+        ++cnt;
+        mean += d.observed[i] - d.base_mean[i];
+        maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.sigma[i]));
+      }
+      if (!cnt) continue;
+      j.begin_object();
+      j.field("stage", stage);
+      j.field("observable", obsname);
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : "kPa"));
+      j.field("rows", cnt);
+      j.field("mean_residual", mean / cnt);
+      j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.sigma, m));
+      j.field("max_abs_z", maxz);
+      j.field("chi2_share", d.x2_all > 0 ? gap::chi2(d.observed - d.base_mean, d.sigma, m) / d.x2_all : 0.0);
+      j.end_object();
+    }
+  }
+  j.end_array();
+  j.key("regions").begin_array().end_array();
+  j.field("regions_note", std::string("no field observations (strain grid, photoelastic image, chain statistics) were given; residuals are by stage and observable only"));
+  j.key("rows").begin_array();
+  for (std::size_t k = 0; k < d.features.size(); ++k) {
+    const auto i = static_cast<Eigen::Index>(k);
+    const auto& f = d.features[k];
+    j.begin_object();
+    j.field("observable", f.observable);
+    j.field("load_kPa", f.load_kPa);
+    j.field("stage", f.stage);
+    j.field("held_out", f.held_out);
+    j.field("observed", d.observed[i]);
+    j.field("sigma", d.sigma[i]);
+    j.field("baseline", d.base_mean[i]);
+    j.field("z", (d.observed[i] - d.base_mean[i]) / d.sigma[i]);
+    if (d.best >= 0) j.field("best", d.cands[d.best].prediction[i]);
+    j.end_object();
+  }
+  j.end_array();
+  j.end_object();
+  // ranking: refitted candidates by held-out error, then the rest by score
+  std::vector<int> rank(d.cands.size());
+  for (std::size_t c = 0; c < rank.size(); ++c) rank[c] = static_cast<int>(c);
+  std::sort(rank.begin(), rank.end(), [&](int a, int b) {
+    const auto &x = d.cands[a], &y = d.cands[b];
+    if (x.refit != y.refit) return x.refit;
+    if (x.refit) return x.chi2_test < y.chi2_test;
+    return x.score.lm > y.score.lm;
+  });
+  j.key("ranking").begin_array();
+  for (int c : rank) {
+    const auto& x = d.cands[c];
+    j.begin_object();
+    j.field("effect", x.cand.name);
+    j.field("kind", x.cand.kind);
+    j.field("key", x.cand.key);
+    j.field("unit", x.cand.unit);
+    j.field("baseline", x.cand.baseline);
+    j.key("score").begin_object();
+    j.field("lm", x.score.lm);
+    j.field("p_value", x.score.p_value);
+    j.field("one_step_magnitude", x.cand.baseline + x.score.step);
+    j.field("explained_share", x.score.explained);
+    j.field("signature_cosine", x.score.cosine);
+    j.end_object();
+    j.field("refit", x.refit);
+    j.field("confirmed", x.confirmed);
+    if (x.refit) {
+      j.key("parameters").begin_object().field("magnitude", x.fitted).end_object();
+      j.key("interval").begin_array().value(x.profile.lo).value(x.profile.hi).end_array();
+      j.field("explained_share", x.explained_test);
+      j.field("heldout_error", x.gap_after);
+      j.field("heldout_chi2", x.chi2_test);
+      j.field("fit_chi2", x.chi2_train);
+      j.field("delta_aic", x.delta_aic);
+      j.key("evaluated").begin_array();
+      for (const auto& e : x.evaluated) j.value(e.first);
+      j.end_array();
+    } else {
+      j.key("parameters").begin_object().field("magnitude", x.cand.baseline + x.score.step).end_object();
+      j.key("interval").begin_array().end_array();
+      j.field("explained_share", x.score.explained);
+      j.key("heldout_error").null();
+    }
+    j.key("runs").begin_array();
+    for (const auto& id : x.runs) j.value(id);
+    j.end_array();
+    j.end_object();
+  }
+  j.end_array();
+  j.key("diagnosis").begin_object();
+  j.field("effect", d.effect);
+  j.field("kind", d.kind);
+  j.key("parameters").begin_object();
+  if (d.best >= 0 && d.effect != "none" && d.effect != "unexplained") {
+    const auto& b = d.cands[d.best];
+    j.field("magnitude", b.fitted);
+    j.field("unit", b.cand.unit);
+    j.field("baseline", b.cand.baseline);
+    j.key("interval").begin_array().value(b.profile.lo).value(b.profile.hi).end_array();
+  }
+  j.end_object();
+  j.field("confidence", d.confidence);
+  j.key("indistinguishable_from").begin_array();
+  for (const auto& s : d.indistinguishable) j.value(s);
+  j.end_array();
+  if (d.best >= 0) j.field("best_candidate", d.cands[d.best].cand.name);
+  j.end_object();
+  j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", static_cast<int>(std::count(d.test.begin(), d.test.end(), true))).end_object();
+  j.key("gap_after").begin_object();
+  if (d.best >= 0) {
+    const auto& b = d.cands[d.best];
+    j.field("effect", b.cand.name);
+    j.field("heldout_rms_z", b.gap_after);
+    j.field("heldout_chi2", b.chi2_test);
+    j.field("shrink", d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0);
+  }
+  j.end_object();
+  j.end_object();
+  write_atomic(out / "gap.json", j.str() + "\n");
+}
+
+Settings read_settings(const Args& a) {
+  Settings s;
+  s.scenario_path = a.option("--scenario", "");
+  if (s.scenario_path.empty()) throw InputError("demlab gap: --scenario BASE.toml is required");
+  s.base = scn::load_scenario(s.scenario_path);
+  s.base_text = read_file(s.scenario_path);
+  s.base_dir = fs::absolute(s.scenario_path).parent_path().string();
+  const std::string eff = a.option("--effects", "");
+  if (!eff.empty()) {
+    std::stringstream ss(eff);
+    std::string item;
+    const auto& voc = gap::vocabulary();
+    while (std::getline(ss, item, ',')) {
+      if (std::find(voc.begin(), voc.end() - 2, item) == voc.end() - 2) {
+        std::string list;
+        for (auto it = voc.begin(); it != voc.end() - 2; ++it) list += (list.empty() ? "" : ", ") + *it;
+        throw InputError("demlab gap: --effects: unknown candidate '" + item + "'; known: " + list);
+      }
+      s.effects.push_back(item);
+    }
+  }
+  s.holdout_spec = a.option("--holdout", "");
+  s.holdout = gap::parse_holdout(s.holdout_spec);
+  s.seeds = static_cast<int>(a.integer("--seeds", 3));
+  s.leaders = static_cast<int>(a.integer("--leaders", 3));
+  s.confirm = static_cast<int>(a.integer("--confirm", 2));
+  if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
+  if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
+  if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");
+  return s;
+}
+
+ExecConfig exec_config(const Args& a, const std::string& self) {
+  ExecConfig c;
+  c.executor = a.option("--executor", "local");
+  if (c.executor != "local" && c.executor != "slurm") throw InputError("demlab gap: --executor '" + c.executor + "'; use local or slurm");
+  c.jobs = static_cast<int>(a.integer("--jobs", std::max(1u, std::thread::hardware_concurrency())));
+  c.threads = static_cast<int>(a.integer("--threads", std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / c.jobs)));
+  c.retries = static_cast<int>(a.integer("--retries", 1));
+  c.partition = a.option("--partition", "");
+  c.self = self;
+  c.job_name = "gap";
+  c.figures = false;
+  return c;
+}
+
+void print_diagnosis(const Diagnosis& d, const fs::path& out) {
+  std::printf("demlab gap: baseline chi2 %.1f on %zu rows (p = %.3g); held-out gap %.2f (rms z)\n", d.x2_all, d.features.size(), d.p_all,
+              d.gap_before);
+  std::printf("  %-20s %9s %9s %12s %12s %9s\n", "candidate", "LM", "p", "fitted", "held-out z", "shrink");
+  for (const auto& x : d.cands) {
+    if (!x.refit) continue;
+    std::printf("  %-20s %9.2f %9.2g %12.4g %12.2f %8.0f%%%s\n", x.cand.name.c_str(), x.score.lm, x.score.p_value, x.fitted, x.gap_after,
+                100.0 * (d.gap_before > 0 ? 1 - x.gap_after / d.gap_before : 0), x.confirmed ? "" : "  (seed 0 only)");
+  }
+  std::printf("demlab gap: diagnosis: %s (%s), confidence %.2f; %s/gap.json, report.html\n", d.effect.c_str(), d.kind.c_str(), d.confidence,
+              out.string().c_str());
+}
+
+int gap_report(const fs::path& out) {
+  if (run_plot_script({"gap", out.string()}, true) != 0) {
+    std::fprintf(stderr, "demlab gap: warning: report.html not drawn (needs python3-matplotlib)\n");
+    return 1;
+  }
+  return 0;
+}
+
+// ------------------------------------------------------------------------------------------------
+// selftest
+
+void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, double noise_mm, std::mt19937_64& rng) {
+  fs::create_directories(dir);
+  std::normal_distribution<double> nd(0.0, noise_mm);
+  std::ostringstream csv;
+  csv << "load_kPa,settlement_mm,sigma_mm\n";
+  const auto& c = run.curve;
+  for (std::size_t k = 0; k < c.load_kPa.size(); ++k) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%.4f,%.5f,%.4f\n", c.load_kPa[k], c.settlement_mm[k] - c.settlement_mm[0] + (k ? nd(rng) : 0.0), noise_mm);
+    csv << b;
+  }
+  write_atomic(dir / "load_settlement.csv", csv.str());
+  JsonWriter j;
+  j.begin_object();
+  if (run.failure.detected) {
+    j.field("failure_kPa_min", run.failure.min_kPa);
+    j.field("failure_kPa_max", run.failure.max_kPa);
+  } else {
+    j.field("failure", std::string("none"));
+    j.field("max_load_kPa", run.last_load_kPa);
+  }
+  j.end_object();
+  write_atomic(dir / "failure.json", j.str() + "\n");
+}
+
+int cmd_gap_selftest(const Args& a, const std::string& self) {
+  Settings st = read_settings(a);
+  const int trials = static_cast<int>(a.integer("--trials", 10));
+  const long seed = a.integer("--seed", 1);
+  const double noise = number_option(a, "--noise-mm", 0.03);
+  const fs::path out = a.option("--out", "results/gap-selftest");
+  ExecConfig ec = exec_config(a, self);
+  a.reject_unknown();
+  if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
+  if (!(noise >= 0)) throw InputError("demlab gap selftest: --noise-mm must be >= 0");
+  fs::create_directories(out);
+  RunCache cache(a.option("--cache", (out / "cache").string()), ec);
+  const auto t0 = std::chrono::steady_clock::now();
+
+  // the trials: hidden cause and magnitude, drawn from the seed
+  auto cands = gap::catalogue(st.base);
+  if (!st.effects.empty())
+    cands.erase(std::remove_if(cands.begin(), cands.end(), [&](const gap::Candidate& c) {
+      return std::find(st.effects.begin(), st.effects.end(), c.name) == st.effects.end(); }), cands.end());
+  struct Trial {
+    std::string hidden, kind;
+    double magnitude = 0, baseline = 0;
+    std::string obs_id;
+    fs::path dir;
+  };
+  std::vector<Trial> tr(static_cast<std::size_t>(trials));
+  std::vector<std::string> obs_ids;
+  for (int t = 0; t < trials; ++t) {
+    std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 1000003ULL + static_cast<std::uint64_t>(t));
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(cands.size()));   // the last = none
+    const int k = pick(rng);
+    Trial& x = tr[static_cast<std::size_t>(t)];
+    x.dir = out / ("trial-" + std::to_string(t));
+    std::vector<std::pair<std::string, std::string>> ov;
+    if (k == static_cast<int>(cands.size())) {
+      x.hidden = "none";
+      x.kind = "none";
+    } else {
+      const auto& c = cands[static_cast<std::size_t>(k)];
+      std::uniform_real_distribution<double> mag(c.trial_lo, c.trial_hi);
+      x.hidden = c.name;
+      x.kind = c.kind;
+      x.magnitude = mag(rng);
+      x.baseline = c.baseline;
+      ov = c.overrides(x.magnitude);
+    }
+    // the pseudo-experiment's own packing: a seed the diagnosis never uses
+    ov.push_back({"run.seed", std::to_string(st.base.seed + 7919ULL * static_cast<std::uint64_t>(seed) + 101ULL * static_cast<std::uint64_t>(t + 1))});
+    x.obs_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, ov, st.base_dir), st.scenario_path);
+    obs_ids.push_back(x.obs_id);
+  }
+  std::printf("demlab gap selftest: %d trials on %s; pseudo-observations first\n", trials, st.scenario_path.c_str());
+  cache.run(obs_ids, "pseudo-observations");
+
+  JsonWriter j;
+  j.begin_object();
+  j.field("schema", std::string("demlab.gap-selftest/1"));
+  j.field("software_version", std::string(DEMLAB_VERSION));
+  j.field("commit", std::string(DEMLAB_GIT_COMMIT));
+  j.field("scenario", fs::absolute(st.scenario_path).string());
+  j.field("seed", static_cast<long long>(seed));
+  j.field("noise_mm", noise);
+  j.field("seeds", st.seeds);
+  j.key("trials").begin_array();
+  std::map<std::string, std::map<std::string, int>> confusion;
+  int correct = 0, named_n = 0;
+  std::vector<double> mag_err, shrink;
+  for (int t = 0; t < trials; ++t) {
+    Trial& x = tr[static_cast<std::size_t>(t)];
+    std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 7777ULL + static_cast<std::uint64_t>(t));
+    write_pseudo_observation(x.dir / "observed", cache.result(x.obs_id), noise, rng);
+    const gap::Observations obs = gap::read_observations((x.dir / "observed").string());
+    std::printf("demlab gap selftest: trial %d: diagnosing (hidden cause withheld)\n", t);
+    std::fflush(stdout);
+    const Diagnosis d = diagnose(st, obs, cache);
+    write_gap_json(x.dir, st, obs, d);
+    const bool ok = d.effect == x.hidden;
+    correct += ok;
+    confusion[x.hidden][d.effect] += 1;
+    double fitted = std::nan(""), err = std::nan(""), sh = std::nan(""), after = std::nan("");
+    if (d.best >= 0) {
+      const auto& b = d.cands[d.best];
+      after = b.gap_after;
+      sh = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
+      if (ok && x.hidden != "none") {
+        fitted = b.fitted;
+        err = std::fabs(fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
+        mag_err.push_back(err);
+        shrink.push_back(sh);
+        ++named_n;
+      }
+    }
+    j.begin_object();
+    j.field("trial", t);
+    j.field("hidden", x.hidden);
+    j.field("hidden_kind", x.kind);
+    j.field("named", d.effect);
+    j.field("named_kind", d.kind);
+    j.field("correct", ok);
+    j.field("true_magnitude", x.magnitude);
+    j.field("baseline_magnitude", x.baseline);
+    j.field("fitted_magnitude", fitted);
+    j.field("magnitude_error", err);
+    j.field("confidence", d.confidence);
+    j.field("gap_before", d.gap_before);
+    j.field("gap_after", after);
+    j.field("shrink", sh);
+    j.field("gap_json", (x.dir / "gap.json").string());
+    j.field("wall_time_s", d.wall_s);
+    j.end_object();
+    std::printf("demlab gap selftest: trial %d: hidden %s (%.4g), named %s%s\n", t, x.hidden.c_str(), x.magnitude, d.effect.c_str(), ok ? "  [ok]" : "  [wrong]");
+    std::fflush(stdout);
+  }
+  j.end_array();
+  j.key("confusion").begin_object();
+  for (const auto& [h, row] : confusion) {
+    j.key(h).begin_object();
+    for (const auto& [nm, cnt] : row) j.field(nm, cnt);
+    j.end_object();
+  }
+  j.end_object();
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  j.key("summary").begin_object();
+  j.field("trials", trials);
+  j.field("correct", correct);
+  j.field("median_magnitude_error", median(mag_err));
+  j.field("within_25_percent", static_cast<int>(std::count_if(mag_err.begin(), mag_err.end(), [](double e) { return e <= 0.25; })));
+  j.field("named_effects", named_n);
+  j.field("median_shrink", median(shrink));
+  j.field("wall_time_s", wall);
+  j.end_object();
+  j.end_object();
+  write_atomic(out / "selftest.json", j.str() + "\n");
+  std::printf("demlab gap selftest: %d of %d trials named the hidden cause; median magnitude error %.2f, median held-out shrink %.2f; %.0f s; %s\n",
+              correct, trials, median(mag_err), median(shrink), wall, (out / "selftest.json").string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+int cmd_gap(const Args& a) {
+  const std::string self = fs::canonical("/proc/self/exe").string();
+  if (a.positional_count() > 0) {
+    if (a.positional(0, "selftest") != "selftest") throw InputError("demlab gap: unknown subcommand '" + a.positional(0, "") + "'; use selftest");
+    return cmd_gap_selftest(a, self);
+  }
+  const std::string observed = a.option("--observed", "");
+  if (observed.empty()) throw InputError("demlab gap: --observed OBS is required (a folder with load_settlement.csv)");
+  Settings st = read_settings(a);
+  const fs::path out = a.option("--out", "results/gap");
+  ExecConfig ec = exec_config(a, self);
+  const fs::path cache_dir = a.option("--cache", (out / "cache").string());
+  a.reject_unknown();
+  const gap::Observations obs = gap::read_observations(observed);
+  fs::create_directories(out);
+  RunCache cache(cache_dir, ec);
+  const Diagnosis d = diagnose(st, obs, cache);
+  write_gap_json(out, st, obs, d);
+  print_diagnosis(d, out);
+  gap_report(out);
+  return 0;
+}
+
+}  // namespace demlab::cli

@@ -1,0 +1,153 @@
+// The sim-to-real gap diagnosis, free of processes and files of runs: observations, the observable
+// vector a run is compared on, the noise model, the candidate catalogue, and the statistics of
+// docs/gap.md (score test with recalibration projected out, 1-D refits, held-out gap, the verdict).
+// The orchestration (running the DEM cases, caching them, the report) is cli/gap.cpp.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace demlab::scn {
+struct Scenario;
+}
+
+namespace demlab::gap {
+
+// ---------------------------------------------------------------------------------------------
+// Observations and runs
+
+struct Curve {
+  std::vector<double> load_kPa;
+  std::vector<double> settlement_mm;   // from the first listed load (the paper's zero)
+  std::vector<double> sigma_mm;        // measurement sigma per point, empty when not given
+};
+
+struct FailureInterval {
+  bool known = false;                  // an interval was given / the run reports on failure
+  bool detected = false;               // failure happened within the loads applied
+  double min_kPa = 0, max_kPa = 0;     // between these loads (when detected)
+};
+
+struct Observations {
+  std::string path;                    // the folder
+  std::string source;                  // "observations" | "demlab run"
+  Curve curve;
+  FailureInterval failure;
+};
+
+// Reads an observation folder: load_settlement.csv with columns load_kPa, settlement_mm[, sigma_mm]
+// (any order, other columns ignored), and the failure interval from failure.json
+// ({"failure_kPa_min": a, "failure_kPa_max": b}, or {"failure": "none", "max_load_kPa": c}) or, for a
+// demlab results folder, from summary.json. InputError naming the file, line and column otherwise.
+Observations read_observations(const std::string& dir);
+
+// A finished demlab run (a results folder): its curve and failure.
+struct RunResult {
+  Curve curve;
+  FailureInterval failure;
+  double last_load_kPa = 0;
+  double wall_time_s = 0;
+};
+RunResult read_run(const std::string& dir);
+
+// ---------------------------------------------------------------------------------------------
+// The observable vector
+
+struct Feature {
+  std::string observable;   // "settlement" [mm] | "failure_load" [kPa]
+  double load_kPa = 0;      // settlement: the load; failure_load: the interval's midpoint
+  std::string stage;        // "elastic" | "approach" | "failure"
+  bool held_out = false;
+  double observed = 0;
+  double sigma_obs = 0;     // measurement sigma (0 when not given)
+};
+
+// Which features the fit does not see. Default: the last third of the observed load steps and the
+// failure load ("last=0.333,failure_load"). Items: last=F (fraction of the load steps), above=P (kPa),
+// an observable name (settlement, failure_load), or none.
+struct Holdout {
+  double last_fraction = 1.0 / 3.0;
+  double above_kPa = -1;               // < 0: unused
+  std::vector<std::string> observables = {"failure_load"};
+};
+Holdout parse_holdout(const std::string& spec);   // InputError on a bad item
+
+std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
+
+// The value of every feature for one run: settlement interpolated at the feature's load and measured
+// from the run's settlement at the first observed load; beyond the run's last load its last settlement
+// (the run stopped at failure); failure load = the midpoint of its interval, or its last load when it
+// did not fail (censored).
+Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
+
+// The noise: sigma^2 = sigma_obs^2 + sigma_seed^2 + sigma_floor^2, with sigma_seed the spread of the
+// baseline over packing seeds and the floor 0.02 mm + 1 % of the observed settlement, or half a
+// ladder step for the failure load.
+Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs,
+                            double ladder_step_kPa);
+
+// ---------------------------------------------------------------------------------------------
+// Candidates
+
+struct Candidate {
+  std::string name;          // the vocabulary of gap.json: rolling_resistance, buoyancy, ...
+  std::string kind;          // "effect" | "parameter"
+  std::string unit;
+  std::string key;           // the scenario key(s) it sets, for the report
+  double baseline = 0;       // its value in the base scenario (0 for an absent effect)
+  double lo = 0, hi = 0;     // the range a fit may use
+  double screen = 0;         // the magnitude of the screening run
+  double trial_lo = 0, trial_hi = 0;  // the selftest's draw range
+  // scenario overrides (key, TOML literal) that set the magnitude
+  std::function<std::vector<std::pair<std::string, std::string>>(double)> overrides;
+};
+
+// Every candidate the base scenario allows (polydispersity needs lattice grains). Names in order:
+// rolling_resistance, buoyancy, fluid_drag, adhesion, viscoelastic_creep, polydispersity, loading_rate,
+// friction, wall_friction, stiffness, restitution.
+std::vector<Candidate> catalogue(const scn::Scenario& base);
+const std::vector<std::string>& vocabulary();   // the above plus "none" and "unexplained"
+
+// ---------------------------------------------------------------------------------------------
+// Statistics
+
+// Weighted by 1/sigma^2 over the rows in `mask`.
+double chi2(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
+double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
+// Upper tail of the chi-square distribution with k degrees of freedom.
+double chi2_sf(double x, int k);
+
+// The score test of one candidate (science.md 6.3) on the rows in `mask`: residual r, its sensitivity
+// s (per unit of magnitude), and the recalibration directions S_theta projected out first.
+struct Score {
+  double lm = 0;             // g^2 / I, chi-square(1) when the candidate is absent
+  double p_value = 1;
+  double step = 0;           // one-step magnitude change g / I
+  double explained = 0;      // lm / X^2 of the residual
+  double cosine = 0;         // of the projected signature with the residual (weighted)
+  Eigen::VectorXd signature; // the projected sensitivity
+};
+Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta,
+                 const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
+
+// Weighted cosine between two signatures.
+double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma,
+                        const std::vector<bool>& mask);
+
+// A 1-D fit from evaluated magnitudes: y(eta) is interpolated linearly between the evaluated points
+// (and held at the end values outside them); chi2 on `mask` is minimised on a fine grid over [lo, hi].
+struct Profile {
+  double best = 0, chi2_min = 0;
+  double lo = 0, hi = 0;           // the chi2 <= chi2_min + max(1, chi2_min/dof) interval
+  std::vector<double> grid, chi2;  // the profile, for the report
+};
+Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, const Eigen::VectorXd& observed,
+                    const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi);
+Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
+
+}  // namespace demlab::gap

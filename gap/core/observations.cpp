@@ -1,0 +1,244 @@
+// Observation folders, demlab results folders, and the observable vector built from them.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/gap.hpp"
+#include "util/errors.hpp"
+#include "util/json_read.hpp"
+
+namespace demlab::gap {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    cell.erase(0, cell.find_first_not_of(" \t\r"));
+    cell.erase(cell.find_last_not_of(" \t\r") + 1);
+    out.push_back(cell);
+  }
+  return out;
+}
+
+double cell_number(const std::string& cell, const std::string& where) {
+  char* end = nullptr;
+  const double v = std::strtod(cell.c_str(), &end);
+  if (cell.empty() || end == cell.c_str() || *end != '\0' || !std::isfinite(v))
+    throw InputError(where + ": '" + cell + "' is not a number");
+  return v;
+}
+
+// load_settlement.csv, located by header names.
+Curve read_curve(const fs::path& path, bool observed) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string() + ": cannot be read (an observation folder needs load_settlement.csv)");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(path.string() + ": empty file");
+  const auto head = split_csv(line);
+  int c_load = -1, c_s = -1, c_sig = -1;
+  for (std::size_t i = 0; i < head.size(); ++i) {
+    if (head[i] == "load_kPa") c_load = static_cast<int>(i);
+    if (head[i] == "settlement_mm") c_s = static_cast<int>(i);
+    if (head[i] == "sigma_mm") c_sig = static_cast<int>(i);
+  }
+  if (c_load < 0 || c_s < 0)
+    throw InputError(path.string() + ":1: the header needs columns load_kPa and settlement_mm (and optionally sigma_mm); found '" + line + "'");
+  Curve c;
+  int lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split_csv(line);
+    const std::string where = path.string() + ":" + std::to_string(lineno);
+    const int need = std::max({c_load, c_s, c_sig});
+    if (static_cast<int>(cells.size()) <= need)
+      throw InputError(where + ": " + std::to_string(cells.size()) + " columns, the header has " + std::to_string(head.size()));
+    const double p = cell_number(cells[c_load], where + " load_kPa");
+    if (!(p > 0)) throw InputError(where + ": load_kPa = " + cells[c_load] + " must be > 0");
+    if (!c.load_kPa.empty() && !(p > c.load_kPa.back()))
+      throw InputError(where + ": load_kPa = " + cells[c_load] + " does not increase (previous " + std::to_string(c.load_kPa.back()) + ")");
+    c.load_kPa.push_back(p);
+    c.settlement_mm.push_back(cell_number(cells[c_s], where + " settlement_mm"));
+    if (c_sig >= 0 && observed) {
+      const double sg = cell_number(cells[c_sig], where + " sigma_mm");
+      if (!(sg >= 0)) throw InputError(where + ": sigma_mm = " + cells[c_sig] + " must be >= 0");
+      c.sigma_mm.push_back(sg);
+    }
+  }
+  if (c.load_kPa.size() < (observed ? 3u : 1u)) throw InputError(path.string() + ": " + std::to_string(c.load_kPa.size()) + " load steps; at least 3 are needed");
+  return c;
+}
+
+FailureInterval failure_of_summary(const JsonValue& j) {
+  FailureInterval f;
+  if (!j.bool_or("complete", false)) return f;
+  f.known = true;
+  f.detected = j.bool_or("failure.detected", false);
+  f.min_kPa = j.number_or("failure.load_before_kPa", 0);
+  f.max_kPa = j.number_or("failure.load_after_kPa", 0);
+  return f;
+}
+
+}  // namespace
+
+Observations read_observations(const std::string& dir) {
+  Observations o;
+  o.path = dir;
+  if (!fs::is_directory(dir)) throw InputError(dir + ": not a folder (--observed needs a folder with load_settlement.csv)");
+  o.curve = read_curve(fs::path(dir) / "load_settlement.csv", true);
+  const fs::path fj = fs::path(dir) / "failure.json", sj = fs::path(dir) / "summary.json";
+  if (fs::exists(fj)) {
+    o.source = "observations";
+    const JsonValue j = read_json_file(fj.string());
+    if (j.string_or("failure", "") == "none") {
+      o.failure.known = true;
+      o.failure.detected = false;
+      o.failure.max_kPa = j.number_or("max_load_kPa", o.curve.load_kPa.back());
+    } else {
+      const JsonValue* a = j.find("failure_kPa_min");
+      const JsonValue* b = j.find("failure_kPa_max");
+      if (!a || !b || !a->is_number() || !b->is_number())
+        throw InputError(fj.string() + ": needs numbers failure_kPa_min and failure_kPa_max (or \"failure\": \"none\")");
+      if (!(a->number > 0) || !(b->number >= a->number))
+        throw InputError(fj.string() + ": failure_kPa_min = " + std::to_string(a->number) + ", failure_kPa_max = " +
+                         std::to_string(b->number) + ": need 0 < min <= max");
+      o.failure = {true, true, a->number, b->number};
+    }
+  } else if (fs::exists(sj)) {
+    o.source = "demlab run";
+    o.failure = failure_of_summary(read_json_file(sj.string()));
+  } else {
+    o.source = "observations";
+  }
+  return o;
+}
+
+RunResult read_run(const std::string& dir) {
+  RunResult r;
+  r.curve = read_curve(fs::path(dir) / "load_settlement.csv", false);
+  const JsonValue j = read_json_file((fs::path(dir) / "summary.json").string());
+  if (!j.bool_or("complete", false)) throw InputError(dir + "/summary.json: the run is not complete");
+  r.failure = failure_of_summary(j);
+  r.last_load_kPa = j.number_or("last_load_kPa", r.curve.load_kPa.back());
+  r.wall_time_s = j.number_or("wall_time_s", 0);
+  return r;
+}
+
+Holdout parse_holdout(const std::string& spec) {
+  Holdout h;
+  if (spec.empty()) return h;
+  h.last_fraction = 0;
+  h.observables.clear();
+  std::stringstream ss(spec);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item == "none") continue;
+    if (item.rfind("last=", 0) == 0) {
+      h.last_fraction = std::atof(item.c_str() + 5);
+      if (!(h.last_fraction >= 0 && h.last_fraction < 1)) throw InputError("--holdout " + spec + ": last=F needs 0 <= F < 1");
+    } else if (item.rfind("above=", 0) == 0) {
+      h.above_kPa = std::atof(item.c_str() + 6);
+      if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs P > 0 kPa");
+    } else if (item == "settlement" || item == "failure_load") {
+      h.observables.push_back(item);
+    } else {
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, failure_load or none");
+    }
+  }
+  return h;
+}
+
+std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
+  const Curve& c = obs.curve;
+  const std::size_t n = c.load_kPa.size();
+  const double p_fail = obs.failure.detected ? obs.failure.min_kPa : c.load_kPa.back();
+  const auto stage_of = [&](double p) {
+    if (obs.failure.detected && p > p_fail + 1e-9) return "failure";
+    return p <= 0.5 * p_fail ? "elastic" : "approach";
+  };
+  const std::size_t n_out = static_cast<std::size_t>(std::ceil(h.last_fraction * static_cast<double>(n - 1) - 1e-9));
+  const auto held = [&](const std::string& observable) {
+    return std::find(h.observables.begin(), h.observables.end(), observable) != h.observables.end();
+  };
+  std::vector<Feature> f;
+  for (std::size_t k = 1; k < n; ++k) {  // step 0 is the zero of the settlement
+    Feature x;
+    x.observable = "settlement";
+    x.load_kPa = c.load_kPa[k];
+    x.stage = stage_of(x.load_kPa);
+    x.held_out = k + n_out >= n || (h.above_kPa > 0 && x.load_kPa > h.above_kPa) || held("settlement");
+    x.observed = c.settlement_mm[k] - c.settlement_mm[0];
+    x.sigma_obs = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[0]);
+    f.push_back(x);
+  }
+  if (obs.failure.known) {
+    Feature x;
+    x.observable = "failure_load";
+    x.stage = "failure";
+    if (obs.failure.detected) {
+      x.observed = 0.5 * (obs.failure.min_kPa + obs.failure.max_kPa);
+      x.sigma_obs = (obs.failure.max_kPa - obs.failure.min_kPa) / std::sqrt(12.0);
+    } else {
+      x.observed = std::max(obs.failure.max_kPa, c.load_kPa.back());   // censored: it held this much
+    }
+    x.load_kPa = x.observed;
+    x.held_out = held("failure_load") || (h.above_kPa > 0 && x.observed > h.above_kPa);
+    f.push_back(x);
+  }
+  return f;
+}
+
+namespace {
+double settlement_at(const Curve& c, double p) {
+  const auto& L = c.load_kPa;
+  if (p <= L.front()) return c.settlement_mm.front();
+  if (p >= L.back()) return c.settlement_mm.back();
+  const auto it = std::upper_bound(L.begin(), L.end(), p);
+  const std::size_t b = static_cast<std::size_t>(it - L.begin()), a = b - 1;
+  const double t = (p - L[a]) / (L[b] - L[a]);
+  return c.settlement_mm[a] + t * (c.settlement_mm[b] - c.settlement_mm[a]);
+}
+}  // namespace
+
+Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
+  Eigen::VectorXd y(static_cast<Eigen::Index>(f.size()));
+  const double zero = settlement_at(run.curve, first_load_kPa);
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    if (f[k].observable == "settlement") {
+      y[static_cast<Eigen::Index>(k)] = settlement_at(run.curve, f[k].load_kPa) - zero;
+    } else {
+      y[static_cast<Eigen::Index>(k)] =
+          run.failure.detected ? 0.5 * (run.failure.min_kPa + run.failure.max_kPa) : run.last_load_kPa;
+    }
+  }
+  return y;
+}
+
+Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa) {
+  const Eigen::Index n = static_cast<Eigen::Index>(f.size());
+  Eigen::VectorXd var = Eigen::VectorXd::Zero(n);
+  if (seed_runs.size() >= 2) {
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n);
+    for (const auto& y : seed_runs) mean += y;
+    mean /= static_cast<double>(seed_runs.size());
+    for (const auto& y : seed_runs) var += (y - mean).cwiseAbs2();
+    var /= static_cast<double>(seed_runs.size() - 1);
+  }
+  Eigen::VectorXd s(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Feature& x = f[static_cast<std::size_t>(k)];
+    const double floor = x.observable == "settlement" ? 0.02 + 0.01 * std::fabs(x.observed) : 0.5 * ladder_step_kPa;
+    s[k] = std::sqrt(x.sigma_obs * x.sigma_obs + var[k] + floor * floor);
+  }
+  return s;
+}
+
+}  // namespace demlab::gap

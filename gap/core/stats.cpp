@@ -1,0 +1,131 @@
+// Statistics of the diagnosis: weighted misfits, the score test with recalibration projected out
+// (science.md 6.3), and 1-D profile fits from evaluated magnitudes.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Dense>
+
+#include "core/gap.hpp"
+
+namespace demlab::gap {
+
+namespace {
+Eigen::VectorXd masked_weights(const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
+  Eigen::VectorXd w(sigma.size());
+  for (Eigen::Index k = 0; k < sigma.size(); ++k) w[k] = mask[static_cast<std::size_t>(k)] ? 1.0 / (sigma[k] * sigma[k]) : 0.0;
+  return w;
+}
+}  // namespace
+
+double chi2(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
+  return (r.cwiseAbs2().cwiseProduct(masked_weights(sigma, mask))).sum();
+}
+
+double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
+  const long n = std::count(mask.begin(), mask.end(), true);
+  return n ? std::sqrt(chi2(r, sigma, mask) / static_cast<double>(n)) : 0.0;
+}
+
+// Regularised upper incomplete gamma Q(a, x) (Numerical Recipes' series / continued fraction).
+double chi2_sf(double x, int k) {
+  if (x <= 0) return 1.0;
+  const double a = 0.5 * k, y = 0.5 * x;
+  const double lg = std::lgamma(a);
+  if (y < a + 1) {
+    double sum = 1.0 / a, term = sum, ap = a;
+    for (int n = 0; n < 500; ++n) {
+      ap += 1;
+      term *= y / ap;
+      sum += term;
+      if (std::fabs(term) < std::fabs(sum) * 1e-15) break;
+    }
+    return std::clamp(1.0 - sum * std::exp(-y + a * std::log(y) - lg), 0.0, 1.0);
+  }
+  const double tiny = 1e-300;
+  double b = y + 1 - a, c = 1 / tiny, d = 1 / b, h = d;
+  for (int i = 1; i < 500; ++i) {
+    const double an = -i * (i - a);
+    b += 2;
+    d = an * d + b;
+    if (std::fabs(d) < tiny) d = tiny;
+    c = b + an / c;
+    if (std::fabs(c) < tiny) c = tiny;
+    d = 1 / d;
+    const double del = d * c;
+    h *= del;
+    if (std::fabs(del - 1) < 1e-15) break;
+  }
+  return std::clamp(std::exp(-y + a * std::log(y) - lg) * h, 0.0, 1.0);
+}
+
+Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta, const Eigen::VectorXd& sigma,
+                 const std::vector<bool>& mask) {
+  const Eigen::VectorXd w = masked_weights(sigma, mask);
+  Eigen::VectorXd st = s;
+  if (s_theta.cols() > 0) {
+    // P_perp = I - S (S^T W S)^-1 S^T W: what recalibrating theta would absorb is removed
+    const Eigen::MatrixXd a = s_theta.transpose() * w.asDiagonal() * s_theta;
+    const Eigen::VectorXd b = s_theta.transpose() * w.asDiagonal() * s;
+    const Eigen::VectorXd coef = a.completeOrthogonalDecomposition().solve(b);
+    st = s - s_theta * coef;
+  }
+  Score out;
+  out.signature = st;
+  const double g = st.dot(w.asDiagonal() * r);
+  const double info = st.dot(w.asDiagonal() * st);
+  const double x2 = r.dot(w.asDiagonal() * r);
+  if (info > 0) {
+    out.lm = g * g / info;
+    out.step = g / info;
+    out.p_value = chi2_sf(out.lm, 1);
+    out.explained = x2 > 0 ? out.lm / x2 : 0.0;
+    out.cosine = g / std::sqrt(info * x2 + std::numeric_limits<double>::min());
+  }
+  return out;
+}
+
+double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
+  const Eigen::VectorXd w = masked_weights(sigma, mask);
+  const double ab = a.dot(w.asDiagonal() * b), aa = a.dot(w.asDiagonal() * a), bb = b.dot(w.asDiagonal() * b);
+  return aa > 0 && bb > 0 ? ab / std::sqrt(aa * bb) : 0.0;
+}
+
+Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, double eta) {
+  std::vector<std::pair<double, Eigen::VectorXd>> e = ev;
+  std::sort(e.begin(), e.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  if (eta <= e.front().first) return e.front().second;
+  if (eta >= e.back().first) return e.back().second;
+  for (std::size_t k = 1; k < e.size(); ++k)
+    if (eta <= e[k].first) {
+      const double t = (eta - e[k - 1].first) / (e[k].first - e[k - 1].first);
+      return (1 - t) * e[k - 1].second + t * e[k].second;
+    }
+  return e.back().second;
+}
+
+Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, const Eigen::VectorXd& observed, const Eigen::VectorXd& sigma,
+                    const std::vector<bool>& mask, double lo, double hi) {
+  Profile p;
+  // only between evaluated magnitudes: the interpolation is not trusted outside them
+  double emin = ev.front().first, emax = ev.front().first;
+  for (const auto& x : ev) emin = std::min(emin, x.first), emax = std::max(emax, x.first);
+  const double a = std::max(lo, emin), b = std::min(hi, emax);
+  const int n = 401;
+  p.chi2_min = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const double eta = b > a ? a + (b - a) * k / (n - 1) : a;
+    const double c = chi2(observed - interpolate(ev, eta), sigma, mask);
+    p.grid.push_back(eta);
+    p.chi2.push_back(c);
+    if (c < p.chi2_min) p.chi2_min = c, p.best = eta;
+  }
+  const long dof = std::max<long>(1, std::count(mask.begin(), mask.end(), true) - 1);
+  const double delta = std::max(1.0, p.chi2_min / static_cast<double>(dof));
+  p.lo = p.hi = p.best;
+  for (std::size_t k = 0; k < p.grid.size(); ++k)
+    if (p.chi2[k] <= p.chi2_min + delta) p.lo = std::min(p.lo, p.grid[k]), p.hi = std::max(p.hi, p.grid[k]);
+  return p;
+}
+
+}  // namespace demlab::gap

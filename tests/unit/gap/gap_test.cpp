@@ -1,0 +1,214 @@
+// The gap diagnosis's pieces without DEM runs: observation files (and their errors), the observable
+// vector, the score test on a linear model with a known answer, the profile fit, chi-square tails,
+// the catalogue's overrides (every one yields a valid scenario), and the JSON reader.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <string>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "core/gap.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/sweep.hpp"
+#include "util/errors.hpp"
+#include "util/files.hpp"
+#include "util/json_read.hpp"
+
+namespace demlab::gap {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("demlab-gap-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Observations, ReadsColumnsByNameAndTheFailureInterval) {
+  const fs::path d = temp_dir("obs");
+  write(d / "load_settlement.csv", "settlement_mm,extra,load_kPa,sigma_mm\n0,x,5,0.01\n0.5,y,10,0.02\n1.1,z,15,0.02\n9,w,20,0.5\n");
+  write(d / "failure.json", "{\"failure_kPa_min\": 15, \"failure_kPa_max\": 20}");
+  const Observations o = read_observations(d.string());
+  ASSERT_EQ(o.curve.load_kPa.size(), 4u);
+  EXPECT_EQ(o.curve.load_kPa[2], 15);
+  EXPECT_EQ(o.curve.settlement_mm[2], 1.1);
+  EXPECT_EQ(o.curve.sigma_mm[3], 0.5);
+  EXPECT_TRUE(o.failure.detected);
+  EXPECT_EQ(o.failure.max_kPa, 20);
+}
+
+TEST(Observations, BadFilesNameTheFileLineAndColumn) {
+  const fs::path d = temp_dir("bad");
+  EXPECT_NE(error_of([&] { read_observations((d / "nope").string()); }).find("not a folder"), std::string::npos);
+  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("load_settlement.csv"), std::string::npos);
+  write(d / "load_settlement.csv", "load,settlement\n1,2\n");
+  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("load_kPa and settlement_mm"), std::string::npos);
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n10,abc\n15,1\n");
+  const std::string e = error_of([&] { read_observations(d.string()); });
+  EXPECT_NE(e.find("load_settlement.csv:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("settlement_mm"), std::string::npos) << e;
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n4,1\n15,1\n");
+  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("does not increase"), std::string::npos);
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n10,1\n15,2\n");
+  write(d / "failure.json", "{\"failure_kPa_min\": 30, \"failure_kPa_max\": 20}");
+  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("min <= max"), std::string::npos);
+  write(d / "failure.json", "{\"failure_kPa_min\": 30,");
+  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("failure.json:1: invalid JSON"), std::string::npos);
+}
+
+Observations synthetic(int n, double fail_min) {
+  Observations o;
+  for (int k = 0; k < n; ++k) {
+    o.curve.load_kPa.push_back(5.0 + 5.0 * k);
+    o.curve.settlement_mm.push_back(0.1 * k);
+  }
+  o.failure = {true, true, fail_min, fail_min + 5};
+  return o;
+}
+
+TEST(Features, DefaultHoldoutIsTheLastThirdAndTheFailureLoad) {
+  const Observations o = synthetic(10, 45);   // loads 5..50, failure 45-50
+  const auto f = make_features(o, Holdout{});
+  ASSERT_EQ(f.size(), 10u);                   // 9 settlements (step 0 is the zero) + failure load
+  int held = 0;
+  for (std::size_t k = 0; k < 9; ++k) held += f[k].held_out;
+  EXPECT_EQ(held, 3);                         // ceil(9 / 3)
+  EXPECT_TRUE(f[8].held_out && f[7].held_out && f[6].held_out && !f[5].held_out);
+  EXPECT_TRUE(f[9].held_out);
+  EXPECT_EQ(f[9].observable, "failure_load");
+  EXPECT_DOUBLE_EQ(f[9].observed, 47.5);
+  EXPECT_EQ(f[0].stage, "elastic");           // 10 kPa <= 22.5
+  EXPECT_EQ(f[5].stage, "approach");          // 35 kPa
+  EXPECT_EQ(f[8].stage, "failure");           // 50 kPa > 45
+  const auto g = make_features(o, parse_holdout("above=30"));
+  EXPECT_FALSE(g[4].held_out);                // 30 kPa
+  EXPECT_TRUE(g[5].held_out);
+  EXPECT_TRUE(g[9].held_out);                 // the failure load, 47.5 kPa, is above 30 too
+  EXPECT_NE(error_of([] { parse_holdout("last=2"); }).find("last=F"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_holdout("bogus"); }).find("unknown item"), std::string::npos);
+}
+
+TEST(Features, PredictInterpolatesAndCensors) {
+  const Observations o = synthetic(5, 20);
+  const auto f = make_features(o, Holdout{});
+  RunResult run;
+  run.curve.load_kPa = {5, 10, 20};
+  run.curve.settlement_mm = {1.0, 2.0, 6.0};
+  run.failure = {true, true, 10, 20};
+  run.last_load_kPa = 20;
+  const Eigen::VectorXd y = predict(f, run, 5.0);
+  EXPECT_DOUBLE_EQ(y[0], 1.0);   // 10 kPa: 2 - 1
+  EXPECT_DOUBLE_EQ(y[1], 3.0);   // 15 kPa: interpolated 4 - 1
+  EXPECT_DOUBLE_EQ(y[3], 5.0);   // 25 kPa: beyond the run's last load -> its last settlement
+  EXPECT_DOUBLE_EQ(y[4], 15.0);  // failure midpoint
+  run.failure.detected = false;
+  EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[4], 20.0);  // censored at the last load
+}
+
+TEST(Stats, ChiSquareTailMatchesKnownQuantiles) {
+  EXPECT_NEAR(chi2_sf(3.841458820694124, 1), 0.05, 1e-9);
+  EXPECT_NEAR(chi2_sf(18.307038053275146, 10), 0.05, 1e-9);
+  EXPECT_NEAR(chi2_sf(0.0, 4), 1.0, 0);
+  EXPECT_NEAR(chi2_sf(100.0, 3), 0.0, 1e-20);
+}
+
+// y = eta * s + theta * t + noise: the score test must find eta, and not be fooled by theta.
+TEST(Stats, ScoreTestRecoversAnEffectAndProjectsOutRecalibration) {
+  const int n = 40;
+  Eigen::VectorXd s(n), t(n), sigma = Eigen::VectorXd::Constant(n, 0.1);
+  for (int k = 0; k < n; ++k) {
+    s[k] = std::sin(0.3 * k);   // the effect's signature
+    t[k] = 0.05 * k;            // what recalibration does (a linear drift)
+  }
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd(0.0, 0.1);
+  Eigen::VectorXd r = 0.7 * s + 2.0 * t;
+  for (int k = 0; k < n; ++k) r[k] += nd(rng);
+  std::vector<bool> all(n, true);
+  Eigen::MatrixXd theta(n, 1);
+  theta.col(0) = t;
+  const Score sc = score_test(r, s, theta, sigma, all);
+  EXPECT_NEAR(sc.step, 0.7, 0.05);
+  EXPECT_LT(sc.p_value, 1e-10);
+  // a candidate whose signature is the recalibration direction itself explains nothing new
+  const Score same = score_test(r, t * 3.0, theta, sigma, all);
+  EXPECT_LT(same.lm, 1e-6);
+  // pure noise: the statistic is chi-square(1), small
+  Eigen::VectorXd noise(n);
+  for (int k = 0; k < n; ++k) noise[k] = nd(rng);
+  EXPECT_GT(score_test(noise, s, theta, sigma, all).p_value, 1e-3);
+}
+
+TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {
+  const int n = 5;
+  Eigen::VectorXd sigma = Eigen::VectorXd::Constant(n, 0.1), obs(n);
+  auto model = [&](double eta) {
+    Eigen::VectorXd y(n);
+    for (int k = 0; k < n; ++k) y[k] = eta * (k + 1);
+    return y;
+  };
+  obs = model(0.3);
+  std::vector<std::pair<double, Eigen::VectorXd>> ev = {{0.0, model(0.0)}, {0.5, model(0.5)}, {1.0, model(1.0)}};
+  const Profile p = fit_profile(ev, obs, sigma, std::vector<bool>(n, true), 0.0, 2.0);
+  EXPECT_NEAR(p.best, 0.3, 0.01);
+  EXPECT_LT(p.lo, 0.3);
+  EXPECT_GT(p.hi, 0.3);
+  EXPECT_LT(p.hi - p.lo, 0.1);
+}
+
+TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
+  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
+  const scn::Scenario base = scn::load_scenario(path);
+  const std::string text = read_file(path);
+  const auto cands = catalogue(base);
+  ASSERT_EQ(cands.size(), 11u);
+  for (const auto& c : cands) {
+    EXPECT_LE(c.lo, c.screen) << c.name;
+    EXPECT_LE(c.screen, c.hi) << c.name;
+    EXPECT_NE(c.screen, c.baseline) << c.name;
+    EXPECT_LE(c.trial_lo, c.trial_hi) << c.name;
+    for (double v : {c.lo, c.screen, c.trial_hi, c.hi}) {
+      const std::string t = scn::apply_overrides(text, path, c.overrides(v), fs::path(path).parent_path().string());
+      EXPECT_NO_THROW(scn::parse_scenario(t, path)) << c.name << " = " << v;
+    }
+  }
+  // the overrides do what they say
+  const auto& buoy = cands[1];
+  ASSERT_EQ(buoy.name, "buoyancy");
+  const scn::Scenario b = scn::parse_scenario(scn::apply_overrides(text, path, buoy.overrides(400.0), ""), path);
+  EXPECT_DOUBLE_EQ(b.effects.fluid_density, 400.0);
+}
+
+TEST(JsonRead, ParsesNestedValuesAndReportsTheLine) {
+  const JsonValue j = parse_json("{\"a\": {\"b\": [1, 2.5e3, true, null, \"x\\\"y\"]}, \"c\": -0.5, \"ok\": false}", "t.json");
+  EXPECT_DOUBLE_EQ(j.number_or("c", 0), -0.5);
+  EXPECT_FALSE(j.bool_or("ok", true));
+  const JsonValue* b = j.at("a.b");
+  ASSERT_TRUE(b && b->is_array());
+  EXPECT_DOUBLE_EQ(b->items[1].number, 2500);
+  EXPECT_EQ(b->items[4].string, "x\"y");
+  EXPECT_EQ(j.at("a.z"), nullptr);
+  EXPECT_NE(error_of([] { parse_json("{\n\"a\": 1,\n\"b\" 2}", "f.json"); }).find("f.json:3"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_json("[1, 2] x", "g.json"); }).find("after the JSON value"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace demlab::gap

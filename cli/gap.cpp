@@ -137,6 +137,7 @@ struct Settings {
   int leaders = 3;
   int confirm = 2;
   int max_search = 2;
+  std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
 };
 
 struct CandidateResult {
@@ -168,6 +169,7 @@ struct Diagnosis {
 
 std::string seeded(const Settings& s, const std::vector<std::pair<std::string, std::string>>& ov, int seed_index) {
   auto o = ov;
+  o.insert(o.end(), s.common.begin(), s.common.end());
   o.push_back({"run.seed", std::to_string(s.base.seed + static_cast<std::uint64_t>(seed_index))});
   return scn::apply_overrides(s.base_text, s.scenario_path, o, s.base_dir);
 }
@@ -197,7 +199,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     d.test.push_back(d.features[k].held_out);
   }
   const long n_train = std::count(d.train.begin(), d.train.end(), true), n_test = static_cast<long>(n) - n_train;
-  if (n_train < 2) throw InputError("demlab gap: --holdout " + st.holdout_spec + " leaves " + std::to_string(n_train) + " rows to fit; at least 2 are needed");
+  if (n_train < 1) throw InputError("demlab gap: --holdout " + st.holdout_spec + " leaves no row to fit");
   if (n_test < 1) throw InputError("demlab gap: --holdout " + st.holdout_spec + " holds nothing out; the held-out gap needs at least one row");
   const double p0 = obs.curve.load_kPa.front();
 
@@ -354,9 +356,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   } else {
     const CandidateResult& b = d.cands[best];
     const double shrink = d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0;
-    const bool explains = shrink >= 0.5 || gap::chi2_sf(b.chi2_test, static_cast<int>(n_test)) > 0.01;
-    d.effect = explains ? b.cand.name : "unexplained";
-    d.kind = explains ? b.cand.kind : "unexplained";
+    // the held-out rows must confirm the candidate: chi2 down by at least 4 (2 sigma for one magnitude)
+    const bool confirmed_out = d.x2_test - b.chi2_test >= 4.0;
+    const bool explains = confirmed_out && (shrink >= 0.5 || gap::chi2_sf(b.chi2_test, static_cast<int>(n_test)) > 0.01);
+    const bool heldout_ok = gap::chi2_sf(d.x2_test, static_cast<int>(n_test)) > 0.01;
+    d.effect = explains ? b.cand.name : (!confirmed_out && heldout_ok ? "none" : "unexplained");
+    d.kind = explains ? b.cand.kind : d.effect;
     d.confidence = std::exp(-0.5 * (b.chi2_test - ref)) / wsum;
     for (std::size_t c = 0; c < d.cands.size(); ++c) {
       if (static_cast<int>(c) == best) continue;
@@ -389,7 +394,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   // where
   j.key("where").begin_object();
   j.field("chi2", d.x2_all);
-  j.field("rows", static_cast<int>(d.features.size()));
+  j.field("n_rows", static_cast<int>(d.features.size()));
   j.field("p_value", d.p_all);
   j.field("within_noise", d.p_all > 0.01);
   j.key("by_stage").begin_array();
@@ -551,6 +556,15 @@ Settings read_settings(const Args& a) {
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
   if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");
+  const double cap = number_option(a, "--max-kPa", 0.0);
+  if (cap < 0) throw InputError("demlab gap: --max-kPa must be > 0");
+  if (cap > 0) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", cap);
+    std::string v = b;
+    if (v.find_first_of(".e") == std::string::npos) v += ".0";
+    s.common.push_back({"loading.max_kPa", v});
+  }
   return s;
 }
 
@@ -663,6 +677,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       x.baseline = c.baseline;
       ov = c.overrides(x.magnitude);
     }
+    ov.insert(ov.end(), st.common.begin(), st.common.end());
     // the pseudo-experiment's own packing: a seed the diagnosis never uses
     ov.push_back({"run.seed", std::to_string(st.base.seed + 7919ULL * static_cast<std::uint64_t>(seed) + 101ULL * static_cast<std::uint64_t>(t + 1))});
     x.obs_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, ov, st.base_dir), st.scenario_path);

@@ -73,7 +73,8 @@ Curve read_curve(const fs::path& path, bool observed) {
       c.sigma_mm.push_back(sg);
     }
   }
-  if (c.load_kPa.size() < (observed ? 3u : 1u)) throw InputError(path.string() + ": " + std::to_string(c.load_kPa.size()) + " load steps; at least 3 are needed");
+  if (c.load_kPa.size() < (observed ? 2u : 1u))
+    throw InputError(path.string() + ": " + std::to_string(c.load_kPa.size()) + " load steps; at least " + (observed ? "2" : "1") + " are needed");
   return c;
 }
 

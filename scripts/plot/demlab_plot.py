@@ -446,7 +446,9 @@ def gap_figures(gap_dir):
     ax.fill_between(p, base - sig, base + sig, color="0.85", label="baseline +/- 1 sigma (seeds + observation)")
     ax.plot(p, base, "-", color="0.3", label="baseline (mean of %d seeds)" % g.get("seeds", 1))
     if best and "best" in rows[0]:
-        ax.plot(p, [r["best"] for r in rows], "-", color="tab:red", label="with %s (fitted)" % best)
+        retained = g["diagnosis"]["effect"] == best
+        ax.plot(p, [r["best"] for r in rows], "-" if retained else "--", color="tab:red",
+                label=("with %s (fitted)" if retained else "best candidate %s (not retained)") % best)
     ax.errorbar(p[~held], obs[~held], fmt="o", color="tab:blue", ms=4, label="observed, fitted")
     ax.errorbar(p[held], obs[held], fmt="s", mfc="none", color="tab:blue", ms=5, label="observed, held out")
     fl = [r for r in g["where"]["rows"] if r["observable"] == "failure_load"]
@@ -504,7 +506,7 @@ def gap_report(gap_dir, out):
     html.append(img_tag(os.path.join(gap_dir, "residuals.png"), "residual z-scores by load"))
     html.append("<h2>Where</h2><p>Baseline chi2 %.1f on %d rows, p = %.3g (%s).</p><table><tr><th>stage</th><th>observable</th>"
                 "<th>rows</th><th>mean residual</th><th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>" % (
-                    g["where"]["chi2"], g["where"]["rows"], g["where"]["p_value"],
+                    g["where"]["chi2"], g["where"]["n_rows"], g["where"]["p_value"],
                     "within noise" if g["where"]["within_noise"] else "a significant gap"))
     for w in g["where"]["by_stage"]:
         html.append("<tr><td>%s</td><td>%s</td><td>%d</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (

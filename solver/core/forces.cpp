@@ -151,7 +151,11 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
           const V3 n(d0 / r, d1 / r, d2 / r);
           const double vn = (col3(v, i) - col3(v, j)).dot(n);
           const double re = effective_radius(ri, rad[j]);
-          const V3 f = (-6.0 * kPi * fx.fluid_viscosity * re * re * vn / std::max(h, fx.lubrication_min_gap)) * n;
+          // an explicit step of a dashpot c is stable for c dt / m* < 2; the coefficient is capped at
+          // m* / (2 dt), which at the 1.2e-5 s half-scale step acts only below h ~ 10-100 um (eta dependent)
+          const double c_lub = std::min(6.0 * kPi * fx.fluid_viscosity * re * re / std::max(h, fx.lubrication_min_gap),
+                                        0.5 * effective_mass(mass[i], mass[j]) / m.dt);
+          const V3 f = (-c_lub * vn) * n;
           fi += f;
           double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
           put3(slot, 0, -f);

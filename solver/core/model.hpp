@@ -57,7 +57,8 @@ struct EffectsSpec {
   double fluid_viscosity = 0.0;         // fluid_drag: eta_f; Stokes drag -3 pi eta d v and -pi eta d^3 w on
                                         // every grain, lubrication -6 pi eta R*^2 v_n / h on open pairs [Pa s]
   double lubrication_min_gap = 1e-5;    // h is clipped to at least this (surface roughness) [m]
-  double lubrication_max_gap = 0.0;     // lubrication acts on open pairs with gap below this [m] (0 = none)
+  double lubrication_max_gap = 0.0;     // lubrication acts on open pairs with gap below this [m] (0 = none);
+                                        // its coefficient is capped at m* / (2 dt) for a stable explicit step
   double cohesion_energy_density = 0.0; // adhesion: SJKR, an attractive -k A on touching contacts [J/m^3]
   double creep_fraction = 0.0;          // viscoelastic_creep: c = 1 - E_inf/E_0 of a standard linear
                                         // solid on the Hertz force (Lee-Radok in u = delta^1.5) [-]

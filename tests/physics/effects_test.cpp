@@ -87,14 +87,41 @@ TEST(FluidDrag, LubricationBetweenApproachingSpheres) {
     dem::set_threads(ws, 1);
     dem::prepare(m, s, ws);
     const double re = kR * r2 / (kR + r2);
-    const double lub = h < fx.lubrication_max_gap
-                           ? 6 * kPi * fx.fluid_viscosity * re * re * (2 * v) / std::max(h, fx.lubrication_min_gap)
-                           : 0.0;
+    const double m_eff = 1.0 / (1.0 / sphere_mass(kR, kPdms.density) + 1.0 / sphere_mass(r2, kPdms.density));
+    const double c = std::min(6 * kPi * fx.fluid_viscosity * re * re / std::max(h, fx.lubrication_min_gap), 0.5 * m_eff / m.dt);
+    const double lub = h < fx.lubrication_max_gap ? c * (2 * v) : 0.0;
     const double stokes0 = 6 * kPi * fx.fluid_viscosity * kR * v;
     // grain 0 moves in +x towards grain 1: both forces push it back (-x)
     EXPECT_NEAR(s.force(0, 0), -lub - stokes0, 1e-12 + 1e-9 * lub) << "h = " << h;
     EXPECT_NEAR(s.force(0, 0) + s.force(0, 1), -stokes0 - 6 * kPi * fx.fluid_viscosity * r2 * (-v), 1e-12) << "h = " << h;
   }
+}
+
+// The lubrication coefficient is capped at m*/(2 dt): two grains meeting head-on in a viscous liquid stay
+// finite and lose energy, where the uncapped dashpot (c dt / m* > 2) would blow up.
+TEST(FluidDrag, StiffLubricationStaysStable) {
+  dem::EffectsSpec fx;
+  fx.fluid_viscosity = 2.0;
+  fx.lubrication_max_gap = 2e-4;
+  fx.lubrication_min_gap = 1e-6;
+  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1.2e-5, 0.5e-3);
+  m.effects = fx;
+  m.validate();
+  dem::State s;
+  dem::Workspace ws;
+  dem::resize_state(s, 2);
+  dem::set_particle(m, s, 0, 0, 0, kR, Vec3(0, 0, 0));
+  dem::set_particle(m, s, 1, 1, 0, kR, Vec3(2 * kR + 1.5e-4, 0, 0));
+  dem::update_derived(s);
+  s.v.col(0) = Vec3(0.01, 0, 0);
+  s.v.col(1) = Vec3(-0.01, 0, 0);
+  dem::set_threads(ws, 1);
+  dem::prepare(m, s, ws);
+  const double e0 = s.v.col(0).squaredNorm() + s.v.col(1).squaredNorm();
+  dem::run(m, s, ws, 2000);
+  const double e1 = s.v.col(0).squaredNorm() + s.v.col(1).squaredNorm();
+  EXPECT_TRUE(std::isfinite(e1));
+  EXPECT_LT(e1, e0);
 }
 
 TEST(Adhesion, SjkrForceOfALens) {

@@ -1,0 +1,134 @@
+// demlab gap on the tiny box: a pseudo-observation made with a hidden effect, the diagnosis end to end
+// through the local executor, gap.json's schema, the run cache (a second invocation runs nothing and
+// gives the same verdict), the selftest's selftest.json, and bad input named in the error.
+// The tiny box's packing scatter is large (its failure load moves by +-30 kPa between seeds), so this
+// checks the machinery and the verdict's vocabulary, not the diagnosis's power: docs/gap.md has the
+// reduced-box selftest figures.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "util/json_read.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kTiny = std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml";
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+int demlab(const std::string& args, const fs::path& log) {
+  const int st = std::system((std::string(DEMLAB_BINARY) + " " + args + " > '" + log.string() + "' 2>&1").c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+const std::set<std::string> kVocabulary = {"rolling_resistance", "buoyancy", "fluid_drag", "adhesion", "viscoelastic_creep",
+                                           "polydispersity", "loading_rate", "friction", "wall_friction", "stiffness",
+                                           "restitution", "none", "unexplained"};
+
+class Gap : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("demlab-gap-" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path Gap::dir_;
+
+TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
+  // the observation: the tiny scenario with a dense immersion liquid, on its own packing seed
+  std::string text = read(kTiny);
+  text.replace(text.find("seed = 12345"), 12, "seed = 999");
+  text += "\n[effects]\nfluid_density = 700.0\n";
+  const fs::path sc = dir_ / "hidden.toml";
+  std::ofstream(sc) << text;
+  ASSERT_EQ(demlab("run " + sc.string() + " --out " + (dir_ / "obs").string() + " --quiet --no-figures --threads 1", dir_ / "obs.log"), 0)
+      << read(dir_ / "obs.log");
+
+  const std::string cmd = "gap --observed " + (dir_ / "obs").string() + " --scenario " + kTiny +
+                          " --effects buoyancy,friction --seeds 2 --leaders 2 --confirm 1 -j 2 --threads 1 --out " + (dir_ / "gap").string();
+  ASSERT_EQ(demlab(cmd, dir_ / "gap.log"), 0) << read(dir_ / "gap.log");
+  const demlab::JsonValue g = demlab::read_json_file((dir_ / "gap" / "gap.json").string());
+  EXPECT_EQ(g.string_or("schema", ""), "demlab.gap/1");
+  EXPECT_EQ(g.string_or("observed_source", ""), "demlab run");
+  ASSERT_TRUE(g.at("where.by_stage") && g.at("where.by_stage")->is_array());
+  EXPECT_FALSE(g.at("where.by_stage")->items.empty());
+  ASSERT_TRUE(g.find("ranking") && g.find("ranking")->items.size() == 2u);
+  for (const auto& r : g.find("ranking")->items) {
+    EXPECT_TRUE(kVocabulary.count(r.string_or("effect", "?"))) << r.string_or("effect", "?");
+    EXPECT_TRUE(r.find("interval") && r.find("explained_share") && r.find("heldout_error"));
+  }
+  const std::string effect = g.string_or("diagnosis.effect", "?");
+  EXPECT_TRUE(kVocabulary.count(effect)) << effect;
+  const std::string kind = g.string_or("diagnosis.kind", "?");
+  EXPECT_TRUE(kind == "effect" || kind == "parameter" || kind == "none" || kind == "unexplained") << kind;
+  const double before = g.number_or("gap_before.heldout_rms_z", -1);
+  EXPECT_GT(before, 0.0);
+  const double conf = g.number_or("diagnosis.confidence", -1);
+  EXPECT_GE(conf, 0.0);
+  EXPECT_LE(conf, 1.0);
+  EXPECT_TRUE(fs::exists(dir_ / "gap" / "report.html"));
+
+  // again: every run comes from the cache, and the verdict is the same
+  std::size_t cases = 0;
+  for (const auto& e : fs::directory_iterator(dir_ / "gap" / "cache" / "cases")) cases += e.is_directory();
+  ASSERT_EQ(demlab(cmd, dir_ / "gap2.log"), 0) << read(dir_ / "gap2.log");
+  std::size_t cases2 = 0;
+  for (const auto& e : fs::directory_iterator(dir_ / "gap" / "cache" / "cases")) cases2 += e.is_directory();
+  EXPECT_EQ(cases2, cases);
+  EXPECT_EQ(read(dir_ / "gap2.log").find("running"), std::string::npos) << "no simulation should have run: " << read(dir_ / "gap2.log");
+  const demlab::JsonValue g2 = demlab::read_json_file((dir_ / "gap" / "gap.json").string());
+  EXPECT_EQ(g2.string_or("diagnosis.effect", "?"), effect);
+  EXPECT_EQ(g2.number_or("gap_before.heldout_rms_z", -2), before);
+}
+
+TEST_F(Gap, SelftestWritesItsTrials) {
+  const fs::path out = dir_ / "selftest";
+  ASSERT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 1 --seed 3 --effects friction,buoyancy --seeds 2 --leaders 2 --confirm 1 -j 2 --threads 1 --out " +
+                       out.string(), dir_ / "selftest.log"), 0)
+      << read(dir_ / "selftest.log");
+  const demlab::JsonValue s = demlab::read_json_file((out / "selftest.json").string());
+  EXPECT_EQ(s.string_or("schema", ""), "demlab.gap-selftest/1");
+  ASSERT_TRUE(s.find("trials") && s.find("trials")->items.size() == 1u);
+  const demlab::JsonValue& t = s.find("trials")->items[0];
+  const std::string hidden = t.string_or("hidden", "?"), named = t.string_or("named", "?");
+  EXPECT_TRUE(hidden == "friction" || hidden == "buoyancy" || hidden == "none") << hidden;
+  EXPECT_TRUE(kVocabulary.count(named)) << named;
+  EXPECT_TRUE(t.find("true_magnitude") && t.find("fitted_magnitude") && t.find("gap_before") && t.find("gap_after"));
+  EXPECT_EQ(s.number_or("summary.trials", 0), 1);
+  EXPECT_TRUE(s.at("confusion." + hidden + "." + named)) << "the confusion matrix counts the trial";
+}
+
+TEST_F(Gap, BadInputIsNamed) {
+  EXPECT_EQ(demlab("gap --observed " + (dir_ / "nothing").string() + " --scenario " + kTiny + " --out " + (dir_ / "x").string(), dir_ / "e1.log"), 2);
+  EXPECT_NE(read(dir_ / "e1.log").find("not a folder"), std::string::npos) << read(dir_ / "e1.log");
+  fs::create_directories(dir_ / "o");
+  std::ofstream(dir_ / "o" / "load_settlement.csv") << "load_kPa,settlement_mm\n5,0\n10,0.5\n15,oops\n";
+  EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --out " + (dir_ / "x").string(), dir_ / "e2.log"), 2);
+  EXPECT_NE(read(dir_ / "e2.log").find("load_settlement.csv:4"), std::string::npos) << read(dir_ / "e2.log");
+  std::ofstream(dir_ / "o" / "load_settlement.csv") << "load_kPa,settlement_mm\n5,0\n10,0.5\n15,1\n";
+  EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --effects gravity --out " + (dir_ / "x").string(), dir_ / "e3.log"), 2);
+  EXPECT_NE(read(dir_ / "e3.log").find("unknown candidate 'gravity'"), std::string::npos) << read(dir_ / "e3.log");
+  EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --holdout last=3 --out " + (dir_ / "x").string(), dir_ / "e4.log"), 2);
+  EXPECT_NE(read(dir_ / "e4.log").find("last=F"), std::string::npos) << read(dir_ / "e4.log");
+  EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
+}
+
+}  // namespace

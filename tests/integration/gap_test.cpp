@@ -116,6 +116,39 @@ TEST_F(Gap, SelftestWritesItsTrials) {
   EXPECT_TRUE(s.at("confusion." + hidden + "." + named)) << "the confusion matrix counts the trial";
 }
 
+// loading_rate: every step after the first is held for (increment / rate) of simulated time, rounded up
+// to whole chunks: 5 kPa at 666.7 kPa/s = 7.5 ms = 2.5 chunks of 250 x 12 us -> 3 chunks, 9 ms.
+TEST_F(Gap, LoadingRateHoldsEachStepForItsTime) {
+  std::string text = read(kTiny);
+  text.replace(text.find("start_kPa = 5.886"), 17, "start_kPa = 5.886\nrate_kPa_per_s = 666.6667");
+  text.replace(text.find("max_kPa = 400.0"), 15, "max_kPa = 30.0");
+  const fs::path sc = dir_ / "rate.toml";
+  std::ofstream(sc) << text;
+  ASSERT_EQ(demlab("run " + sc.string() + " --out " + (dir_ / "rate").string() + " --quiet --no-figures --threads 1", dir_ / "rate.log"), 0)
+      << read(dir_ / "rate.log");
+  std::ifstream f(dir_ / "rate" / "load_settlement.csv");
+  std::string line;
+  std::getline(f, line);
+  ASSERT_NE(line.find("chunks"), std::string::npos);
+  int rows = 0;
+  double t_prev = -1;
+  while (std::getline(f, line)) {
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+    const int chunks = std::stoi(c[4]);
+    const double t = std::stod(c[7]);
+    if (rows > 0) {
+      EXPECT_EQ(chunks, 3) << line;
+      EXPECT_NEAR(t - t_prev, 0.009, 1e-6) << line;
+    }
+    if (rows == 0) EXPECT_GE(chunks, 3) << "the first step is held to equilibrium: " << line;
+    t_prev = t;
+    ++rows;
+  }
+  EXPECT_GE(rows, 3);
+}
+
 TEST_F(Gap, BadInputIsNamed) {
   EXPECT_EQ(demlab("gap --observed " + (dir_ / "nothing").string() + " --scenario " + kTiny + " --out " + (dir_ / "x").string(), dir_ / "e1.log"), 2);
   EXPECT_NE(read(dir_ / "e1.log").find("not a folder"), std::string::npos) << read(dir_ / "e1.log");

@@ -217,3 +217,42 @@ TEST(Scenario, DumpWithAnUnmappedTypeIsRefused) {
 
 }  // namespace
 }  // namespace demlab::scn
+
+namespace demlab::scn {
+namespace {
+
+// polydispersity: the grains' diameters are uniform on [diameter_min, diameter_max] (mean, spread and
+// bounds of the 6,937 generated grains against the uniform distribution's)
+TEST(Effects, PolydispersityGivesAUniformSizeSpread) {
+  const double dmin = 2.6e-3, dmax = 4.2e-3;
+  std::string t = edit("grains", "diameter_min", "diameter_min = 2.6e-3");
+  const auto p = t.find("diameter_max");
+  t.replace(p, t.find('\n', p) - p, "diameter_max = 4.2e-3");
+  const auto q = t.find("lattice_spacing");
+  t.replace(q, t.find('\n', q) - q, "lattice_spacing = 4.4e-3");
+  t.replace(t.find("count = 6937"), 12, "count = 3000");
+  Scenario sc = parse_scenario(t, "poly.toml");
+  dem::Model m = build_model(sc);
+  dem::State s;
+  create_grains(sc, m, s);
+  ASSERT_EQ(s.n, 3000);
+  const Eigen::VectorXd d = 2.0 * s.radius;
+  const double mean = d.mean();
+  const double sd = std::sqrt((d.array() - mean).square().sum() / (s.n - 1));
+  EXPECT_GE(d.minCoeff(), dmin);
+  EXPECT_LE(d.maxCoeff(), dmax);
+  EXPECT_NEAR(mean, 0.5 * (dmin + dmax), 3 * (dmax - dmin) / std::sqrt(12.0 * s.n));
+  EXPECT_NEAR(sd, (dmax - dmin) / std::sqrt(12.0), 0.05 * (dmax - dmin) / std::sqrt(12.0));
+}
+
+TEST(Effects, BadEffectValuesAreNamed) {
+  expect_error(quick_text() + "\n[effects]\nfluid_density = 1200.0\n", {"fluid_density", "float"});
+  expect_error(quick_text() + "\n[effects]\ncreep_fraction = 1.5\n", {"creep_fraction", "allowed range"});
+  expect_error(quick_text() + "\n[effects]\nfluid_viscosity = 0.1\nlubrication_max_gap = 5e-3\n", {"lubrication_max_gap", "skin"});
+  expect_error(quick_text() + "\n[effects]\nsurface_tension = 1.0\n", {"surface_tension"});
+  const std::string rate = edit("loading", "start_kPa", "start_kPa = 5.886\nrate_kPa_per_s = -1.0");
+  expect_error(rate, {"rate_kPa_per_s", "allowed range"});
+}
+
+}  // namespace
+}  // namespace demlab::scn

@@ -686,19 +686,86 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   std::printf("demlab gap selftest: %d trials on %s; pseudo-observations first\n", trials, st.scenario_path.c_str());
   cache.run(obs_ids, "pseudo-observations");
 
-  JsonWriter j;
-  j.begin_object();
-  j.field("schema", std::string("demlab.gap-selftest/1"));
-  j.field("software_version", std::string(DEMLAB_VERSION));
-  j.field("commit", std::string(DEMLAB_GIT_COMMIT));
-  j.field("scenario", fs::absolute(st.scenario_path).string());
-  j.field("seed", static_cast<long long>(seed));
-  j.field("noise_mm", noise);
-  j.field("seeds", st.seeds);
-  j.key("trials").begin_array();
-  std::map<std::string, std::map<std::string, int>> confusion;
-  int correct = 0, named_n = 0;
-  std::vector<double> mag_err, shrink;
+  struct Record {
+    int trial;
+    std::string hidden, kind, named, named_kind;
+    bool ok;
+    double magnitude, baseline, fitted, err, confidence, before, after, shrink, wall;
+    fs::path json;
+  };
+  std::vector<Record> done;
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return std::nan("");
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  // selftest.json, rewritten after every trial ("complete": false until the last)
+  auto write_selftest = [&](bool complete) {
+    JsonWriter j;
+    j.begin_object();
+    j.field("schema", std::string("demlab.gap-selftest/1"));
+    j.field("software_version", std::string(DEMLAB_VERSION));
+    j.field("commit", std::string(DEMLAB_GIT_COMMIT));
+    j.field("scenario", fs::absolute(st.scenario_path).string());
+    j.field("seed", static_cast<long long>(seed));
+    j.field("noise_mm", noise);
+    j.field("seeds", st.seeds);
+    j.field("complete", complete);
+    j.key("trials").begin_array();
+    std::map<std::string, std::map<std::string, int>> confusion;
+    int correct = 0;
+    std::vector<double> mag_err, shrink;
+    for (const Record& r : done) {
+      j.begin_object();
+      j.field("trial", r.trial);
+      j.field("hidden", r.hidden);
+      j.field("hidden_kind", r.kind);
+      j.field("named", r.named);
+      j.field("named_kind", r.named_kind);
+      j.field("correct", r.ok);
+      j.field("true_magnitude", r.magnitude);
+      j.field("baseline_magnitude", r.baseline);
+      j.field("fitted_magnitude", r.fitted);
+      j.field("magnitude_error", r.err);
+      j.field("confidence", r.confidence);
+      j.field("gap_before", r.before);
+      j.field("gap_after", r.after);
+      j.field("shrink", r.shrink);
+      j.field("gap_json", r.json.string());
+      j.field("wall_time_s", r.wall);
+      j.end_object();
+      confusion[r.hidden][r.named] += 1;
+      correct += r.ok;
+      if (r.ok && r.hidden != "none") {
+        mag_err.push_back(r.err);
+        shrink.push_back(r.shrink);
+      }
+    }
+    j.end_array();
+    j.key("confusion").begin_object();
+    for (const auto& [h, row] : confusion) {
+      j.key(h).begin_object();
+      for (const auto& [nm, cnt] : row) j.field(nm, cnt);
+      j.end_object();
+    }
+    j.end_object();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    j.key("summary").begin_object();
+    j.field("trials", static_cast<int>(done.size()));
+    j.field("correct", correct);
+    j.field("median_magnitude_error", median(mag_err));
+    j.field("within_25_percent", static_cast<int>(std::count_if(mag_err.begin(), mag_err.end(), [](double e) { return e <= 0.25; })));
+    j.field("named_effects", static_cast<int>(mag_err.size()));
+    j.field("median_shrink", median(shrink));
+    j.field("shrink_at_least_60_percent", static_cast<int>(std::count_if(shrink.begin(), shrink.end(), [](double e) { return e >= 0.6; })));
+    j.field("wall_time_s", wall);
+    j.end_object();
+    j.end_object();
+    write_atomic(out / "selftest.json", j.str() + "\n");
+    if (complete)
+      std::printf("demlab gap selftest: %d of %zu trials named the hidden cause; median magnitude error %.2f, median held-out shrink %.2f; %.0f s; %s\n",
+                  correct, done.size(), median(mag_err), median(shrink), wall, (out / "selftest.json").string().c_str());
+  };
   for (int t = 0; t < trials; ++t) {
     Trial& x = tr[static_cast<std::size_t>(t)];
     std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 7777ULL + static_cast<std::uint64_t>(t));
@@ -708,70 +775,22 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     std::fflush(stdout);
     const Diagnosis d = diagnose(st, obs, cache);
     write_gap_json(x.dir, st, obs, d);
-    const bool ok = d.effect == x.hidden;
-    correct += ok;
-    confusion[x.hidden][d.effect] += 1;
-    double fitted = std::nan(""), err = std::nan(""), sh = std::nan(""), after = std::nan("");
+    Record r{t, x.hidden, x.kind, d.effect, d.kind, d.effect == x.hidden, x.magnitude, x.baseline, std::nan(""), std::nan(""),
+             d.confidence, d.gap_before, std::nan(""), std::nan(""), d.wall_s, x.dir / "gap.json"};
     if (d.best >= 0) {
       const auto& b = d.cands[d.best];
-      after = b.gap_after;
-      sh = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
-      if (ok && x.hidden != "none") {
-        fitted = b.fitted;
-        err = std::fabs(fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
-        mag_err.push_back(err);
-        shrink.push_back(sh);
-        ++named_n;
+      r.after = b.gap_after;
+      r.shrink = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
+      if (r.ok && x.hidden != "none") {
+        r.fitted = b.fitted;
+        r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
       }
     }
-    j.begin_object();
-    j.field("trial", t);
-    j.field("hidden", x.hidden);
-    j.field("hidden_kind", x.kind);
-    j.field("named", d.effect);
-    j.field("named_kind", d.kind);
-    j.field("correct", ok);
-    j.field("true_magnitude", x.magnitude);
-    j.field("baseline_magnitude", x.baseline);
-    j.field("fitted_magnitude", fitted);
-    j.field("magnitude_error", err);
-    j.field("confidence", d.confidence);
-    j.field("gap_before", d.gap_before);
-    j.field("gap_after", after);
-    j.field("shrink", sh);
-    j.field("gap_json", (x.dir / "gap.json").string());
-    j.field("wall_time_s", d.wall_s);
-    j.end_object();
-    std::printf("demlab gap selftest: trial %d: hidden %s (%.4g), named %s%s\n", t, x.hidden.c_str(), x.magnitude, d.effect.c_str(), ok ? "  [ok]" : "  [wrong]");
+    done.push_back(r);
+    write_selftest(t + 1 == trials);
+    std::printf("demlab gap selftest: trial %d: hidden %s (%.4g), named %s%s\n", t, x.hidden.c_str(), x.magnitude, d.effect.c_str(), r.ok ? "  [ok]" : "  [wrong]");
     std::fflush(stdout);
   }
-  j.end_array();
-  j.key("confusion").begin_object();
-  for (const auto& [h, row] : confusion) {
-    j.key(h).begin_object();
-    for (const auto& [nm, cnt] : row) j.field(nm, cnt);
-    j.end_object();
-  }
-  j.end_object();
-  auto median = [](std::vector<double> v) {
-    if (v.empty()) return std::nan("");
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-  };
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  j.key("summary").begin_object();
-  j.field("trials", trials);
-  j.field("correct", correct);
-  j.field("median_magnitude_error", median(mag_err));
-  j.field("within_25_percent", static_cast<int>(std::count_if(mag_err.begin(), mag_err.end(), [](double e) { return e <= 0.25; })));
-  j.field("named_effects", named_n);
-  j.field("median_shrink", median(shrink));
-  j.field("wall_time_s", wall);
-  j.end_object();
-  j.end_object();
-  write_atomic(out / "selftest.json", j.str() + "\n");
-  std::printf("demlab gap selftest: %d of %d trials named the hidden cause; median magnitude error %.2f, median held-out shrink %.2f; %.0f s; %s\n",
-              correct, trials, median(mag_err), median(shrink), wall, (out / "selftest.json").string().c_str());
   return 0;
 }
 

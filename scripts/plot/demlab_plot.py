@@ -29,6 +29,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
 PAPER_FAILURE = (266.8, 274.7)     # kPa, the paper's DEM reference
+EXPERIMENT = (107.9, 142.25, 20.0) # kPa held, kPa of the failing rapid surcharge, mm settlement at failure (the paper)
 LIGGGHTS_FAILURE = {"paper": 79.46, "quick": 61.80}  # kPa, shared/reference/liggghts (full, case a)
 
 
@@ -100,11 +101,14 @@ def fig_settlement(run, out, label=None):
                label="LIGGGHTS failure %.1f kPa (same parameters)" % LIGGGHTS_FAILURE[scale])
     if scale == "paper":
         ax.axvspan(*PAPER_FAILURE, color="C2", alpha=0.25, label="paper's DEM failure 266.8-274.7 kPa")
+        ax.axvspan(EXPERIMENT[0], EXPERIMENT[1], color="C1", alpha=0.2,
+                   label="experiment: held %.1f kPa, failed under the surcharge to %.2f kPa" % EXPERIMENT[:2])
+        ax.plot([EXPERIMENT[1]], [EXPERIMENT[2]], "*", color="C1", ms=11, label="experiment at failure: ~%.0f mm" % EXPERIMENT[2])
     ax.set_xlabel("foundation pressure p [kPa]")
     ax.set_ylabel("settlement s [mm] (from the end of the first step)")
     ax.invert_yaxis()
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=7 if scale == "paper" else 8, loc="upper right" if scale == "paper" else "lower left")
     ax.set_title("settlement vs load: %s" % s.get("scenario", os.path.basename(run)))
     fig.tight_layout()
     fig.savefig(out)

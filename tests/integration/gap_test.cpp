@@ -142,7 +142,9 @@ TEST_F(Gap, LoadingRateHoldsEachStepForItsTime) {
       EXPECT_EQ(chunks, 3) << line;
       EXPECT_NEAR(t - t_prev, 0.009, 1e-6) << line;
     }
-    if (rows == 0) EXPECT_GE(chunks, 3) << "the first step is held to equilibrium: " << line;
+    if (rows == 0) {
+      EXPECT_GE(chunks, 3) << "the first step is held to equilibrium: " << line;
+    }
     t_prev = t;
     ++rows;
   }

@@ -105,7 +105,8 @@ class Parser {
         skip();
         std::string k = str();
         expect(':');
-        v.members.emplace_back(std::move(k), value(depth + 1));
+        v.keys.push_back(std::move(k));
+        v.values.push_back(value(depth + 1));
       } while (eat(','));
       expect('}');
     } else if (c == '[') {
@@ -145,8 +146,8 @@ class Parser {
 
 const JsonValue* JsonValue::find(const std::string& key) const {
   if (kind != Kind::kObject) return nullptr;
-  for (const auto& [k, v] : members)
-    if (k == key) return &v;
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    if (keys[i] == key) return &values[i];
   return nullptr;
 }
 

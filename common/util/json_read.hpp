@@ -17,7 +17,9 @@ class JsonValue {
   double number = 0.0;
   std::string string;
   std::vector<JsonValue> items;                          // kArray
-  std::vector<std::pair<std::string, JsonValue>> members; // kObject, in file order
+  std::vector<std::string> keys;                         // kObject, in file order ...
+  std::vector<JsonValue> values;                         // ... and their values (a vector of pairs of an
+                                                         // incomplete type does not compile with clang)
 
   bool is_null() const { return kind == Kind::kNull; }
   bool is_number() const { return kind == Kind::kNumber; }

@@ -138,6 +138,7 @@ struct Settings {
   int confirm = 2;
   int max_search = 2;
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
+  std::string cap_spec = "none";
 };
 
 struct CandidateResult {
@@ -527,7 +528,23 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   write_atomic(out / "gap.json", j.str() + "\n");
 }
 
-Settings read_settings(const Args& a) {
+void set_load_cap(Settings& s, double cap) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", cap);
+  std::string v = b;
+  if (v.find_first_of(".e") == std::string::npos) v += ".0";
+  s.common.push_back({"loading.max_kPa", v});
+}
+
+// --max-kPa auto: 1.25 x the highest load the observations speak of, in whole kPa. The model beyond
+// it is never compared with anything; a run that has not failed by then counts as failing there.
+void set_auto_cap(Settings& s, const gap::Observations& obs) {
+  if (s.cap_spec != "auto") return;
+  const double top = std::max(obs.curve.load_kPa.back(), obs.failure.known ? obs.failure.max_kPa : 0.0);
+  set_load_cap(s, std::ceil(1.25 * top));
+}
+
+Settings read_settings(const Args& a, const std::string& default_cap) {
   Settings s;
   s.scenario_path = a.option("--scenario", "");
   if (s.scenario_path.empty()) throw InputError("demlab gap: --scenario BASE.toml is required");
@@ -556,14 +573,12 @@ Settings read_settings(const Args& a) {
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
   if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");
-  const double cap = number_option(a, "--max-kPa", 0.0);
-  if (cap < 0) throw InputError("demlab gap: --max-kPa must be > 0");
-  if (cap > 0) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.6g", cap);
-    std::string v = b;
-    if (v.find_first_of(".e") == std::string::npos) v += ".0";
-    s.common.push_back({"loading.max_kPa", v});
+  // --max-kPa P | auto | none; `auto` is resolved against the observations (set_load_cap)
+  s.cap_spec = a.option("--max-kPa", default_cap);
+  if (s.cap_spec != "auto" && s.cap_spec != "none") {
+    const double cap = number_option(a, "--max-kPa", 0.0);
+    if (!(cap > 0)) throw InputError("demlab gap: --max-kPa must be > 0 kPa, auto or none");
+    set_load_cap(s, cap);
   }
   return s;
 }
@@ -632,7 +647,9 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
 }
 
 int cmd_gap_selftest(const Args& a, const std::string& self) {
-  Settings st = read_settings(a);
+  Settings st = read_settings(a, "none");
+  if (st.cap_spec == "auto")
+    throw InputError("demlab gap selftest: --max-kPa auto would give every trial its own runs; give a load in kPa (the trials share their baseline and screening runs)");
   const int trials = static_cast<int>(a.integer("--trials", 10));
   const long seed = a.integer("--seed", 1);
   const double noise = number_option(a, "--noise-mm", 0.03);
@@ -804,12 +821,13 @@ int cmd_gap(const Args& a) {
   }
   const std::string observed = a.option("--observed", "");
   if (observed.empty()) throw InputError("demlab gap: --observed OBS is required (a folder with load_settlement.csv)");
-  Settings st = read_settings(a);
+  Settings st = read_settings(a, "auto");
   const fs::path out = a.option("--out", "results/gap");
   ExecConfig ec = exec_config(a, self);
   const fs::path cache_dir = a.option("--cache", (out / "cache").string());
   a.reject_unknown();
   const gap::Observations obs = gap::read_observations(observed);
+  set_auto_cap(st, obs);
   fs::create_directories(out);
   RunCache cache(cache_dir, ec);
   const Diagnosis d = diagnose(st, obs, cache);

@@ -86,8 +86,9 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
 
 // The noise: sigma^2 = sigma_obs^2 + sigma_seed^2 + sigma_floor^2, with sigma_seed the spread of the
-// baseline over packing seeds and the floor 0.02 mm + 1 % of the observed settlement, or half a
-// ladder step for the failure load.
+// baseline over packing seeds (for a settlement, the largest over the settlement rows within 2 load
+// steps: collapses come at random loads) and the floor 0.02 mm + 1 % of the observed settlement, or
+// half a ladder step for the failure load.
 Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs,
                             double ladder_step_kPa);
 

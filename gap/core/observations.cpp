@@ -233,6 +233,17 @@ Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eig
     for (const auto& y : seed_runs) var += (y - mean).cwiseAbs2();
     var /= static_cast<double>(seed_runs.size() - 1);
   }
+  // A DEM curve has local collapses at random loads, so the seeds' spread at one load is a noisy
+  // estimate of the spread near it: a settlement row takes the largest seed variance of the settlement
+  // rows within kPool load steps of it (rows are in load order).
+  constexpr Eigen::Index kPool = 2;
+  Eigen::VectorXd pooled = var;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (f[static_cast<std::size_t>(k)].observable != "settlement") continue;
+    for (Eigen::Index j = std::max<Eigen::Index>(0, k - kPool); j <= std::min<Eigen::Index>(n - 1, k + kPool); ++j)
+      if (f[static_cast<std::size_t>(j)].observable == "settlement") pooled[k] = std::max(pooled[k], var[j]);
+  }
+  var = pooled;
   Eigen::VectorXd s(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     const Feature& x = f[static_cast<std::size_t>(k)];

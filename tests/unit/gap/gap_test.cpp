@@ -123,6 +123,21 @@ TEST(Features, PredictInterpolatesAndCensors) {
   EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[4], 20.0);  // censored at the last load
 }
 
+// The seed spread is pooled over +-2 load steps: a collapse one seed has at one load widens the band
+// of its neighbours, not of rows further away, and not of the failure load.
+TEST(Features, SeedSpreadIsPooledOverNeighbouringLoads) {
+  const Observations o = synthetic(10, 45);
+  const auto f = make_features(o, Holdout{});
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(10), b = Eigen::VectorXd::Zero(10);
+  b[4] = 2.0;   // one seed collapses at row 4 (+2 mm), the other does not
+  const Eigen::VectorXd s = noise_sigma(f, {a, b}, 2.0);
+  const double spread = std::sqrt(2.0);   // sample sd of {0, 2}
+  for (int k : {2, 3, 4, 5, 6}) EXPECT_GE(s[k], spread) << k;
+  EXPECT_LT(s[1], 0.1);
+  EXPECT_LT(s[7], 0.2);
+  EXPECT_DOUBLE_EQ(s[9], std::hypot(5.0 / std::sqrt(12.0), 1.0));   // the failure load: its interval and half a step only
+}
+
 TEST(Stats, ChiSquareTailMatchesKnownQuantiles) {
   EXPECT_NEAR(chi2_sf(3.841458820694124, 1), 0.05, 1e-9);
   EXPECT_NEAR(chi2_sf(18.307038053275146, 10), 0.05, 1e-9);

@@ -18,13 +18,7 @@
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
-
-#ifndef DEMLAB_VERSION
-#define DEMLAB_VERSION "0.0.0"
-#endif
-#ifndef DEMLAB_GIT_COMMIT
-#define DEMLAB_GIT_COMMIT "unknown"
-#endif
+#include "util/version.hpp"
 
 namespace demlab::cli {
 

@@ -28,13 +28,7 @@
 #include "util/errors.hpp"
 #include "util/files.hpp"
 #include "util/json.hpp"
-
-#ifndef DEMLAB_VERSION
-#define DEMLAB_VERSION "0.0.0"
-#endif
-#ifndef DEMLAB_GIT_COMMIT
-#define DEMLAB_GIT_COMMIT "unknown"
-#endif
+#include "util/version.hpp"
 
 namespace demlab::cli {
 

@@ -28,13 +28,7 @@
 #include "util/files.hpp"
 #include "util/json.hpp"
 #include "util/json_read.hpp"
-
-#ifndef DEMLAB_VERSION
-#define DEMLAB_VERSION "0.0.0"
-#endif
-#ifndef DEMLAB_GIT_COMMIT
-#define DEMLAB_GIT_COMMIT "unknown"
-#endif
+#include "util/version.hpp"
 
 namespace demlab::cli {
 

@@ -23,10 +23,7 @@
 #include "service/snapshot.hpp"
 #include "util/errors.hpp"
 #include "util/files.hpp"
-
-#ifndef DEMLAB_VERSION
-#define DEMLAB_VERSION "0.0.0"
-#endif
+#include "util/version.hpp"
 
 namespace demlab::solver {
 

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "support/cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -30,12 +32,7 @@ Result run(const std::string& args) {
   return r;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using demlab::test::read;
 
 // scenarios/quick.toml shrunk to 500 grains in a 4.5 cm box, so the whole job takes a second or two
 std::string small_scenario() {

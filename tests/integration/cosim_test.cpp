@@ -24,6 +24,8 @@
 #include "bus/socket.hpp"
 #include "h5/results_file.hpp"
 
+#include "support/cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -32,12 +34,7 @@ using namespace std::chrono_literals;
 
 const std::string kTiny = std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml";
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using demlab::test::read;
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("demlab-cosim-" + std::to_string(getpid()) + "-" + name);
@@ -161,11 +158,7 @@ struct Trio {
   }
 };
 
-int run_demlab(const std::string& args, const fs::path& log) {
-  const std::string cmd = std::string(DEMLAB_BINARY) + " " + args + " > " + log.string() + " 2>&1";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+int run_demlab(const std::string& args, const fs::path& log) { return demlab::test::demlab(args, log); }
 
 std::string reference_table() {
   static std::string table;

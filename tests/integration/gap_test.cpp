@@ -18,23 +18,17 @@
 
 #include "util/json_read.hpp"
 
+#include "support/cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
 const std::string kTiny = std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml";
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using demlab::test::demlab;
+using demlab::test::read;
 
-int demlab(const std::string& args, const fs::path& log) {
-  const int st = std::system((std::string(DEMLAB_BINARY) + " " + args + " > '" + log.string() + "' 2>&1").c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
 
 const std::set<std::string> kVocabulary = {"rolling_resistance", "buoyancy", "fluid_drag", "adhesion", "viscoelastic_creep",
                                            "polydispersity", "loading_rate", "friction", "wall_friction", "stiffness",

@@ -16,6 +16,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support/cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -40,12 +42,7 @@ std::map<long, double> curve(const fs::path& csv) {
   return out;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using demlab::test::read;
 
 double json_number(const std::string& s, const std::string& key) {
   const auto p = s.find("\"" + key + "\"");

@@ -15,6 +15,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support/cli_run.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -22,17 +24,9 @@ using namespace std::chrono_literals;
 
 const std::string kSweep = std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny-sweep.toml";
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using demlab::test::demlab;
+using demlab::test::read;
 
-int demlab(const std::string& args, const fs::path& log) {
-  const int st = std::system((std::string(DEMLAB_BINARY) + " " + args + " > '" + log.string() + "' 2>&1").c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
 
 std::vector<std::vector<std::string>> csv(const fs::path& p) {
   std::vector<std::vector<std::string>> rows;

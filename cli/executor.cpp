@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "util/errors.hpp"
 #include "util/files.hpp"
 #include "util/json_read.hpp"
 
@@ -25,8 +26,13 @@ int run_case_dir(const fs::path& dir, int threads, const std::string& self, bool
   cmd += ">> '" + (dir / "run.log").string() + "' 2>&1";
   const int st = std::system(cmd.c_str());
   const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
-  if (code == 0 && fs::exists(run / "summary.json") && read_json_file((run / "summary.json").string()).bool_or("complete", false))
-    write_atomic(dir / "DONE", utc_now() + "\n");
+  if (code != 0 || !fs::exists(run / "summary.json")) return code;
+  try {
+    if (read_json_file((run / "summary.json").string()).bool_or("complete", false)) write_atomic(dir / "DONE", utc_now() + "\n");
+  } catch (const InputError& e) {  // a corrupt summary: the case is not done, and says why
+    std::fprintf(stderr, "demlab: %s: %s; the case is not marked done\n", dir.string().c_str(), e.what());
+    return 1;
+  }
   return code;
 }
 

@@ -169,13 +169,6 @@ std::string seeded(const Settings& s, const std::vector<std::pair<std::string, s
   return scn::apply_overrides(s.base_text, s.scenario_path, o, s.base_dir);
 }
 
-double ladder_step(const scn::Scenario& sc) {
-  const auto l = scn::load_ladder(sc);
-  double step = sc.loading.coarse_step_kPa;
-  for (std::size_t k = 1; k < l.size(); ++k) step = std::min(step, l[k] - l[k - 1]);
-  return l.size() > 1 ? std::max(step, sc.loading.coarse_step_kPa) : step;
-}
-
 VectorXd mean_of(const std::vector<VectorXd>& v) {
   VectorXd m = VectorXd::Zero(v.front().size());
   for (const auto& x : v) m += x;
@@ -219,7 +212,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   cache.run(ids, "baseline x" + std::to_string(st.seeds) + " + screening");
   for (const auto& id : base_ids) d.base_seeds.push_back(gap::predict(d.features, cache.result(id), p0));
   d.base_mean = mean_of(d.base_seeds);
-  d.sigma = gap::noise_sigma(d.features, d.base_seeds, ladder_step(st.base));
+  d.sigma = gap::noise_sigma(d.features, d.base_seeds, st.base.loading.coarse_step_kPa);
   const VectorXd r = d.observed - d.base_mean;
   std::vector<bool> all(n, true);
   d.x2_all = gap::chi2(r, d.sigma, all);
@@ -253,11 +246,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   std::sort(order.begin(), order.end(), [&](int a, int b) { return d.cands[a].score.lm > d.cands[b].score.lm; });
   const int n_lead = std::min<int>(st.leaders, static_cast<int>(order.size()));
   const VectorXd crn = d.base_mean - b0;   // seed 0 -> seed mean, from the baseline
-  for (int it = 0; it <= st.max_search; ++it) {
+  for (int it = 0; it < st.max_search; ++it) {
     std::vector<std::pair<int, double>> next;
     for (int q = 0; q < n_lead; ++q) {
       CandidateResult& x = d.cands[order[q]];
-      x.refit = true;
       const double span = x.cand.hi - x.cand.lo, tol = 0.04 * span;
       double want;
       if (it == 0) {
@@ -271,12 +263,11 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         if (std::fabs(want - emax) < 1e-12 && emax < x.cand.hi) want = std::min(x.cand.hi, emax + std::max(emax - x.cand.baseline, tol));
         else if (std::fabs(want - emin) < 1e-12 && emin > x.cand.lo) want = std::max(x.cand.lo, emin - std::max(x.cand.baseline - emin, tol));
       }
-      if (it == st.max_search) continue;
       bool near = false;
       for (const auto& e : x.evaluated) near = near || std::fabs(e.first - want) < tol;
       if (!near) next.push_back({order[q], want});
     }
-    if (next.empty() || it == st.max_search) break;
+    if (next.empty()) break;
     std::vector<std::string> batch;
     for (const auto& [c, eta] : next) batch.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(eta), 0), st.scenario_path));
     cache.run(batch, "refits, round " + std::to_string(it + 1));
@@ -288,6 +279,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   }
   for (int q = 0; q < n_lead; ++q) {
     CandidateResult& x = d.cands[order[q]];
+    x.refit = true;
     x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.sigma, d.train, x.cand.lo, x.cand.hi);
     // the best evaluated magnitude nearest the profile's minimum (a run exists there)
     double best = x.evaluated.front().first, dist = 1e300;
@@ -334,20 +326,23 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   for (std::size_t c = 0; c < d.cands.size(); ++c)
     if (d.cands[c].confirmed && (best < 0 || d.cands[c].chi2_test < d.cands[best].chi2_test)) best = static_cast<int>(c);
   d.best = best;
-  // held-out weights exp(-chi2/2) over the confirmed candidates and the baseline ("none")
-  double wsum = std::exp(-0.5 * (d.x2_test - (best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test)));
+  // held-out weights exp(-chi2/2) over the confirmed candidates and the baseline ("none"), relative to the best
   const double ref = best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test;
+  const auto weight = [&](double chi2_test) { return std::exp(-0.5 * (chi2_test - ref)); };
+  double wsum = weight(d.x2_test);
   for (const auto& x : d.cands)
-    if (x.confirmed) wsum += std::exp(-0.5 * (x.chi2_test - ref));
+    if (x.confirmed) wsum += weight(x.chi2_test);
   const bool within_noise = d.p_all > 0.01;
   if (within_noise || best < 0) {
     d.effect = "none";
     d.kind = "none";
-    d.confidence = std::exp(-0.5 * (d.x2_test - ref)) / wsum;
-    if (within_noise) d.confidence = std::max(d.confidence, 1.0 - std::min(1.0, static_cast<double>(d.cands.size()) *
-                                                                               std::min_element(d.cands.begin(), d.cands.end(), [](const auto& a, const auto& b) {
-                                                                                 return a.score.p_value < b.score.p_value;
-                                                                               })->score.p_value));
+    d.confidence = weight(d.x2_test) / wsum;
+    if (within_noise) {
+      // Bonferroni over the screen: the strongest score's p-value times the number of candidates
+      double p_min = 1.0;
+      for (const auto& x : d.cands) p_min = std::min(p_min, x.score.p_value);
+      d.confidence = std::max(d.confidence, 1.0 - std::min(1.0, static_cast<double>(d.cands.size()) * p_min));
+    }
   } else {
     const CandidateResult& b = d.cands[best];
     const double shrink = d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0;
@@ -357,7 +352,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     const bool heldout_ok = gap::chi2_sf(d.x2_test, static_cast<int>(n_test)) > 0.01;
     d.effect = explains ? b.cand.name : (!confirmed_out && heldout_ok ? "none" : "unexplained");
     d.kind = explains ? b.cand.kind : d.effect;
-    d.confidence = std::exp(-0.5 * (b.chi2_test - ref)) / wsum;
+    d.confidence = weight(b.chi2_test) / wsum;
     for (std::size_t c = 0; c < d.cands.size(); ++c) {
       if (static_cast<int>(c) == best) continue;
       const auto& x = d.cands[c];

@@ -142,12 +142,19 @@ Holdout parse_holdout(const std::string& spec) {
   std::string item;
   while (std::getline(ss, item, ',')) {
     if (item == "none") continue;
+    // the number after '=', the whole of it (a typo is an error, not a zero)
+    const auto value = [&](std::size_t skip) {
+      const char* b = item.c_str() + skip;
+      char* e = nullptr;
+      const double v = std::strtod(b, &e);
+      return e != b && *e == '\0' ? v : std::nan("");
+    };
     if (item.rfind("last=", 0) == 0) {
-      h.last_fraction = std::atof(item.c_str() + 5);
-      if (!(h.last_fraction >= 0 && h.last_fraction < 1)) throw InputError("--holdout " + spec + ": last=F needs 0 <= F < 1");
+      h.last_fraction = value(5);
+      if (!(h.last_fraction >= 0 && h.last_fraction < 1)) throw InputError("--holdout " + spec + ": last=F needs a number 0 <= F < 1");
     } else if (item.rfind("above=", 0) == 0) {
-      h.above_kPa = std::atof(item.c_str() + 6);
-      if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs P > 0 kPa");
+      h.above_kPa = value(6);
+      if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
     } else if (item == "settlement" || item == "failure_load") {
       h.observables.push_back(item);
     } else {

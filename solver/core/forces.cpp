@@ -144,9 +144,10 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
       // within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
       // dropped at the next list build instead (build_lists).
       if constexpr (kFx) {
-        const double h = std::sqrt(r2) - rs;
-        if (fx.drag() && h < fx.lubrication_max_gap) {
-          // lubrication between close spheres: F = -6 pi eta R*^2 v_n / h along the line of centres
+        // lubrication between close spheres: F = -6 pi eta R*^2 v_n / h along the line of centres
+        const double reach = rs + fx.lubrication_max_gap;
+        if (fx.drag() && r2 < reach * reach) {
+          const double h = std::sqrt(r2) - rs;
           const double r = h + rs;
           const V3 n(d0 / r, d1 / r, d2 / r);
           const double vn = (col3(v, i) - col3(v, j)).dot(n);

@@ -104,6 +104,8 @@ TEST(Features, DefaultHoldoutIsTheLastThirdAndTheFailureLoad) {
   EXPECT_TRUE(g[9].held_out);                 // the failure load, 47.5 kPa, is above 30 too
   EXPECT_NE(error_of([] { parse_holdout("last=2"); }).find("last=F"), std::string::npos);
   EXPECT_NE(error_of([] { parse_holdout("bogus"); }).find("unknown item"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_holdout("last=abc"); }).find("last=F"), std::string::npos) << "a typo is not last=0";
+  EXPECT_NE(error_of([] { parse_holdout("above=30kPa"); }).find("above=P"), std::string::npos);
 }
 
 TEST(Features, PredictInterpolatesAndCensors) {

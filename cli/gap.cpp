@@ -55,13 +55,14 @@ class RunCache {
 
   // Registers a run; returns its id. The scenario is validated here, so a bad override fails before anything runs.
   std::string add(const std::string& text, const std::string& base_path) {
+    std::string revision;
     try {
-      scn::parse_scenario(text, base_path);
+      revision = scn::parse_scenario(text, base_path).effects.revision();
     } catch (const InputError& e) {
       throw InputError(std::string("demlab gap: a derived scenario is invalid: ") + e.what());
     }
     char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(scn::fnv1a64(std::string(DEMLAB_VERSION) + "\n" + text)));
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(scn::fnv1a64(std::string(DEMLAB_VERSION) + "\n" + (revision.empty() ? "" : revision + "\n") + text)));
     const std::string id = std::string("run-") + hex;
     const fs::path d = root_ / "cases" / id;
     if (!fs::exists(d / "scenario.toml")) {
@@ -352,7 +353,8 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     const bool heldout_ok = gap::chi2_sf(d.x2_test, static_cast<int>(n_test)) > 0.01;
     d.effect = explains ? b.cand.name : (!confirmed_out && heldout_ok ? "none" : "unexplained");
     d.kind = explains ? b.cand.kind : d.effect;
-    d.confidence = weight(b.chi2_test) / wsum;
+    // the weight of what is named: the candidate, or the baseline when the answer is "none"
+    d.confidence = (d.effect == "none" ? weight(d.x2_test) : weight(b.chi2_test)) / wsum;
     for (std::size_t c = 0; c < d.cands.size(); ++c) {
       if (static_cast<int>(c) == best) continue;
       const auto& x = d.cands[c];

@@ -67,13 +67,13 @@ struct Feature {
   double sigma_obs = 0;     // measurement sigma (0 when not given)
 };
 
-// Which features the fit does not see. Default: the last third of the observed load steps and the
-// failure load ("last=0.333,failure_load"). Items: last=F (fraction of the load steps), above=P (kPa),
+// Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
+// the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
 // an observable name (settlement, failure_load), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused
-  std::vector<std::string> observables = {"failure_load"};
+  std::vector<std::string> observables;  // none by default: the failure load is fitted
 };
 Holdout parse_holdout(const std::string& spec);   // InputError on a bad item
 

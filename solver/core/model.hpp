@@ -66,6 +66,10 @@ struct EffectsSpec {
   bool drag() const { return fluid_viscosity > 0.0; }
   bool creep() const { return creep_fraction > 0.0; }
   bool any() const { return fluid_density > 0.0 || drag() || cohesion_energy_density > 0.0 || creep(); }
+  // Revision of the active effects' implementation, raised when an effect changes its results, so that
+  // cached runs of that effect (demlab gap) are redone and all others kept. "" for the dry model.
+  // drag 2: the bed is prepared with the viscous forces off (scenario/prepare.cpp).
+  const char* revision() const { return drag() ? "effects: drag 2" : ""; }
 };
 
 struct Model {

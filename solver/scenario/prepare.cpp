@@ -8,6 +8,17 @@ PrepareReport prepare_run(const Scenario& sc, dem::Model& model, dem::State& sta
                           const PrepareProgress& progress, const std::function<void(const dem::State&)>& after_settle) {
   PrepareReport r;
   const auto t0 = std::chrono::steady_clock::now();
+  // The bed is prepared without the liquid's viscous forces, which change how fast grains settle, not
+  // where they come to rest; buoyancy, adhesion and creep stay on. A 3.4 mm PDMS grain sinks at
+  // ~7 mm/s in a 0.9 Pa s liquid, so sedimenting the bed would take ~10 s of simulated time, and the
+  // v_rms criterion reads that slow drift as quiet: such a bed had a coordination of 1.8 instead of
+  // 4.3 when the foundation landed on it. The experiment's grains had long settled in their liquid.
+  struct DragOff {
+    dem::Model& m;
+    double viscosity;
+    ~DragOff() { m.effects.fluid_viscosity = viscosity; }
+  } drag_off{model, model.effects.fluid_viscosity};
+  model.effects.fluid_viscosity = 0.0;
   auto cb = [&](const char* phase) {
     return [&progress, phase](long step, const dem::Quietness& q) {
       if (progress) progress(phase, step, q);
@@ -51,6 +62,8 @@ PrepareReport prepare_run(const Scenario& sc, dem::Model& model, dem::State& sta
     place_foundation(sc, model, state);
     dem::prepare(model, state, ws);
   }
+  model.effects.fluid_viscosity = drag_off.viscosity;
+  dem::prepare(model, state, ws);
   r.foundation_z = state.foundation.z;
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

@@ -124,6 +124,57 @@ TEST(FluidDrag, StiffLubricationStaysStable) {
   EXPECT_LT(e1, e0);
 }
 
+// A grain has up to 12 lubricated neighbours in a dense packing, and the dashpots add: capping each pair
+// alone at the two-body limit is not enough. An FCC cluster with 12 neighbours per inner grain at a
+// 10 um gap, in a liquid viscous enough that every pair sits at its cap, given a checkerboard velocity
+// along x by the parity of the x layer (8 of the 12 neighbours move against each grain), must only ever lose kinetic energy.
+TEST(FluidDrag, LubricatedClusterOnlyLosesEnergy) {
+  dem::EffectsSpec fx;
+  fx.fluid_viscosity = 1.0;
+  fx.lubrication_max_gap = 1e-4;
+  fx.lubrication_min_gap = 1e-5;
+  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1.2e-5, 0.5e-3);
+  m.effects = fx;
+  m.validate();
+  const int n = 4;                                   // 4 x 4 x 4 FCC cells, 256 grains
+  const double a = std::sqrt(2.0) * (2 * kR + 1e-5);  // nearest neighbours 2R + 10 um apart
+  const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  dem::State s;
+  dem::Workspace ws;
+  dem::resize_state(s, 4 * n * n * n);
+  int id = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        for (const auto& b : basis) {
+          dem::set_particle(m, s, id, id, 0, kR, Vec3((i + b[0]) * a, (j + b[1]) * a, (k + b[2]) * a));
+          ++id;
+        }
+  dem::update_derived(s);
+  for (int p = 0; p < id; ++p) {
+    const Vec3 x = s.x.col(p);
+    const int parity = static_cast<int>(std::lround(2 * x.x() / a)) % 2;  // 8 of 12 neighbours opposite
+    s.v.col(p) = Vec3(parity ? 1e-4 : -1e-4, 0, 0);
+  }
+  dem::set_threads(ws, 1);
+  dem::prepare(m, s, ws);
+  auto kinetic = [&] {
+    double e = 0;
+    for (int p = 0; p < id; ++p) e += 0.5 * s.mass[p] * s.v.col(p).squaredNorm();
+    return e;
+  };
+  const double e0 = kinetic();
+  double last = e0;
+  for (int chunk = 0; chunk < 50; ++chunk) {
+    dem::run(m, s, ws, 10);
+    const double e = kinetic();
+    ASSERT_TRUE(std::isfinite(e)) << "chunk " << chunk;
+    ASSERT_LE(e, last * (1 + 1e-9)) << "kinetic energy grew in chunk " << chunk << " (" << e / e0 << " of the start)";
+    last = e;
+  }
+  EXPECT_LT(last, 0.5 * e0);
+}
+
 TEST(Adhesion, SjkrForceOfALens) {
   dem::EffectsSpec fx;
   fx.cohesion_energy_density = 2e4;   // [J/m^3]

@@ -84,7 +84,7 @@ Observations synthetic(int n, double fail_min) {
   return o;
 }
 
-TEST(Features, DefaultHoldoutIsTheLastThirdAndTheFailureLoad) {
+TEST(Features, DefaultHoldoutIsTheLastThirdOfTheLoadSteps) {
   const Observations o = synthetic(10, 45);   // loads 5..50, failure 45-50
   const auto f = make_features(o, Holdout{});
   ASSERT_EQ(f.size(), 10u);                   // 9 settlements (step 0 is the zero) + failure load
@@ -92,8 +92,9 @@ TEST(Features, DefaultHoldoutIsTheLastThirdAndTheFailureLoad) {
   for (std::size_t k = 0; k < 9; ++k) held += f[k].held_out;
   EXPECT_EQ(held, 3);                         // ceil(9 / 3)
   EXPECT_TRUE(f[8].held_out && f[7].held_out && f[6].held_out && !f[5].held_out);
-  EXPECT_TRUE(f[9].held_out);
+  EXPECT_FALSE(f[9].held_out) << "the failure load is fitted unless --holdout names it";
   EXPECT_EQ(f[9].observable, "failure_load");
+  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,failure_load"))[9].held_out);
   EXPECT_DOUBLE_EQ(f[9].observed, 47.5);
   EXPECT_EQ(f[0].stage, "elastic");           // 10 kPa <= 22.5
   EXPECT_EQ(f[5].stage, "approach");          // 35 kPa

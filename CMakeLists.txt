@@ -39,13 +39,6 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
-# version and commit for provenance
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE DEMLAB_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT DEMLAB_GIT_COMMIT)
-  set(DEMLAB_GIT_COMMIT "unknown")
-endif()
-
 add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(solver)

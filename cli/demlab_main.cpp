@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
     if (cmd == "bench-cosim") return cmd_bench_cosim(Args("demlab " + cmd, argc - 2, argv + 2, {"--json"}));
     if (cmd == "bench") return cmd_bench(Args("demlab " + cmd, argc - 2, argv + 2, {"--liggghts", "--json"}));
     if (cmd == "version" || cmd == "--version") {
-      std::printf("demlab %s (commit %s)\n", DEMLAB_VERSION, DEMLAB_GIT_COMMIT);
+      std::printf("demlab %s (commit %s)\n", DEMLAB_VERSION, demlab::git_commit());
       return 0;
     }
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {

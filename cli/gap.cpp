@@ -375,7 +375,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.begin_object();
   j.field("schema", std::string("demlab.gap/1"));
   j.field("software_version", std::string(DEMLAB_VERSION));
-  j.field("commit", std::string(DEMLAB_GIT_COMMIT));
+  j.field("commit", std::string(demlab::git_commit()));
   j.field("created_utc", utc_now());
   j.field("observed", fs::absolute(obs.path).string());
   j.field("observed_source", obs.source);
@@ -713,7 +713,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.begin_object();
     j.field("schema", std::string("demlab.gap-selftest/1"));
     j.field("software_version", std::string(DEMLAB_VERSION));
-    j.field("commit", std::string(DEMLAB_GIT_COMMIT));
+    j.field("commit", std::string(demlab::git_commit()));
     j.field("scenario", fs::absolute(st.scenario_path).string());
     j.field("seed", static_cast<long long>(seed));
     j.field("noise_mm", noise);

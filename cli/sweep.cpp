@@ -96,7 +96,7 @@ int cmd_sweep(const Args& args) {
     m.field("base", fs::absolute(sw.base_path).string());
     m.field("combine", sw.combine);
     m.field("software_version", std::string(DEMLAB_VERSION));
-    m.field("commit", std::string(DEMLAB_GIT_COMMIT));
+    m.field("commit", std::string(demlab::git_commit()));
     char host[256] = {0};
     gethostname(host, sizeof host - 1);
     m.field("host", std::string(host));

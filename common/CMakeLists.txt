@@ -1,5 +1,13 @@
 # demlab_util: errors and small helpers shared by every target (no third-party headers).
-add_library(demlab_util STATIC util/errors.cpp util/args.cpp util/files.cpp util/json_read.cpp)
+# The commit is read at build time, not at configure time, so an incremental build stamps its results
+# with the commit it was built from (cmake/git_commit.cmake).
+set(DEMLAB_COMMIT_SOURCE ${CMAKE_BINARY_DIR}/generated/git_commit.cpp)
+add_custom_target(demlab_git_commit
+  BYPRODUCTS ${DEMLAB_COMMIT_SOURCE}
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${DEMLAB_COMMIT_SOURCE} -P ${CMAKE_SOURCE_DIR}/cmake/git_commit.cmake
+  COMMENT "Reading the git commit" VERBATIM)
+add_library(demlab_util STATIC util/errors.cpp util/args.cpp util/files.cpp util/json_read.cpp ${DEMLAB_COMMIT_SOURCE})
+add_dependencies(demlab_util demlab_git_commit)
 target_include_directories(demlab_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.

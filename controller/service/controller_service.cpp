@@ -249,7 +249,7 @@ class Controller {
     h5_ = std::make_unique<h5::ResultsFile>(h5p.string(), h5::ResultsFile::Mode::kCreate);
     h5_->write_text("/scenario", sc_.text);
     h5_->set_attr("/provenance", "software_version", std::string(DEMLAB_VERSION));
-    h5_->set_attr("/provenance", "commit", std::string(DEMLAB_GIT_COMMIT));
+    h5_->set_attr("/provenance", "commit", std::string(demlab::git_commit()));
     h5_->set_attr("/provenance", "solver_version", solver_version_);
     h5_->set_attr("/provenance", "seed", static_cast<long long>(sc_.seed));
     h5_->set_attr("/provenance", "host", hostname());
@@ -590,7 +590,7 @@ class Controller {
     }
     j.field("wall_time_s", complete ? wall_ : resumed_wall_ + elapsed());
     j.field("software_version", std::string(DEMLAB_VERSION));
-    j.field("commit", std::string(DEMLAB_GIT_COMMIT));
+    j.field("commit", std::string(demlab::git_commit()));
     j.end_object();
     write_atomic(fs::path(opt_.out_dir) / "summary.json", j.str() + "\n");
   }

@@ -1,9 +1,11 @@
 // Scenario loading: the shipped scenarios load; every kind of bad input is an InputError that names
 // the file, the key, the value and what is allowed, before anything runs.
 #include "scenario/scenario.hpp"
+#include "scenario/prepare.hpp"
 
 #include <fstream>
 #include <regex>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -252,6 +254,45 @@ TEST(Effects, BadEffectValuesAreNamed) {
   expect_error(quick_text() + "\n[effects]\nsurface_tension = 1.0\n", {"surface_tension"});
   const std::string rate = edit("loading", "start_kPa", "start_kPa = 5.886\nrate_kPa_per_s = -1.0");
   expect_error(rate, {"rate_kPa_per_s", "allowed range"});
+}
+
+}  // namespace
+}  // namespace demlab::scn
+
+namespace demlab::scn {
+namespace {
+
+// The bed is prepared without the viscous forces (scenario/prepare.cpp): with a viscous liquid the
+// prepared bed is the dry one, bit for bit, and the viscosity is back on for the loading.
+TEST(Prepare, ViscousForcesAreOffWhileTheBedIsPrepared) {
+  std::ifstream f(std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  // a small bed, settled for 5 chunks: the comparison needs no settled bed, only the same one
+  std::string text = std::regex_replace(ss.str(), std::regex("\ncount = 1100"), "\ncount = 200");
+  text = std::regex_replace(text, std::regex("\nmax_chunks = 30"), "\nmax_chunks = 5");
+  const auto prepared = [&](double viscosity, double& eta_after) {
+    const Scenario sc = parse_scenario(text + "\n[effects]\nfluid_viscosity = " + std::to_string(viscosity) + "\n",
+                                       std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml");
+    dem::Model m = build_model(sc);
+    dem::State s;
+    dem::Workspace ws;
+    create_grains(sc, m, s);
+    prepare_run(sc, m, s, ws);
+    eta_after = m.effects.fluid_viscosity;
+    return s;
+  };
+  double eta_dry = -1, eta_wet = -1;
+  const dem::State dry = prepared(0.0, eta_dry);
+  const dem::State wet = prepared(0.9, eta_wet);
+  EXPECT_EQ(eta_dry, 0.0);
+  EXPECT_EQ(eta_wet, 0.9);
+  ASSERT_EQ(dry.n, wet.n);
+  EXPECT_EQ(dry.step, wet.step);
+  double dx = 0;
+  for (int i = 0; i < dry.n; ++i) dx = std::max(dx, (dry.x.col(i) - wet.x.col(i)).norm());
+  EXPECT_EQ(dx, 0.0);
+  EXPECT_EQ(dry.foundation.z, wet.foundation.z);
 }
 
 }  // namespace

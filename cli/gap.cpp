@@ -661,7 +661,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   struct Trial {
     std::string hidden, kind;
     double magnitude = 0, baseline = 0;
-    std::string obs_id;
+    std::string obs_id, twin_id;   // the pseudo-experiment, and its twin without the hidden cause
     fs::path dir;
   };
   std::vector<Trial> tr(static_cast<std::size_t>(trials));
@@ -690,9 +690,17 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     ov.push_back({"run.seed", std::to_string(st.base.seed + 7919ULL * static_cast<std::uint64_t>(seed) + 101ULL * static_cast<std::uint64_t>(t + 1))});
     x.obs_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, ov, st.base_dir), st.scenario_path);
     obs_ids.push_back(x.obs_id);
+    // the twin: the same packing without the hidden cause, to measure how large the hidden effect is
+    // against the diagnosis's noise (a draw can be too weak to show on these observables)
+    if (x.hidden != "none") {
+      std::vector<std::pair<std::string, std::string>> tw(st.common.begin(), st.common.end());
+      tw.push_back(ov.back());
+      x.twin_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, tw, st.base_dir), st.scenario_path);
+      obs_ids.push_back(x.twin_id);
+    }
   }
-  std::printf("demlab gap selftest: %d trials on %s; pseudo-observations first\n", trials, st.scenario_path.c_str());
-  cache.run(obs_ids, "pseudo-observations");
+  std::printf("demlab gap selftest: %d trials on %s; pseudo-observations and their twins first\n", trials, st.scenario_path.c_str());
+  cache.run(obs_ids, "pseudo-observations and twins");
 
   struct Record {
     int trial;
@@ -700,6 +708,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     bool ok;
     double magnitude, baseline, fitted, err, confidence, before, after, shrink, wall;
     fs::path json;
+    double effect_chi2 = std::nan(""), effect_p = std::nan("");   // hidden run against its twin
+    bool detectable = false;
   };
   std::vector<Record> done;
   auto median = [](std::vector<double> v) {
@@ -721,7 +731,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("complete", complete);
     j.key("trials").begin_array();
     std::map<std::string, std::map<std::string, int>> confusion;
-    int correct = 0;
+    int correct = 0, detectable = 0, consistent = 0;
     std::vector<double> mag_err, shrink;
     for (const Record& r : done) {
       j.begin_object();
@@ -739,11 +749,16 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       j.field("gap_before", r.before);
       j.field("gap_after", r.after);
       j.field("shrink", r.shrink);
+      j.field("effect_chi2", r.effect_chi2);
+      j.field("effect_p_value", r.effect_p);
+      j.field("detectable", r.detectable);
       j.field("gap_json", r.json.string());
       j.field("wall_time_s", r.wall);
       j.end_object();
       confusion[r.hidden][r.named] += 1;
       correct += r.ok;
+      detectable += r.detectable;
+      consistent += r.ok || (r.hidden != "none" && !r.detectable && r.named == "none");
       if (r.ok && r.hidden != "none") {
         mag_err.push_back(r.err);
         shrink.push_back(r.shrink);
@@ -761,6 +776,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.key("summary").begin_object();
     j.field("trials", static_cast<int>(done.size()));
     j.field("correct", correct);
+    j.field("detectable", detectable);
+    j.field("correct_or_undetectable_named_none", consistent);
     j.field("median_magnitude_error", median(mag_err));
     j.field("within_25_percent", static_cast<int>(std::count_if(mag_err.begin(), mag_err.end(), [](double e) { return e <= 0.25; })));
     j.field("named_effects", static_cast<int>(mag_err.size()));
@@ -771,8 +788,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.end_object();
     write_atomic(out / "selftest.json", j.str() + "\n");
     if (complete)
-      std::printf("demlab gap selftest: %d of %zu trials named the hidden cause; median magnitude error %.2f, median held-out shrink %.2f; %.0f s; %s\n",
-                  correct, done.size(), median(mag_err), median(shrink), wall, (out / "selftest.json").string().c_str());
+      std::printf("demlab gap selftest: %d of %zu trials named the hidden cause (%d counting a hidden cause within noise of its twin named none); "
+                  "median magnitude error %.2f, median held-out shrink %.2f; %.0f s; %s\n",
+                  correct, done.size(), consistent, median(mag_err), median(shrink), wall, (out / "selftest.json").string().c_str());
   };
   for (int t = 0; t < trials; ++t) {
     Trial& x = tr[static_cast<std::size_t>(t)];
@@ -794,9 +812,19 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
         r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
       }
     }
+    if (!x.twin_id.empty()) {
+      // the hidden effect's size: its run against the twin, in the diagnosis's noise, over every row
+      const double p0 = obs.curve.load_kPa.front();
+      const VectorXd e = gap::predict(d.features, cache.result(x.obs_id), p0) - gap::predict(d.features, cache.result(x.twin_id), p0);
+      const std::vector<bool> all(d.features.size(), true);
+      r.effect_chi2 = gap::chi2(e, d.sigma, all);
+      r.effect_p = gap::chi2_sf(r.effect_chi2, static_cast<int>(d.features.size()));
+      r.detectable = r.effect_p < 0.01;
+    }
     done.push_back(r);
     write_selftest(t + 1 == trials);
-    std::printf("demlab gap selftest: trial %d: hidden %s (%.4g), named %s%s\n", t, x.hidden.c_str(), x.magnitude, d.effect.c_str(), r.ok ? "  [ok]" : "  [wrong]");
+    std::printf("demlab gap selftest: trial %d: hidden %s (%.4g%s), named %s%s\n", t, x.hidden.c_str(), x.magnitude,
+                x.twin_id.empty() ? "" : (r.detectable ? ", detectable" : ", within noise of its twin"), d.effect.c_str(), r.ok ? "  [ok]" : "  [wrong]");
     std::fflush(stdout);
   }
   return 0;

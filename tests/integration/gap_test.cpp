@@ -108,6 +108,12 @@ TEST_F(Gap, SelftestWritesItsTrials) {
   EXPECT_TRUE(t.find("true_magnitude") && t.find("fitted_magnitude") && t.find("gap_before") && t.find("gap_after"));
   EXPECT_EQ(s.number_or("summary.trials", 0), 1);
   EXPECT_TRUE(s.at("confusion." + hidden + "." + named)) << "the confusion matrix counts the trial";
+  // the hidden effect's size against its twin (same packing, no hidden cause); none has no twin
+  ASSERT_TRUE(t.find("detectable") && t.find("effect_chi2"));
+  if (hidden != "none") {
+    EXPECT_GE(t.number_or("effect_chi2", -1), 0.0);
+  }
+  EXPECT_GE(s.number_or("summary.correct_or_undetectable_named_none", -1), s.number_or("summary.correct", 0));
 }
 
 // loading_rate: every step after the first is held for (increment / rate) of simulated time, rounded up

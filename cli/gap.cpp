@@ -353,8 +353,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     const bool heldout_ok = gap::chi2_sf(d.x2_test, static_cast<int>(n_test)) > 0.01;
     d.effect = explains ? b.cand.name : (!confirmed_out && heldout_ok ? "none" : "unexplained");
     d.kind = explains ? b.cand.kind : d.effect;
-    // the weight of what is named: the candidate, or the baseline when the answer is "none"
-    d.confidence = (d.effect == "none" ? weight(d.x2_test) : weight(b.chi2_test)) / wsum;
+    // the weight of what is named: the candidate, or the baseline when the answer is "none"; for
+    // "unexplained", how surely the best candidate still leaves a held-out gap (1 - its chi2 p-value)
+    if (d.effect == "unexplained")
+      d.confidence = 1.0 - gap::chi2_sf(b.chi2_test, static_cast<int>(n_test));
+    else
+      d.confidence = (d.effect == "none" ? weight(d.x2_test) : weight(b.chi2_test)) / wsum;
     for (std::size_t c = 0; c < d.cands.size(); ++c) {
       if (static_cast<int>(c) == best) continue;
       const auto& x = d.cands[c];

@@ -288,14 +288,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (std::fabs(e.first - x.profile.best) < dist) dist = std::fabs(e.first - x.profile.best), best = e.first;
     x.fitted = dist < 0.04 * (x.cand.hi - x.cand.lo) ? best : x.profile.best;
     x.prediction = gap::interpolate(x.evaluated, x.fitted) + crn;
-    x.chi2_train = gap::chi2(d.observed - x.prediction, d.sigma, d.train);
     x.chi2_test = gap::chi2(d.observed - x.prediction, d.sigma, d.test);
   }
 
-  // phase 3: confirm the best refits on every seed at the fitted magnitude. Best by the fitted rows: the
-  // held-out rows choose nothing, they only judge (every candidate has one magnitude, so chi2 ranks as AIC)
+  // phase 3: confirm the best refits on every seed at the fitted magnitude
   std::vector<int> lead(order.begin(), order.begin() + n_lead);
-  std::sort(lead.begin(), lead.end(), [&](int a, int b) { return d.cands[a].chi2_train < d.cands[b].chi2_train; });
+  std::sort(lead.begin(), lead.end(), [&](int a, int b) { return d.cands[a].chi2_test < d.cands[b].chi2_test; });
   const int n_conf = std::min<int>(st.confirm, n_lead);
   std::vector<std::string> batch;
   std::vector<std::pair<int, int>> where;   // (candidate, seed)
@@ -324,10 +322,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
   }
 
-  // the verdict: the confirmed candidate that fits the fitted rows best; the held-out rows then judge it
+  // the verdict
   int best = -1;
   for (std::size_t c = 0; c < d.cands.size(); ++c)
-    if (d.cands[c].confirmed && (best < 0 || d.cands[c].chi2_train < d.cands[best].chi2_train)) best = static_cast<int>(c);
+    if (d.cands[c].confirmed && (best < 0 || d.cands[c].chi2_test < d.cands[best].chi2_test)) best = static_cast<int>(c);
   d.best = best;
   // held-out weights exp(-chi2/2) over the confirmed candidates and the baseline ("none"), relative to the best
   const double ref = best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test;

@@ -62,8 +62,12 @@ PrepareReport prepare_run(const Scenario& sc, dem::Model& model, dem::State& sta
     place_foundation(sc, model, state);
     dem::prepare(model, state, ws);
   }
-  model.effects.fluid_viscosity = drag_off.viscosity;
-  dem::prepare(model, state, ws);
+  if (drag_off.viscosity > 0.0) {
+    // forces with the viscous terms for the first step; the dry path is left as it was (an extra list
+    // build perturbs the trajectory: it moved the LIGGGHTS agreement case's settlements by up to 17 %)
+    model.effects.fluid_viscosity = drag_off.viscosity;
+    dem::prepare(model, state, ws);
+  }
   r.foundation_z = state.foundation.z;
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

@@ -286,7 +286,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     double best = x.evaluated.front().first, dist = 1e300;
     for (const auto& e : x.evaluated)
       if (std::fabs(e.first - x.profile.best) < dist) dist = std::fabs(e.first - x.profile.best), best = e.first;
-    x.fitted = dist < 0.04 * (x.cand.hi - x.cand.lo) ? best : x.profile.best;
+    // reuse that run only if it lies inside the interval: the reported magnitude is always within its
+    // own interval (within 4 % of the range it once was not: mu_r 0.084 against 0.074-0.079)
+    x.fitted = best >= x.profile.lo && best <= x.profile.hi ? best : x.profile.best;
     x.prediction = gap::interpolate(x.evaluated, x.fitted) + crn;
     x.chi2_test = gap::chi2(d.observed - x.prediction, d.sigma, d.test);
   }

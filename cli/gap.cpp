@@ -693,14 +693,16 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     }
     ov.insert(ov.end(), st.common.begin(), st.common.end());
     // the pseudo-experiment's own packing: a seed the diagnosis never uses
-    ov.push_back({"run.seed", std::to_string(st.base.seed + 7919ULL * static_cast<std::uint64_t>(seed) + 101ULL * static_cast<std::uint64_t>(t + 1))});
+    const std::pair<std::string, std::string> own_seed{
+        "run.seed", std::to_string(st.base.seed + 7919ULL * static_cast<std::uint64_t>(seed) + 101ULL * static_cast<std::uint64_t>(t + 1))};
+    ov.push_back(own_seed);
     x.obs_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, ov, st.base_dir), st.scenario_path);
     obs_ids.push_back(x.obs_id);
     // the twin: the same packing without the hidden cause, to measure how large the hidden effect is
     // against the diagnosis's noise (a draw can be too weak to show on these observables)
     if (x.hidden != "none") {
       std::vector<std::pair<std::string, std::string>> tw(st.common.begin(), st.common.end());
-      tw.push_back(ov.back());
+      tw.push_back(own_seed);
       x.twin_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, tw, st.base_dir), st.scenario_path);
       obs_ids.push_back(x.twin_id);
     }

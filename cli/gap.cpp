@@ -161,6 +161,8 @@ struct Diagnosis {
   std::vector<std::string> indistinguishable;
   double wall_s = 0;
   int runs_total = 0;
+  std::set<std::string> run_ids;   // every run the diagnosis used
+  double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
 };
 
 std::string seeded(const Settings& s, const std::vector<std::pair<std::string, std::string>>& ov, int seed_index) {
@@ -370,6 +372,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     }
   }
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  d.run_ids.insert(base_ids.begin(), base_ids.end());
+  for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
+  for (const auto& id : d.run_ids) d.run_seconds += cache.result(id).wall_time_s;
   return d;
 }
 
@@ -389,6 +394,9 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.field("seeds", st.seeds);
   j.field("holdout", st.holdout_spec.empty() ? std::string("last=0.333,failure_load") : st.holdout_spec);
   j.field("wall_time_s", d.wall_s);
+  // the cost whether or not the runs came from the cache: the runs' own wall times
+  j.field("runs", static_cast<int>(d.run_ids.size()));
+  j.field("run_seconds", d.run_seconds);
   // where
   j.key("where").begin_object();
   j.field("chi2", d.x2_all);
@@ -718,8 +726,12 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     fs::path json;
     double effect_chi2 = std::nan(""), effect_p = std::nan("");   // hidden run against its twin
     bool detectable = false;
+    int runs = 0;
+    double run_seconds = 0;   // the trial's runs (diagnosis, observation, twin), their recorded wall times
   };
   std::vector<Record> done;
+  std::set<std::string> all_runs;   // every run of the selftest so far
+  double all_run_seconds = 0;
   auto median = [](std::vector<double> v) {
     if (v.empty()) return std::nan("");
     std::sort(v.begin(), v.end());
@@ -762,6 +774,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       j.field("detectable", r.detectable);
       j.field("gap_json", r.json.string());
       j.field("wall_time_s", r.wall);
+      j.field("runs", r.runs);
+      j.field("run_seconds", r.run_seconds);
       j.end_object();
       confusion[r.hidden][r.named] += 1;
       correct += r.ok;
@@ -792,6 +806,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("median_shrink", median(shrink));
     j.field("shrink_at_least_60_percent", static_cast<int>(std::count_if(shrink.begin(), shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("wall_time_s", wall);
+    j.field("runs", static_cast<int>(all_runs.size()));
+    j.field("run_seconds", all_run_seconds);
     j.end_object();
     j.end_object();
     write_atomic(out / "selftest.json", j.str() + "\n");
@@ -828,6 +844,15 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       r.effect_chi2 = gap::chi2(e, d.sigma, all);
       r.effect_p = gap::chi2_sf(r.effect_chi2, static_cast<int>(d.features.size()));
       r.detectable = r.effect_p < 0.01;
+    }
+    std::set<std::string> ids = d.run_ids;
+    ids.insert(x.obs_id);
+    if (!x.twin_id.empty()) ids.insert(x.twin_id);
+    r.runs = static_cast<int>(ids.size());
+    for (const auto& id : ids) {
+      const double w = cache.result(id).wall_time_s;
+      r.run_seconds += w;
+      if (all_runs.insert(id).second) all_run_seconds += w;
     }
     done.push_back(r);
     write_selftest(t + 1 == trials);

@@ -91,6 +91,10 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   const demlab::JsonValue g2 = demlab::read_json_file((dir_ / "gap" / "gap.json").string());
   EXPECT_EQ(g2.string_or("diagnosis.effect", "?"), effect);
   EXPECT_EQ(g2.number_or("gap_before.heldout_rms_z", -2), before);
+  // the cost is the runs' own wall times, the same whether they ran now or came from the cache
+  EXPECT_EQ(g2.number_or("runs", -1), static_cast<double>(cases)) << "this diagnosis used every cached run";
+  EXPECT_GT(g.number_or("run_seconds", 0), 0.0);
+  EXPECT_EQ(g2.number_or("run_seconds", -1), g.number_or("run_seconds", -2));
 }
 
 TEST_F(Gap, SelftestWritesItsTrials) {

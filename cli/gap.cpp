@@ -392,7 +392,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.field("observed_source", obs.source);
   j.field("scenario", fs::absolute(st.scenario_path).string());
   j.field("seeds", st.seeds);
-  j.field("holdout", st.holdout_spec.empty() ? std::string("last=0.333,failure_load") : st.holdout_spec);
+  j.field("holdout", st.holdout_spec);
   j.field("wall_time_s", d.wall_s);
   // the cost whether or not the runs came from the cache: the runs' own wall times
   j.field("runs", static_cast<int>(d.run_ids.size()));
@@ -572,6 +572,7 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
   }
   s.holdout_spec = a.option("--holdout", "");
   s.holdout = gap::parse_holdout(s.holdout_spec);
+  if (s.holdout_spec.empty()) s.holdout_spec = gap::kDefaultHoldoutSpec;   // parsed as Holdout{}, reported by name
   s.seeds = static_cast<int>(a.integer("--seeds", 3));
   s.leaders = static_cast<int>(a.integer("--leaders", 3));
   s.confirm = static_cast<int>(a.integer("--confirm", 2));

@@ -75,7 +75,8 @@ struct Holdout {
   double above_kPa = -1;               // < 0: unused
   std::vector<std::string> observables;  // none by default: the failure load is fitted
 };
-Holdout parse_holdout(const std::string& spec);   // InputError on a bad item
+Holdout parse_holdout(const std::string& spec);   // InputError on a bad item; "" gives Holdout{}
+inline constexpr const char* kDefaultHoldoutSpec = "last=0.333";   // how Holdout{} is reported
 
 std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 

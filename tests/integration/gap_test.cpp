@@ -62,6 +62,7 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   const demlab::JsonValue g = demlab::read_json_file((dir_ / "gap" / "gap.json").string());
   EXPECT_EQ(g.string_or("schema", ""), "demlab.gap/1");
   EXPECT_EQ(g.string_or("observed_source", ""), "demlab run");
+  EXPECT_EQ(g.string_or("holdout", ""), "last=0.333") << "the default holdout, as it is applied (the failure load is fitted)";
   ASSERT_TRUE(g.at("where.by_stage") && g.at("where.by_stage")->is_array());
   EXPECT_FALSE(g.at("where.by_stage")->items.empty());
   ASSERT_TRUE(g.find("ranking") && g.find("ranking")->items.size() == 2u);

@@ -97,16 +97,21 @@ TEST(FluidDrag, LubricationBetweenApproachingSpheres) {
   }
 }
 
+// PDMS grains in a liquid of viscosity eta [Pa s] with lubrication between min_gap and max_gap [m],
+// at the half-scale step 1.2e-5 s.
+dem::Model lubricated_model(double eta, double min_gap, double max_gap) {
+  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1.2e-5, 0.5e-3);
+  m.effects.fluid_viscosity = eta;
+  m.effects.lubrication_min_gap = min_gap;
+  m.effects.lubrication_max_gap = max_gap;
+  m.validate();
+  return m;
+}
+
 // The lubrication coefficient is capped at m*/(2 dt): two grains meeting head-on in a viscous liquid stay
 // finite and lose energy, where the uncapped dashpot (c dt / m* > 2) would blow up.
 TEST(FluidDrag, StiffLubricationStaysStable) {
-  dem::EffectsSpec fx;
-  fx.fluid_viscosity = 2.0;
-  fx.lubrication_max_gap = 2e-4;
-  fx.lubrication_min_gap = 1e-6;
-  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1.2e-5, 0.5e-3);
-  m.effects = fx;
-  m.validate();
+  dem::Model m = lubricated_model(2.0, 1e-6, 2e-4);
   dem::State s;
   dem::Workspace ws;
   dem::resize_state(s, 2);
@@ -124,18 +129,13 @@ TEST(FluidDrag, StiffLubricationStaysStable) {
   EXPECT_LT(e1, e0);
 }
 
-// A grain has up to 12 lubricated neighbours in a dense packing, and the dashpots add: capping each pair
-// alone at the two-body limit is not enough. An FCC cluster with 12 neighbours per inner grain at a
-// 10 um gap, in a liquid viscous enough that every pair sits at its cap, given a checkerboard velocity
-// along x by the parity of the x layer (8 of the 12 neighbours move against each grain), must only ever lose kinetic energy.
+// A grain has up to 12 lubricated neighbours in a dense packing, and their dashpots add on it, so the
+// per-pair cap m*/(2 dt) must also hold a crowd stable. An FCC cluster with 12 neighbours per inner
+// grain at a 10 um gap, in a liquid viscous enough that every pair sits at its cap, moving along x with
+// the sign of its x layer (8 of the 12 neighbours move against each grain), only ever loses kinetic
+// energy. (With the cap 100 times higher the energy grows 4e7-fold in the first 10 steps.)
 TEST(FluidDrag, LubricatedClusterOnlyLosesEnergy) {
-  dem::EffectsSpec fx;
-  fx.fluid_viscosity = 1.0;
-  fx.lubrication_max_gap = 1e-4;
-  fx.lubrication_min_gap = 1e-5;
-  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1.2e-5, 0.5e-3);
-  m.effects = fx;
-  m.validate();
+  dem::Model m = lubricated_model(1.0, 1e-5, 1e-4);
   const int n = 4;                                   // 4 x 4 x 4 FCC cells, 256 grains
   const double a = std::sqrt(2.0) * (2 * kR + 1e-5);  // nearest neighbours 2R + 10 um apart
   const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};

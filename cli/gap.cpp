@@ -109,7 +109,12 @@ class RunCache {
                                  (root_ / "cases" / id / "run.log").string() + ". Finished runs are kept: run the command again to retry.");
   }
 
-  gap::RunResult result(const std::string& id) const { return gap::read_run((root_ / "cases" / id / "run").string()); }
+  // A finished run's result, read from its folder once (diagnosis, selftest scoring and costing all ask).
+  const gap::RunResult& result(const std::string& id) const {
+    auto it = results_.find(id);
+    if (it == results_.end()) it = results_.emplace(id, gap::read_run((root_ / "cases" / id / "run").string())).first;
+    return it->second;
+  }
   fs::path dir(const std::string& id) const { return root_ / "cases" / id; }
   const fs::path& root() const { return root_; }
 
@@ -117,6 +122,7 @@ class RunCache {
   fs::path root_;
   ExecConfig cfg_;
   std::map<std::string, CaseStatus> state_;
+  mutable std::map<std::string, gap::RunResult> results_;
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -160,7 +166,6 @@ struct Diagnosis {
   int best = -1;
   std::vector<std::string> indistinguishable;
   double wall_s = 0;
-  int runs_total = 0;
   std::set<std::string> run_ids;   // every run the diagnosis used
   double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
 };

@@ -584,7 +584,7 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
   if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");
-  // --max-kPa P | auto | none; `auto` is resolved against the observations (set_load_cap)
+  // --max-kPa P | auto | none; `auto` is resolved against the observations (set_auto_cap)
   s.cap_spec = a.option("--max-kPa", default_cap);
   if (s.cap_spec != "auto" && s.cap_spec != "none") {
     const double cap = number_option(a, "--max-kPa", 0.0);

@@ -220,7 +220,8 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   cache.run(ids, "baseline x" + std::to_string(st.seeds) + " + screening");
   for (const auto& id : base_ids) d.base_seeds.push_back(gap::predict(d.features, cache.result(id), p0));
   d.base_mean = mean_of(d.base_seeds);
-  d.sigma = gap::noise_sigma(d.features, d.base_seeds, st.base.loading.coarse_step_kPa);
+  d.sigma = gap::noise_sigma(d.features, d.base_seeds, st.base.loading.coarse_step_kPa,
+                             cache.result(base_ids.front()).curve.hold_resolution_s);
   const VectorXd r = d.observed - d.base_mean;
   std::vector<bool> all(n, true);
   d.x2_all = gap::chi2(r, d.sigma, all);
@@ -410,7 +411,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.field("within_noise", d.p_all > 0.01);
   j.key("by_stage").begin_array();
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "failure_load"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "failure_load"}) {
       std::vector<bool> m(d.features.size());
       int cnt = 0;
       double mean = 0, maxz = 0;
@@ -426,7 +427,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : "kPa"));
       j.field("rows", cnt);
       j.field("mean_residual", mean / cnt);
       j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.sigma, m));
@@ -445,6 +446,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.begin_object();
     j.field("observable", f.observable);
     j.field("load_kPa", f.load_kPa);
+    if (f.observable == "hold_time") j.field("load_from_kPa", f.load_from_kPa);
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
     j.field("observed", d.observed[i]);
@@ -636,12 +638,19 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
   fs::create_directories(dir);
   std::normal_distribution<double> nd(0.0, noise_mm);
   std::ostringstream csv;
-  csv << "load_kPa,settlement_mm,sigma_mm\n";
   const auto& c = run.curve;
+  const bool hold = c.hold_s.size() == c.load_kPa.size();
+  csv << "load_kPa,settlement_mm,sigma_mm" << (hold ? ",hold_s" : "") << "\n";
   for (std::size_t k = 0; k < c.load_kPa.size(); ++k) {
-    char b[96];
-    std::snprintf(b, sizeof b, "%.4f,%.5f,%.4f\n", c.load_kPa[k], c.settlement_mm[k] - c.settlement_mm[0] + (k ? nd(rng) : 0.0), noise_mm);
+    char b[128];
+    std::snprintf(b, sizeof b, "%.4f,%.5f,%.4f", c.load_kPa[k], c.settlement_mm[k] - c.settlement_mm[0] + (k ? nd(rng) : 0.0), noise_mm);
     csv << b;
+    // the hold times as the run's clock gives them (a clock has no measurement noise worth adding)
+    if (hold) {
+      std::snprintf(b, sizeof b, ",%.6g", c.hold_s[k]);
+      csv << b;
+    }
+    csv << "\n";
   }
   write_atomic(dir / "load_settlement.csv", csv.str());
   JsonWriter j;

@@ -25,6 +25,11 @@ struct Curve {
   std::vector<double> load_kPa;
   std::vector<double> settlement_mm;   // from the first listed load (the paper's zero)
   std::vector<double> sigma_mm;        // measurement sigma per point, empty when not given
+  // How long each load step was held before the hold rule was met [s] (the time the settlement took to
+  // come to rest; the first entry, the zero's, is unused). Column hold_s of an observation, or for a
+  // demlab results folder the steps of its sim_time_s. Empty when not given.
+  std::vector<double> hold_s;
+  double hold_resolution_s = 0;        // a demlab run's hold chunk [s] (sim_time_s / chunks); 0 if unknown
 };
 
 struct FailureInterval {
@@ -59,17 +64,23 @@ RunResult read_run(const std::string& dir);
 // The observable vector
 
 struct Feature {
-  std::string observable;   // "settlement" [mm] | "failure_load" [kPa]
-  double load_kPa = 0;      // settlement: the load; failure_load: the interval's midpoint
+  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "failure_load" [kPa]
+  double load_kPa = 0;      // settlement: the load; hold_time: the group's last load; failure_load: the interval's midpoint
+  double load_from_kPa = 0; // hold_time: the group's first load
   std::string stage;        // "elastic" | "approach" | "failure"
   bool held_out = false;
   double observed = 0;
   double sigma_obs = 0;     // measurement sigma (0 when not given)
 };
 
+// The features: the settlement at every observed load step after the first; when the observations give
+// hold times, the hold time of each group of consecutive load steps that share a stage and a held-out
+// flag (groups of fewer than 3 steps join their neighbour), summarised by the interquartile mean, which
+// a single collapse does not move; and the failure load when an interval is known.
+//
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
-// an observable name (settlement, failure_load), or none.
+// an observable name (settlement, hold_time, failure_load), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused
@@ -83,15 +94,22 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // The value of every feature for one run: settlement interpolated at the feature's load and measured
 // from the run's settlement at the first observed load; beyond the run's last load its last settlement
 // (the run stopped at failure); failure load = the midpoint of its interval, or its last load when it
-// did not fail (censored).
+// did not fail (censored); hold time = the interquartile mean of the run's holds at the group's loads
+// (its last 3 holds when it failed before the group). InputError when the observations have hold times
+// and the run has none.
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
 
 // The noise: sigma^2 = sigma_obs^2 + sigma_seed^2 + sigma_floor^2, with sigma_seed the spread of the
 // baseline over packing seeds (for a settlement, the largest over the settlement rows within 2 load
 // steps: collapses come at random loads) and the floor 0.02 mm + 1 % of the observed settlement, or
-// half a ladder step for the failure load.
+// half a ladder step for the failure load, or for a hold time half the model's hold chunk and 5 % of
+// the observed hold.
 Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs,
-                            double ladder_step_kPa);
+                            double ladder_step_kPa, double hold_resolution_s = 0);
+
+// The interquartile mean: the mean of the values between the 25th and 75th percentiles (the median of
+// 1-3 values). NaN for none.
+double interquartile_mean(std::vector<double> v);
 
 // ---------------------------------------------------------------------------------------------
 // Candidates

@@ -43,22 +43,27 @@ Curve read_curve(const fs::path& path, bool observed) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(path.string() + ": empty file");
   const auto head = split_csv(line);
-  int c_load = -1, c_s = -1, c_sig = -1;
+  int c_load = -1, c_s = -1, c_sig = -1, c_hold = -1, c_time = -1, c_chunks = -1;
   for (std::size_t i = 0; i < head.size(); ++i) {
     if (head[i] == "load_kPa") c_load = static_cast<int>(i);
     if (head[i] == "settlement_mm") c_s = static_cast<int>(i);
     if (head[i] == "sigma_mm") c_sig = static_cast<int>(i);
+    if (head[i] == "hold_s") c_hold = static_cast<int>(i);
+    if (head[i] == "sim_time_s") c_time = static_cast<int>(i);   // a demlab results folder
+    if (head[i] == "chunks") c_chunks = static_cast<int>(i);
   }
+  if (c_hold >= 0) c_time = -1;   // hold times as given win over the clock
   if (c_load < 0 || c_s < 0)
     throw InputError(path.string() + ":1: the header needs columns load_kPa and settlement_mm (and optionally sigma_mm); found '" + line + "'");
   Curve c;
+  std::vector<double> time_s;
   int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split_csv(line);
     const std::string where = path.string() + ":" + std::to_string(lineno);
-    const int need = std::max({c_load, c_s, c_sig});
+    const int need = std::max({c_load, c_s, c_sig, c_hold, c_time, c_chunks});
     if (static_cast<int>(cells.size()) <= need)
       throw InputError(where + ": " + std::to_string(cells.size()) + " columns, the header has " + std::to_string(head.size()));
     const double p = cell_number(cells[c_load], where + " load_kPa");
@@ -72,6 +77,30 @@ Curve read_curve(const fs::path& path, bool observed) {
       if (!(sg >= 0)) throw InputError(where + ": sigma_mm = " + cells[c_sig] + " must be >= 0");
       c.sigma_mm.push_back(sg);
     }
+    if (c_hold >= 0) {
+      const double h = cell_number(cells[c_hold], where + " hold_s");
+      // the zero's hold is never compared, so it may be anything finite
+      if (c.load_kPa.size() > 1 && !(h > 0)) throw InputError(where + ": hold_s = " + cells[c_hold] + " must be > 0");
+      c.hold_s.push_back(h);
+    }
+    if (c_time >= 0) {
+      const double t = cell_number(cells[c_time], where + " sim_time_s");
+      if (!time_s.empty() && !(t > time_s.back()))
+        throw InputError(where + ": sim_time_s = " + cells[c_time] + " does not increase (previous " + std::to_string(time_s.back()) + ")");
+      time_s.push_back(t);
+      if (c_chunks >= 0 && time_s.size() > 1) {
+        const double n = cell_number(cells[c_chunks], where + " chunks");
+        if (n >= 1) {
+          const double res = (t - time_s[time_s.size() - 2]) / n;
+          c.hold_resolution_s = c.hold_resolution_s > 0 ? std::min(c.hold_resolution_s, res) : res;
+        }
+      }
+    }
+  }
+  if (!time_s.empty()) {
+    c.hold_s.assign(time_s.size(), 0.0);
+    c.hold_s[0] = time_s[0];
+    for (std::size_t k = 1; k < time_s.size(); ++k) c.hold_s[k] = time_s[k] - time_s[k - 1];
   }
   if (c.load_kPa.size() < (observed ? 2u : 1u))
     throw InputError(path.string() + ": " + std::to_string(c.load_kPa.size()) + " load steps; at least " + (observed ? "2" : "1") + " are needed");
@@ -155,10 +184,10 @@ Holdout parse_holdout(const std::string& spec) {
     } else if (item.rfind("above=", 0) == 0) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
-    } else if (item == "settlement" || item == "failure_load") {
+    } else if (item == "settlement" || item == "hold_time" || item == "failure_load") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, failure_load or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, failure_load or none");
     }
   }
   return h;
@@ -186,6 +215,44 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
     x.observed = c.settlement_mm[k] - c.settlement_mm[0];
     x.sigma_obs = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[0]);
     f.push_back(x);
+  }
+  // hold times: groups of consecutive steps with one stage and one held-out flag, at least kMinGroup each
+  if (!c.hold_s.empty()) {
+    constexpr std::size_t kMinGroup = 3;
+    struct Group { std::size_t a, b; std::string stage; bool out; };   // steps a..b-1
+    std::vector<Group> g;
+    for (std::size_t k = 1; k < n; ++k) {
+      const Feature& s = f[k - 1];   // the settlement row of step k
+      const bool out = k + n_out >= n || (h.above_kPa > 0 && s.load_kPa > h.above_kPa) || held("hold_time");
+      if (g.empty() || g.back().stage != s.stage || g.back().out != out) g.push_back({k, k + 1, s.stage, out});
+      else g.back().b = k + 1;
+    }
+    // a short group joins a neighbour with the same flag (the earlier one when both exist)
+    for (bool merged = true; merged;) {
+      merged = false;
+      for (std::size_t i = 0; i < g.size() && !merged; ++i) {
+        if (g[i].b - g[i].a >= kMinGroup) continue;
+        const bool left = i > 0 && g[i - 1].out == g[i].out, right = i + 1 < g.size() && g[i + 1].out == g[i].out;
+        if (!left && !right) continue;
+        const std::size_t j = left ? i - 1 : i + 1;
+        g[j].a = std::min(g[j].a, g[i].a);
+        g[j].b = std::max(g[j].b, g[i].b);
+        if (g[i].b - g[i].a > g[j].b - g[j].a - (g[i].b - g[i].a)) g[j].stage = g[i].stage;
+        g.erase(g.begin() + static_cast<long>(i));
+        merged = true;
+      }
+    }
+    for (const Group& q : g) {
+      if (q.b - q.a < kMinGroup) continue;   // too few steps for a robust mean, with nothing to join
+      Feature x;
+      x.observable = "hold_time";
+      x.load_from_kPa = c.load_kPa[q.a];
+      x.load_kPa = c.load_kPa[q.b - 1];
+      x.stage = q.stage;
+      x.held_out = q.out;
+      x.observed = interquartile_mean(std::vector<double>(c.hold_s.begin() + static_cast<long>(q.a), c.hold_s.begin() + static_cast<long>(q.b)));
+      f.push_back(x);
+    }
   }
   if (obs.failure.known) {
     Feature x;
@@ -216,12 +283,34 @@ double settlement_at(const Curve& c, double p) {
 }
 }  // namespace
 
+double interquartile_mean(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  if (n <= 3) return v[n / 2];
+  // the middle half: drop the lowest and highest quarter (rounded down)
+  const std::size_t cut = n / 4;
+  double s = 0;
+  for (std::size_t k = cut; k < n - cut; ++k) s += v[k];
+  return s / static_cast<double>(n - 2 * cut);
+}
+
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
   Eigen::VectorXd y(static_cast<Eigen::Index>(f.size()));
   const double zero = settlement_at(run.curve, first_load_kPa);
+  const Curve& c = run.curve;
   for (std::size_t k = 0; k < f.size(); ++k) {
     if (f[k].observable == "settlement") {
-      y[static_cast<Eigen::Index>(k)] = settlement_at(run.curve, f[k].load_kPa) - zero;
+      y[static_cast<Eigen::Index>(k)] = settlement_at(c, f[k].load_kPa) - zero;
+    } else if (f[k].observable == "hold_time") {
+      if (c.hold_s.size() < 2) throw InputError("the observations give hold times (hold_s) but the run has none (its load_settlement.csv lacks sim_time_s)");
+      std::vector<double> h;
+      const double tol = 1e-6 * std::max(1.0, f[k].load_kPa);
+      for (std::size_t s = 1; s < c.load_kPa.size(); ++s)
+        if (c.load_kPa[s] >= f[k].load_from_kPa - tol && c.load_kPa[s] <= f[k].load_kPa + tol) h.push_back(c.hold_s[s]);
+      if (h.empty())   // the run failed (or stopped) before these loads: its last holds
+        for (std::size_t s = c.load_kPa.size() > 4 ? c.load_kPa.size() - 3 : 1; s < c.load_kPa.size(); ++s) h.push_back(c.hold_s[s]);
+      y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
     } else {
       y[static_cast<Eigen::Index>(k)] =
           run.failure.detected ? 0.5 * (run.failure.min_kPa + run.failure.max_kPa) : run.last_load_kPa;
@@ -230,7 +319,8 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
   return y;
 }
 
-Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa) {
+Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
+                            double hold_resolution_s) {
   const Eigen::Index n = static_cast<Eigen::Index>(f.size());
   Eigen::VectorXd var = Eigen::VectorXd::Zero(n);
   if (seed_runs.size() >= 2) {
@@ -254,7 +344,9 @@ Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eig
   Eigen::VectorXd s(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     const Feature& x = f[static_cast<std::size_t>(k)];
-    const double floor = x.observable == "settlement" ? 0.02 + 0.01 * std::fabs(x.observed) : 0.5 * ladder_step_kPa;
+    const double floor = x.observable == "settlement"  ? 0.02 + 0.01 * std::fabs(x.observed)
+                         : x.observable == "hold_time" ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
+                                                       : 0.5 * ladder_step_kPa;
     s[k] = std::sqrt(x.sigma_obs * x.sigma_obs + var[k] + floor * floor);
   }
   return s;

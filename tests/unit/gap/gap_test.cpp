@@ -141,6 +141,78 @@ TEST(Features, SeedSpreadIsPooledOverNeighbouringLoads) {
   EXPECT_DOUBLE_EQ(s[9], std::hypot(5.0 / std::sqrt(12.0), 1.0));   // the failure load: its interval and half a step only
 }
 
+// Hold times: a demlab results folder gives them through its clock (sim_time_s, with the hold chunk
+// from chunks); an observation folder through hold_s. They enter as one robust mean per group of
+// steps that share a stage and a held-out flag.
+TEST(HoldTimes, ReadFromTheRunClockOrGivenAndGroupedByStageAndHoldout) {
+  const fs::path d = temp_dir("hold");
+  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,chunks,sim_time_s\n0,5,0,20,1.0\n1,10,0.1,5,1.5\n2,15,0.2,4,1.9\n");
+  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": false}, \"last_load_kPa\": 15}");
+  const RunResult r = read_run(d.string());
+  ASSERT_EQ(r.curve.hold_s.size(), 3u);
+  EXPECT_DOUBLE_EQ(r.curve.hold_s[1], 0.5);
+  EXPECT_NEAR(r.curve.hold_s[2], 0.4, 1e-12);
+  EXPECT_NEAR(r.curve.hold_resolution_s, 0.1, 1e-12);   // 0.5 s / 5 chunks, 0.4 s / 4 chunks
+  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,sim_time_s\n0,5,0,1.0\n1,10,0.1,0.9\n");
+  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("sim_time_s = 0.9 does not increase"), std::string::npos);
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm,hold_s\n5,0,0\n10,0.1,0\n");
+  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("hold_s = 0 must be > 0"), std::string::npos);
+
+  // 13 steps, loads 5..65, failure 60-65: elastic <= 30 (steps 1-5), approach 35-60 (6-11), failure 65 (12);
+  // the last third (4 steps: 50-65) held out
+  Observations o = synthetic(13, 60);
+  o.curve.hold_s.assign(13, 0.01);
+  o.curve.hold_s[3] = 1.0;   // one collapse among the elastic holds
+  const auto f = make_features(o, Holdout{});
+  std::vector<Feature> hold;
+  for (const auto& x : f)
+    if (x.observable == "hold_time") hold.push_back(x);
+  ASSERT_EQ(hold.size(), 3u);
+  EXPECT_EQ(hold[0].stage, "elastic");
+  EXPECT_DOUBLE_EQ(hold[0].load_from_kPa, 10);
+  EXPECT_DOUBLE_EQ(hold[0].load_kPa, 30);
+  EXPECT_DOUBLE_EQ(hold[0].observed, 0.01) << "the interquartile mean ignores the one long hold";
+  EXPECT_FALSE(hold[0].held_out);
+  EXPECT_EQ(hold[1].stage, "approach");   // 35-45 kPa, fitted
+  EXPECT_FALSE(hold[1].held_out);
+  // the held-out 50-65 kPa: 3 approach steps and 1 failure step, which is too short alone and joins them
+  EXPECT_TRUE(hold[2].held_out);
+  EXPECT_DOUBLE_EQ(hold[2].load_from_kPa, 50);
+  EXPECT_DOUBLE_EQ(hold[2].load_kPa, 65);
+  EXPECT_EQ(hold[2].stage, "approach");
+  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,hold_time"))[13].held_out);
+
+  // the model: holds at the group's loads; a run that failed before a group gives its last holds
+  RunResult run;
+  for (int k = 0; k < 9; ++k) {
+    run.curve.load_kPa.push_back(5.0 + 5.0 * k);
+    run.curve.settlement_mm.push_back(0.1 * k);
+    run.curve.hold_s.push_back(k < 6 ? 0.02 : 0.5);
+  }
+  run.failure = {true, true, 40, 45};
+  run.last_load_kPa = 45;
+  const Eigen::VectorXd y = predict(f, run, 5.0);
+  const std::size_t h0 = 12;   // 12 settlement rows come first
+  EXPECT_DOUBLE_EQ(y[h0], 0.02);       // 10-30 kPa
+  EXPECT_DOUBLE_EQ(y[h0 + 1], 0.5);    // 35-45 kPa: the run's holds there (steps 6-8)
+  EXPECT_DOUBLE_EQ(y[h0 + 2], 0.5);    // 50-65 kPa: failed before; its last 3 holds
+  run.curve.hold_s.clear();
+  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold times"), std::string::npos);
+
+  // the noise floor: half the model's hold chunk, or 5 % of the observed hold
+  const std::vector<Eigen::VectorXd> same(2, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.size())));
+  const Eigen::VectorXd s = noise_sigma(f, same, 5.0, 0.004);
+  EXPECT_DOUBLE_EQ(s[h0], 0.002);
+  EXPECT_DOUBLE_EQ(noise_sigma(f, same, 5.0, 0.0)[h0], 0.0005);
+}
+
+TEST(HoldTimes, InterquartileMean) {
+  EXPECT_TRUE(std::isnan(interquartile_mean({})));
+  EXPECT_DOUBLE_EQ(interquartile_mean({3, 1, 100}), 3);
+  EXPECT_DOUBLE_EQ(interquartile_mean({1, 2, 3, 100}), 2.5);          // drops 1 and 100
+  EXPECT_DOUBLE_EQ(interquartile_mean({5, 5, 5, 5, 5, 5, 5, 90}), 5);  // drops the lowest and highest 2
+}
+
 TEST(Stats, ChiSquareTailMatchesKnownQuantiles) {
   EXPECT_NEAR(chi2_sf(3.841458820694124, 1), 0.05, 1e-9);
   EXPECT_NEAR(chi2_sf(18.307038053275146, 10), 0.05, 1e-9);

@@ -145,6 +145,7 @@ struct Settings {
 struct CandidateResult {
   gap::Candidate cand;
   gap::Score score;
+  gap::Score score_static;                              // without the hold-time rows (= score when there are none)
   std::vector<std::pair<double, VectorXd>> evaluated;   // on seed 0
   bool refit = false, confirmed = false;
   gap::Profile profile;
@@ -230,6 +231,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   d.x2_test = gap::chi2(r, d.sigma, d.test);
   d.gap_before = gap::rms_z(r, d.sigma, d.test);
 
+  const bool has_hold = std::any_of(d.features.begin(), d.features.end(), [](const gap::Feature& f) { return f.observable == "hold_time"; });
+  std::vector<bool> train_static = d.train;
+  for (std::size_t k = 0; k < n; ++k) train_static[k] = d.train[k] && d.features[k].observable != "hold_time";
+
   // sensitivities (common random numbers: seed 0 against seed 0)
   const VectorXd& b0 = d.base_seeds.front();
   std::vector<VectorXd> sens;
@@ -247,13 +252,23 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     Eigen::MatrixXd s_theta(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(theta.size()));
     for (std::size_t j = 0; j < theta.size(); ++j) s_theta.col(static_cast<Eigen::Index>(j)) = sens[static_cast<std::size_t>(theta[j])];
     d.cands[c].score = gap::score_test(r, sens[c], s_theta, d.sigma, d.train);
+    d.cands[c].score_static = has_hold ? gap::score_test(r, sens[c], s_theta, d.sigma, train_static) : d.cands[c].score;
   }
 
-  // phase 2: refit the leaders on seed 0 (1-D search on the fitted rows)
+  // phase 2: refit the leaders on seed 0 (1-D search on the fitted rows). The leaders are the highest
+  // scores on all fitted rows; with hold times, the highest score without them is always among them:
+  // a hold time responds to a candidate far from linearly (it grows steeply towards failure), so a
+  // screening step's linear signature can overrate every candidate that lengthens the holds at all
   std::vector<int> order(d.cands.size());
   for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
   std::sort(order.begin(), order.end(), [&](int a, int b) { return d.cands[a].score.lm > d.cands[b].score.lm; });
   const int n_lead = std::min<int>(st.leaders, static_cast<int>(order.size()));
+  if (has_hold && n_lead >= 2) {
+    const int top_static = *std::max_element(order.begin(), order.end(), [&](int a, int b) {
+      return d.cands[a].score_static.lm < d.cands[b].score_static.lm; });
+    const auto at = std::find(order.begin(), order.end(), top_static);
+    if (at - order.begin() >= n_lead) std::rotate(order.begin() + n_lead - 1, at, at + 1);
+  }
   const VectorXd crn = d.base_mean - b0;   // seed 0 -> seed mean, from the baseline
   for (int it = 0; it < st.max_search; ++it) {
     std::vector<std::pair<int, double>> next;
@@ -479,6 +494,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.key("score").begin_object();
     j.field("lm", x.score.lm);
     j.field("p_value", x.score.p_value);
+    j.field("lm_without_hold_time", x.score_static.lm);
     j.field("one_step_magnitude", x.cand.baseline + x.score.step);
     j.field("explained_share", x.score.explained);
     j.field("signature_cosine", x.score.cosine);

@@ -74,9 +74,9 @@ struct Feature {
 };
 
 // The features: the settlement at every observed load step after the first; when the observations give
-// hold times, the hold time of each group of consecutive load steps that share a stage and a held-out
-// flag (groups of fewer than 3 steps join their neighbour), summarised by the interquartile mean, which
-// a single collapse does not move; and the failure load when an interval is known.
+// hold times, one hold-time row for the fitted and one for the held-out steps up to the observed failure
+// (each of at least 3 steps), the interquartile mean of their holds, which a single collapse does not
+// move; and the failure load when an interval is known.
 //
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
@@ -94,8 +94,8 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // The value of every feature for one run: settlement interpolated at the feature's load and measured
 // from the run's settlement at the first observed load; beyond the run's last load its last settlement
 // (the run stopped at failure); failure load = the midpoint of its interval, or its last load when it
-// did not fail (censored); hold time = the interquartile mean of the run's holds at the group's loads
-// (its last 3 holds when it failed before the group). InputError when the observations have hold times
+// did not fail (censored); hold time = the interquartile mean of the run's holds at the row's loads,
+// its failing step left out (its last 3 holds when it failed before them). InputError when the observations have hold times
 // and the run has none.
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
 

@@ -216,41 +216,31 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
     x.sigma_obs = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[0]);
     f.push_back(x);
   }
-  // hold times: groups of consecutive steps with one stage and one held-out flag, at least kMinGroup each
+  // hold times: one row for the fitted steps and one for the held-out steps, each over the steps up to
+  // the observed failure (a hold after it is a collapse, ended by the stop rule, not by rest)
   if (!c.hold_s.empty()) {
     constexpr std::size_t kMinGroup = 3;
-    struct Group { std::size_t a, b; std::string stage; bool out; };   // steps a..b-1
-    std::vector<Group> g;
-    for (std::size_t k = 1; k < n; ++k) {
-      const Feature& s = f[k - 1];   // the settlement row of step k
-      const bool out = k + n_out >= n || (h.above_kPa > 0 && s.load_kPa > h.above_kPa) || held("hold_time");
-      if (g.empty() || g.back().stage != s.stage || g.back().out != out) g.push_back({k, k + 1, s.stage, out});
-      else g.back().b = k + 1;
-    }
-    // a short group joins a neighbour with the same flag (the earlier one when both exist)
-    for (bool merged = true; merged;) {
-      merged = false;
-      for (std::size_t i = 0; i < g.size() && !merged; ++i) {
-        if (g[i].b - g[i].a >= kMinGroup) continue;
-        const bool left = i > 0 && g[i - 1].out == g[i].out, right = i + 1 < g.size() && g[i + 1].out == g[i].out;
-        if (!left && !right) continue;
-        const std::size_t j = left ? i - 1 : i + 1;
-        g[j].a = std::min(g[j].a, g[i].a);
-        g[j].b = std::max(g[j].b, g[i].b);
-        if (g[i].b - g[i].a > g[j].b - g[j].a - (g[i].b - g[i].a)) g[j].stage = g[i].stage;
-        g.erase(g.begin() + static_cast<long>(i));
-        merged = true;
+    for (const bool out : {false, true}) {
+      std::vector<std::size_t> steps;
+      for (std::size_t k = 1; k < n; ++k) {
+        const Feature& s = f[k - 1];   // the settlement row of step k
+        const bool held_k = k + n_out >= n || (h.above_kPa > 0 && s.load_kPa > h.above_kPa) || held("hold_time");
+        if (held_k == out && s.stage != "failure") steps.push_back(k);
       }
-    }
-    for (const Group& q : g) {
-      if (q.b - q.a < kMinGroup) continue;   // too few steps for a robust mean, with nothing to join
+      if (steps.size() < kMinGroup) continue;   // too few holds for a robust mean
       Feature x;
       x.observable = "hold_time";
-      x.load_from_kPa = c.load_kPa[q.a];
-      x.load_kPa = c.load_kPa[q.b - 1];
-      x.stage = q.stage;
-      x.held_out = q.out;
-      x.observed = interquartile_mean(std::vector<double>(c.hold_s.begin() + static_cast<long>(q.a), c.hold_s.begin() + static_cast<long>(q.b)));
+      x.load_from_kPa = c.load_kPa[steps.front()];
+      x.load_kPa = c.load_kPa[steps.back()];
+      std::vector<double> v;
+      int elastic = 0;
+      for (std::size_t k : steps) {
+        v.push_back(c.hold_s[k]);
+        elastic += f[k - 1].stage == "elastic";
+      }
+      x.stage = 2 * elastic >= static_cast<int>(steps.size()) ? "elastic" : "approach";   // where most of its steps are
+      x.held_out = out;
+      x.observed = interquartile_mean(v);
       f.push_back(x);
     }
   }
@@ -304,12 +294,14 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       y[static_cast<Eigen::Index>(k)] = settlement_at(c, f[k].load_kPa) - zero;
     } else if (f[k].observable == "hold_time") {
       if (c.hold_s.size() < 2) throw InputError("the observations give hold times (hold_s) but the run has none (its load_settlement.csv lacks sim_time_s)");
+      // the run's holds at the group's loads, without its failing step (a collapse, not a hold to rest)
+      const std::size_t end = c.load_kPa.size() - (run.failure.detected && c.load_kPa.size() > 2 ? 1 : 0);
       std::vector<double> h;
       const double tol = 1e-6 * std::max(1.0, f[k].load_kPa);
-      for (std::size_t s = 1; s < c.load_kPa.size(); ++s)
+      for (std::size_t s = 1; s < end; ++s)
         if (c.load_kPa[s] >= f[k].load_from_kPa - tol && c.load_kPa[s] <= f[k].load_kPa + tol) h.push_back(c.hold_s[s]);
-      if (h.empty())   // the run failed (or stopped) before these loads: its last holds
-        for (std::size_t s = c.load_kPa.size() > 4 ? c.load_kPa.size() - 3 : 1; s < c.load_kPa.size(); ++s) h.push_back(c.hold_s[s]);
+      if (h.empty())   // the run failed (or stopped) before these loads: its last 3 holds
+        for (std::size_t s = end > 4 ? end - 3 : 1; s < end; ++s) h.push_back(c.hold_s[s]);
       y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
     } else {
       y[static_cast<Eigen::Index>(k)] =

@@ -158,44 +158,44 @@ TEST(HoldTimes, ReadFromTheRunClockOrGivenAndGroupedByStageAndHoldout) {
   write(d / "load_settlement.csv", "load_kPa,settlement_mm,hold_s\n5,0,0\n10,0.1,0\n");
   EXPECT_NE(error_of([&] { read_run(d.string()); }).find("hold_s = 0 must be > 0"), std::string::npos);
 
-  // 13 steps, loads 5..65, failure 60-65: elastic <= 30 (steps 1-5), approach 35-60 (6-11), failure 65 (12);
-  // the last third (4 steps: 50-65) held out
+  // 13 steps, loads 5..65, failure 60-65: elastic <= 30 kPa (steps 1-5), approach 35-60 (6-11), failure 65
+  // (12); the last third (4 steps: 50-65) held out
   Observations o = synthetic(13, 60);
   o.curve.hold_s.assign(13, 0.01);
-  o.curve.hold_s[3] = 1.0;   // one collapse among the elastic holds
+  o.curve.hold_s[3] = 1.0;   // one collapse among the fitted holds
+  o.curve.hold_s[12] = 5.0;  // the failure's own hold
   const auto f = make_features(o, Holdout{});
   std::vector<Feature> hold;
   for (const auto& x : f)
     if (x.observable == "hold_time") hold.push_back(x);
-  ASSERT_EQ(hold.size(), 3u);
-  EXPECT_EQ(hold[0].stage, "elastic");
-  EXPECT_DOUBLE_EQ(hold[0].load_from_kPa, 10);
-  EXPECT_DOUBLE_EQ(hold[0].load_kPa, 30);
-  EXPECT_DOUBLE_EQ(hold[0].observed, 0.01) << "the interquartile mean ignores the one long hold";
+  ASSERT_EQ(hold.size(), 2u);
   EXPECT_FALSE(hold[0].held_out);
-  EXPECT_EQ(hold[1].stage, "approach");   // 35-45 kPa, fitted
-  EXPECT_FALSE(hold[1].held_out);
-  // the held-out 50-65 kPa: 3 approach steps and 1 failure step, which is too short alone and joins them
-  EXPECT_TRUE(hold[2].held_out);
-  EXPECT_DOUBLE_EQ(hold[2].load_from_kPa, 50);
-  EXPECT_DOUBLE_EQ(hold[2].load_kPa, 65);
-  EXPECT_EQ(hold[2].stage, "approach");
-  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,hold_time"))[13].held_out);
+  EXPECT_DOUBLE_EQ(hold[0].load_from_kPa, 10);
+  EXPECT_DOUBLE_EQ(hold[0].load_kPa, 45);
+  EXPECT_EQ(hold[0].stage, "elastic");   // 5 of its 8 steps
+  EXPECT_DOUBLE_EQ(hold[0].observed, 0.01) << "the interquartile mean ignores the one long hold";
+  EXPECT_TRUE(hold[1].held_out);
+  EXPECT_DOUBLE_EQ(hold[1].load_from_kPa, 50);
+  EXPECT_DOUBLE_EQ(hold[1].load_kPa, 60) << "the hold after the observed failure is not a hold to rest";
+  EXPECT_EQ(hold[1].stage, "approach");
+  EXPECT_DOUBLE_EQ(hold[1].observed, 0.01);
+  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,hold_time"))[12].held_out);
 
-  // the model: holds at the group's loads; a run that failed before a group gives its last holds
+  // the model: its holds at the row's loads, its failing step left out; a run that failed before the
+  // row's loads gives its last 3 holds
   RunResult run;
   for (int k = 0; k < 9; ++k) {
     run.curve.load_kPa.push_back(5.0 + 5.0 * k);
     run.curve.settlement_mm.push_back(0.1 * k);
     run.curve.hold_s.push_back(k < 6 ? 0.02 : 0.5);
   }
+  run.curve.hold_s[8] = 9.0;   // the collapse at 45 kPa
   run.failure = {true, true, 40, 45};
   run.last_load_kPa = 45;
   const Eigen::VectorXd y = predict(f, run, 5.0);
   const std::size_t h0 = 12;   // 12 settlement rows come first
-  EXPECT_DOUBLE_EQ(y[h0], 0.02);       // 10-30 kPa
-  EXPECT_DOUBLE_EQ(y[h0 + 1], 0.5);    // 35-45 kPa: the run's holds there (steps 6-8)
-  EXPECT_DOUBLE_EQ(y[h0 + 2], 0.5);    // 50-65 kPa: failed before; its last 3 holds
+  EXPECT_DOUBLE_EQ(y[h0], (4 * 0.02 + 0.5) / 5);   // steps 1-7 (10-40 kPa), the middle 5 of 7
+  EXPECT_DOUBLE_EQ(y[h0 + 1], 0.5);                 // 50-60 kPa: failed before; steps 5-7, median
   run.curve.hold_s.clear();
   EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold times"), std::string::npos);
 

@@ -655,8 +655,8 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
   std::normal_distribution<double> nd(0.0, noise_mm);
   std::ostringstream csv;
   const auto& c = run.curve;
-  const bool hold = c.hold_s.size() == c.load_kPa.size();
-  csv << "load_kPa,settlement_mm,sigma_mm" << (hold ? ",hold_s" : "") << "\n";
+  const bool hold = c.hold_s.size() == c.load_kPa.size(), rest = c.at_rest.size() == c.load_kPa.size();
+  csv << "load_kPa,settlement_mm,sigma_mm" << (hold ? ",hold_s" : "") << (rest ? ",converged" : "") << "\n";
   for (std::size_t k = 0; k < c.load_kPa.size(); ++k) {
     char b[128];
     std::snprintf(b, sizeof b, "%.4f,%.5f,%.4f", c.load_kPa[k], c.settlement_mm[k] - c.settlement_mm[0] + (k ? nd(rng) : 0.0), noise_mm);
@@ -666,6 +666,7 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
       std::snprintf(b, sizeof b, ",%.6g", c.hold_s[k]);
       csv << b;
     }
+    if (rest) csv << (c.at_rest[k] ? ",1" : ",0");   // the collapse the run stopped on is marked 0
     csv << "\n";
   }
   write_atomic(dir / "load_settlement.csv", csv.str());

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/gap.hpp"
+#include "core/packing.hpp"
 #include "scenario/scenario.hpp"
 
 namespace demlab::gap {
@@ -130,11 +131,24 @@ std::vector<Candidate> catalogue(const scn::Scenario& sc) {
     x.screen = std::min(x.hi, spread0 + 0.15);
     x.trial_lo = std::min(x.hi, spread0 + 0.1), x.trial_hi = std::min(x.hi, spread0 + 0.22);
     const double spacing0 = sc.grains.lattice_spacing;
+    dem::LatticeSpec lattice;
+    lattice.count = sc.grains.count;
+    lattice.width = sc.box.width;
+    lattice.thickness = sc.box.thickness;
+    const double insertion0 = sc.grains.insertion_height, box0 = sc.box.height;
     x.overrides = [=](double s) {
-      const double dmax = d_mean * (1 + s);
-      return Overrides{{"grains.diameter_min", lit(d_mean * (1 - s))},
-                       {"grains.diameter_max", lit(dmax)},
-                       {"grains.lattice_spacing", lit(std::max(spacing0, 1.04 * dmax))}};
+      const double dmin = d_mean * (1 - s), dmax = d_mean * (1 + s), spacing = std::max(spacing0, 1.04 * dmax);
+      Overrides o{{"grains.diameter_min", lit(dmin)}, {"grains.diameter_max", lit(dmax)}, {"grains.lattice_spacing", lit(spacing)}};
+      // a wider spread means larger grains on a coarser lattice, which may no longer fit under the
+      // insertion height: raise it (and the box top) to what that lattice needs, with 2 % to spare
+      dem::LatticeSpec l = lattice;
+      l.d_min = dmin, l.d_max = dmax, l.spacing_x = spacing;
+      const double top = dem::lattice_top(l);
+      if (top > insertion0) {
+        o.push_back({"grains.insertion_height", lit(1.02 * top)});
+        if (1.02 * top > box0) o.push_back({"box.height", lit(1.02 * top)});
+      }
+      return o;
     };
     c.push_back(x);
   }

@@ -30,6 +30,9 @@ struct Curve {
   // demlab results folder the steps of its sim_time_s. Empty when not given.
   std::vector<double> hold_s;
   double hold_resolution_s = 0;        // a demlab run's hold chunk [s] (sim_time_s / chunks); 0 if unknown
+  // Whether each step's hold came to rest (column converged, 0/1, of a demlab results folder); empty
+  // when not given (every step counts as at rest).
+  std::vector<char> at_rest;
 };
 
 struct FailureInterval {
@@ -73,7 +76,9 @@ struct Feature {
   double sigma_obs = 0;     // measurement sigma (0 when not given)
 };
 
-// The features: the settlement at every observed load step after the first; when the observations give
+// The features: the settlement at every observed load step after the first whose hold came to rest (a
+// step marked converged = 0 is the collapse the test stopped on: its settlement is where the stop rule
+// fired, and the failure load row carries it); when the observations give
 // hold times, one hold-time row for the fitted and one for the held-out steps up to the observed failure
 // (each of at least 3 steps), the interquartile mean of their holds, which a single collapse does not
 // move; and the failure load when an interval is known.

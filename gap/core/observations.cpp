@@ -43,7 +43,7 @@ Curve read_curve(const fs::path& path, bool observed) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(path.string() + ": empty file");
   const auto head = split_csv(line);
-  int c_load = -1, c_s = -1, c_sig = -1, c_hold = -1, c_time = -1, c_chunks = -1;
+  int c_load = -1, c_s = -1, c_sig = -1, c_hold = -1, c_time = -1, c_chunks = -1, c_conv = -1;
   for (std::size_t i = 0; i < head.size(); ++i) {
     if (head[i] == "load_kPa") c_load = static_cast<int>(i);
     if (head[i] == "settlement_mm") c_s = static_cast<int>(i);
@@ -51,6 +51,7 @@ Curve read_curve(const fs::path& path, bool observed) {
     if (head[i] == "hold_s") c_hold = static_cast<int>(i);
     if (head[i] == "sim_time_s") c_time = static_cast<int>(i);   // a demlab results folder
     if (head[i] == "chunks") c_chunks = static_cast<int>(i);
+    if (head[i] == "converged") c_conv = static_cast<int>(i);   // a demlab results folder: the hold came to rest
   }
   if (c_hold >= 0) c_time = -1;   // hold times as given win over the clock
   if (c_load < 0 || c_s < 0)
@@ -63,7 +64,7 @@ Curve read_curve(const fs::path& path, bool observed) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split_csv(line);
     const std::string where = path.string() + ":" + std::to_string(lineno);
-    const int need = std::max({c_load, c_s, c_sig, c_hold, c_time, c_chunks});
+    const int need = std::max({c_load, c_s, c_sig, c_hold, c_time, c_chunks, c_conv});
     if (static_cast<int>(cells.size()) <= need)
       throw InputError(where + ": " + std::to_string(cells.size()) + " columns, the header has " + std::to_string(head.size()));
     const double p = cell_number(cells[c_load], where + " load_kPa");
@@ -76,6 +77,11 @@ Curve read_curve(const fs::path& path, bool observed) {
       const double sg = cell_number(cells[c_sig], where + " sigma_mm");
       if (!(sg >= 0)) throw InputError(where + ": sigma_mm = " + cells[c_sig] + " must be >= 0");
       c.sigma_mm.push_back(sg);
+    }
+    if (c_conv >= 0) {
+      const std::string& v = cells[c_conv];
+      if (v != "0" && v != "1") throw InputError(where + ": converged = '" + v + "' must be 0 or 1");
+      c.at_rest.push_back(v == "1");
     }
     if (c_hold >= 0) {
       const double h = cell_number(cells[c_hold], where + " hold_s");
@@ -201,17 +207,28 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
     if (obs.failure.detected && p > p_fail + 1e-9) return "failure";
     return p <= 0.5 * p_fail ? "elastic" : "approach";
   };
-  const std::size_t n_out = static_cast<std::size_t>(std::ceil(h.last_fraction * static_cast<double>(n - 1) - 1e-9));
+  // the steps compared: every step after the zero whose hold came to rest (a demlab results folder
+  // marks the others converged = 0: the collapse that ended the test, stopped by its settlement limit)
+  std::vector<std::size_t> steps;
+  for (std::size_t k = 1; k < n; ++k)
+    if (c.at_rest.empty() || c.at_rest[k]) steps.push_back(k);
+  const std::size_t m = steps.size();
+  const std::size_t n_out = static_cast<std::size_t>(std::ceil(h.last_fraction * static_cast<double>(m) - 1e-9));
   const auto held = [&](const std::string& observable) {
     return std::find(h.observables.begin(), h.observables.end(), observable) != h.observables.end();
   };
+  // step i of `steps` is in the held-out part by position or load (before naming an observable)
+  const auto held_by_place = [&](std::size_t i) {
+    return i + n_out >= m || (h.above_kPa > 0 && c.load_kPa[steps[i]] > h.above_kPa);
+  };
   std::vector<Feature> f;
-  for (std::size_t k = 1; k < n; ++k) {  // step 0 is the zero of the settlement
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::size_t k = steps[i];
     Feature x;
     x.observable = "settlement";
     x.load_kPa = c.load_kPa[k];
     x.stage = stage_of(x.load_kPa);
-    x.held_out = k + n_out >= n || (h.above_kPa > 0 && x.load_kPa > h.above_kPa) || held("settlement");
+    x.held_out = held_by_place(i) || held("settlement");
     x.observed = c.settlement_mm[k] - c.settlement_mm[0];
     x.sigma_obs = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[0]);
     f.push_back(x);
@@ -221,24 +238,23 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
   if (!c.hold_s.empty()) {
     constexpr std::size_t kMinGroup = 3;
     for (const bool out : {false, true}) {
-      std::vector<std::size_t> steps;
-      for (std::size_t k = 1; k < n; ++k) {
-        const Feature& s = f[k - 1];   // the settlement row of step k
-        const bool held_k = k + n_out >= n || (h.above_kPa > 0 && s.load_kPa > h.above_kPa) || held("hold_time");
-        if (held_k == out && s.stage != "failure") steps.push_back(k);
+      std::vector<double> v;
+      double from = 0, to = 0;
+      int elastic = 0;
+      for (std::size_t i = 0; i < m; ++i) {
+        const Feature& s = f[i];   // the settlement row of steps[i]
+        if ((held_by_place(i) || held("hold_time")) != out || s.stage == "failure") continue;
+        if (v.empty()) from = s.load_kPa;
+        to = s.load_kPa;
+        v.push_back(c.hold_s[steps[i]]);
+        elastic += s.stage == "elastic";
       }
-      if (steps.size() < kMinGroup) continue;   // too few holds for a robust mean
+      if (v.size() < kMinGroup) continue;   // too few holds for a robust mean
       Feature x;
       x.observable = "hold_time";
-      x.load_from_kPa = c.load_kPa[steps.front()];
-      x.load_kPa = c.load_kPa[steps.back()];
-      std::vector<double> v;
-      int elastic = 0;
-      for (std::size_t k : steps) {
-        v.push_back(c.hold_s[k]);
-        elastic += f[k - 1].stage == "elastic";
-      }
-      x.stage = 2 * elastic >= static_cast<int>(steps.size()) ? "elastic" : "approach";   // where most of its steps are
+      x.load_from_kPa = from;
+      x.load_kPa = to;
+      x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";   // where most of its steps are
       x.held_out = out;
       x.observed = interquartile_mean(v);
       f.push_back(x);

@@ -14,31 +14,55 @@
 
 namespace demlab::dem {
 
-void generate_lattice(const Model& m, State& s, const LatticeSpec& p) {
+namespace {
+// The lattice's geometry: staggered layers, a square layer of nx*ny sites, then a layer shifted by half a
+// spacing sitting in its hollows ((nx-1)*(ny-1) sites); initial solid fraction ~0.45, so the bed falls
+// only a few cm.
+struct LatticeGeometry {
+  int nx = 1, ny = 1;
+  double ax = 0, ay = 0, h = 0, hmin = 0, jz = 0, z0 = 0;
+};
+LatticeGeometry lattice_geometry(const LatticeSpec& p) {
   const std::string where = "packing";
   if (p.count <= 0) throw InputError(range_message(where, "count", p.count, "must be > 0"));
   if (!(p.d_min > 0)) throw InputError(range_message(where, "diameter_min", p.d_min, "must be > 0 m"));
   if (!(p.d_max >= p.d_min))
     throw InputError(range_message(where, "diameter_max", p.d_max, "must be >= diameter_min"));
   if (!(p.width > 0) || !(p.thickness > 0)) throw InputError(where + ": box width and thickness must be > 0");
-  // Staggered layers: a square layer of nx*ny sites, then a layer shifted by half a spacing sitting in
-  // its hollows ((nx-1)*(ny-1) sites); initial solid fraction ~0.45, so the bed falls only a few cm.
-  const int nx = std::max(1, static_cast<int>(std::lround(p.width / p.spacing_x)));
-  const double ax = p.width / nx;
-  const int ny = std::max(1, static_cast<int>(std::floor(p.thickness / (p.d_max * 1.05))));
-  const double ay = p.thickness / ny;
-  if (ax <= p.d_max * 1.02 || ay <= p.d_max * 1.02)
-    throw InputError("packing: lattice spacing (" + std::to_string(ax) + ", " + std::to_string(ay) +
+  LatticeGeometry g;
+  g.nx = std::max(1, static_cast<int>(std::lround(p.width / p.spacing_x)));
+  g.ax = p.width / g.nx;
+  g.ny = std::max(1, static_cast<int>(std::floor(p.thickness / (p.d_max * 1.05))));
+  g.ay = p.thickness / g.ny;
+  if (g.ax <= p.d_max * 1.02 || g.ay <= p.d_max * 1.02)
+    throw InputError("packing: lattice spacing (" + std::to_string(g.ax) + ", " + std::to_string(g.ay) +
                      ") m is too small for diameter_max = " + std::to_string(p.d_max) +
                      " m; the box is too thin or lattice_spacing too small");
-  const double off2 = 0.25 * ax * ax + 0.25 * ay * ay;
-  const double hmin = std::sqrt(std::max(p.d_max * p.d_max - off2, 0.0));
-  const double h = std::max(hmin * 1.08, hmin + 0.2e-3);
-  const double jz = 0.4 * (h - hmin);
+  const double off2 = 0.25 * g.ax * g.ax + 0.25 * g.ay * g.ay;
+  g.hmin = std::sqrt(std::max(p.d_max * p.d_max - off2, 0.0));
+  g.h = std::max(g.hmin * 1.08, g.hmin + 0.2e-3);
+  g.jz = 0.4 * (g.h - g.hmin);
+  g.z0 = 0.5 * p.d_max + 0.3e-3;
+  return g;
+}
+}  // namespace
+
+double lattice_top(const LatticeSpec& p) {
+  const LatticeGeometry g = lattice_geometry(p);
+  const long per_pair = static_cast<long>(g.nx) * g.ny + static_cast<long>(g.nx - 1) * (g.ny - 1);
+  const long full_pairs = (p.count - 1) / per_pair, rest = p.count - full_pairs * per_pair;
+  const long layers = 2 * full_pairs + (rest > static_cast<long>(g.nx) * g.ny ? 2 : 1);
+  return g.z0 + static_cast<double>(layers - 1) * g.h + g.jz + 0.5 * p.d_max;
+}
+
+void generate_lattice(const Model& m, State& s, const LatticeSpec& p) {
+  const LatticeGeometry g = lattice_geometry(p);
+  const int nx = g.nx, ny = g.ny;
+  const double ax = g.ax, ay = g.ay, h = g.h, jz = g.jz;
   Rng rng(p.seed);
   std::vector<Vec3> sites;
   sites.reserve(p.count);
-  const double z0 = 0.5 * p.d_max + 0.3e-3;
+  const double z0 = g.z0;
   for (int k = 0; static_cast<int>(sites.size()) < p.count; ++k) {
     const double z = z0 + k * h;
     std::vector<Vec3> layer;

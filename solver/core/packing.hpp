@@ -30,6 +30,10 @@ struct LatticeSpec {
 // (lattice spacing below d_max), naming the key.
 void generate_lattice(const Model& m, State& s, const LatticeSpec& spec);
 
+// The highest point any grain of that lattice can reach [m] (its top layer, the vertical jitter and the
+// largest radius), without generating it: what insertion_height must clear. Same errors as above.
+double lattice_top(const LatticeSpec& spec);
+
 struct SettleSpec {
   bool enabled = true;         // false: take the bed as given (an imported, settled dump)
   double v_rms_quiet = 2e-3;   // settled when the rms translational speed falls below this [m/s]

@@ -13,6 +13,30 @@
 namespace demlab::dem {
 namespace {
 
+// lattice_top bounds the generated lattice from above by no more than a layer, whether the top layer is
+// full, partial, square or staggered: it is what insertion_height must clear.
+TEST(Lattice, TopBoundsTheGeneratedGrainsWithinALayer) {
+  const Model m = test::make_model({{"g", 2e7, 0.45, 1000}, {"w", 2e11, 0.3, 7800}}, {0.5, 0.6, 0.0}, 1.2e-5, 8e-4);
+  for (const int count : {1, 25, 41, 300, 1117}) {
+    for (const double dmax : {3.2e-3, 4.1e-3}) {
+      LatticeSpec p;
+      p.count = count;
+      p.d_min = 2.8e-3;
+      p.d_max = dmax;
+      p.width = 0.05;
+      p.thickness = 0.02;
+      p.spacing_x = std::max(3.5e-3, 1.1 * dmax);
+      State s;
+      generate_lattice(m, s, p);
+      double top = 0;
+      for (int i = 0; i < s.n; ++i) top = std::max(top, s.x(2, i) + s.radius[i]);
+      const double bound = lattice_top(p);
+      EXPECT_LE(top, bound + 1e-12) << count << " grains, d_max " << dmax;
+      EXPECT_GT(top, bound - 1.2 * dmax) << count << " grains, d_max " << dmax;
+    }
+  }
+}
+
 TEST(FoundationGeometry, DistanceAndNormalOutsideAndInside) {
   FoundationSpec f;
   f.x_center = 0.0;

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "core/gap.hpp"
+#include "core/packing.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -206,6 +207,26 @@ TEST(HoldTimes, ReadFromTheRunClockOrGivenAndGroupedByStageAndHoldout) {
   EXPECT_DOUBLE_EQ(noise_sigma(f, same, 5.0, 0.0)[h0], 0.0005);
 }
 
+// A demlab results folder as observations: the step it stopped on (converged = 0, the collapse) is not
+// a settlement at rest, so it is no settlement row; the failure load row carries it.
+TEST(Features, TheCollapseATestStoppedOnIsNoSettlementRow) {
+  const fs::path d = temp_dir("rest");
+  write(d / "load_settlement.csv",
+        "step,load_kPa,settlement_mm,converged,chunks\n0,5,0,1,20\n1,10,0.1,1,5\n2,15,0.2,1,5\n3,20,0.3,1,6\n4,25,9.0,0,60\n");
+  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": true, \"load_before_kPa\": 20, \"load_after_kPa\": 25}}");
+  const Observations o = read_observations(d.string());
+  EXPECT_EQ(o.source, "demlab run");
+  ASSERT_EQ(o.curve.at_rest.size(), 5u);
+  const auto f = make_features(o, Holdout{});
+  ASSERT_EQ(f.size(), 4u);   // 10, 15, 20 kPa and the failure load
+  EXPECT_DOUBLE_EQ(f[2].load_kPa, 20);
+  EXPECT_EQ(f[3].observable, "failure_load");
+  EXPECT_DOUBLE_EQ(f[3].observed, 22.5);
+  EXPECT_TRUE(f[2].held_out && !f[1].held_out) << "the last third of the 3 rows compared";
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm,converged\n5,0,1\n10,0.1,yes\n");
+  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("converged = 'yes' must be 0 or 1"), std::string::npos);
+}
+
 TEST(HoldTimes, InterquartileMean) {
   EXPECT_TRUE(std::isnan(interquartile_mean({})));
   EXPECT_DOUBLE_EQ(interquartile_mean({3, 1, 100}), 3);
@@ -265,21 +286,37 @@ TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {
 }
 
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
-  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
-  const scn::Scenario base = scn::load_scenario(path);
-  const std::string text = read_file(path);
-  const auto cands = catalogue(base);
-  ASSERT_EQ(cands.size(), 11u);
-  for (const auto& c : cands) {
-    EXPECT_LE(c.lo, c.screen) << c.name;
-    EXPECT_LE(c.screen, c.hi) << c.name;
-    EXPECT_NE(c.screen, c.baseline) << c.name;
-    EXPECT_LE(c.trial_lo, c.trial_hi) << c.name;
-    for (double v : {c.lo, c.screen, c.trial_hi, c.hi}) {
-      const std::string t = scn::apply_overrides(text, path, c.overrides(v), fs::path(path).parent_path().string());
-      EXPECT_NO_THROW(scn::parse_scenario(t, path)) << c.name << " = " << v;
+  // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
+  // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)
+  for (const std::string name : {"quick", "paper-experiment"}) {
+    const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/" + name + ".toml";
+    const scn::Scenario base = scn::load_scenario(path);
+    const std::string text = read_file(path);
+    const auto cands = catalogue(base);
+    ASSERT_EQ(cands.size(), 11u) << name;
+    for (const auto& c : cands) {
+      EXPECT_LE(c.lo, c.screen) << c.name;
+      EXPECT_LE(c.screen, c.hi) << c.name;
+      EXPECT_NE(c.screen, c.baseline) << c.name;
+      EXPECT_LE(c.trial_lo, c.trial_hi) << c.name;
+      for (double v : {c.lo, c.screen, c.trial_hi, c.hi}) {
+        const std::string t = scn::apply_overrides(text, path, c.overrides(v), fs::path(path).parent_path().string());
+        scn::Scenario sc;
+        ASSERT_NO_THROW(sc = scn::parse_scenario(t, path)) << name << ": " << c.name << " = " << v;
+        dem::LatticeSpec l;
+        l.count = sc.grains.count;
+        l.d_min = sc.grains.diameter_min;
+        l.d_max = sc.grains.diameter_max;
+        l.width = sc.box.width;
+        l.thickness = sc.box.thickness;
+        l.spacing_x = sc.grains.lattice_spacing;
+        EXPECT_LE(dem::lattice_top(l), sc.grains.insertion_height) << name << ": " << c.name << " = " << v;
+      }
     }
   }
+  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
+  const std::string text = read_file(path);
+  const auto cands = catalogue(scn::load_scenario(path));
   // the overrides do what they say
   const auto& buoy = cands[1];
   ASSERT_EQ(buoy.name, "buoyancy");

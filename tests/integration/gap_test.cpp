@@ -15,6 +15,7 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <vector>
 
 #include "util/json_read.hpp"
 
@@ -65,6 +66,36 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_EQ(g.string_or("holdout", ""), "last=0.333") << "the default holdout, as it is applied (the failure load is fitted)";
   ASSERT_TRUE(g.at("where.by_stage") && g.at("where.by_stage")->is_array());
   EXPECT_FALSE(g.at("where.by_stage")->items.empty());
+  // a demlab results folder gives its hold times through its clock: a fitted and a held-out hold row,
+  // each a positive time; and the step a run stopped on (converged = 0) is no settlement row
+  int hold_rows = 0, held_out_holds = 0;
+  std::vector<double> settlement_loads;
+  for (const auto& r : g.at("where.rows")->items) {
+    if (r.string_or("observable", "") == "settlement") settlement_loads.push_back(r.number_or("load_kPa", 0));
+    if (r.string_or("observable", "") != "hold_time") continue;
+    ++hold_rows;
+    held_out_holds += r.bool_or("held_out", false);
+    EXPECT_GT(r.number_or("observed", 0), 0.0);
+    EXPECT_GT(r.number_or("sigma", 0), 0.0);
+  }
+  EXPECT_EQ(hold_rows, 2);
+  EXPECT_EQ(held_out_holds, 1);
+  {
+    std::ifstream csv(dir_ / "obs" / "load_settlement.csv");
+    std::string line;
+    std::getline(csv, line);
+    int unconverged = 0;
+    while (std::getline(csv, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      if (cells.size() > 3 && cells[3] == "0") {   // step,load_kPa,settlement_mm,converged
+        ++unconverged;
+        for (double p : settlement_loads) EXPECT_NE(p, std::stod(cells[1])) << "the collapse at " << cells[1] << " kPa is a settlement row";
+      }
+    }
+    EXPECT_LE(unconverged, 1);
+  }
   ASSERT_TRUE(g.find("ranking") && g.find("ranking")->items.size() == 2u);
   for (const auto& r : g.find("ranking")->items) {
     EXPECT_TRUE(kVocabulary.count(r.string_or("effect", "?"))) << r.string_or("effect", "?");

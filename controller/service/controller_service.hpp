@@ -19,7 +19,9 @@ struct ControllerOptions {
   std::string chains;               // analyzer PUB endpoint (optional)
   int threads = 0;                  // 0 = the scenario's value
   bool resume = false;
-  int solver_timeout_ms = 10000;    // no heartbeat for this long = solver lost
+  // no heartbeat for this long = solver lost. 10 s was too short on a busy machine: 11 paper-size runs of
+  // a diagnosis, on 2 cores shared with 4 other CPU-bound processes, were given up while alive
+  int solver_timeout_ms = 60000;
   int connect_timeout_ms = 30000;   // handshake
   int chains_drain_ms = 3000;       // wait for the last chain reports at the end
   unsigned snapshot_every_steps = 0;

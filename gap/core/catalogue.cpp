@@ -7,7 +7,6 @@
 #include <set>
 
 #include "core/gap.hpp"
-#include "core/packing.hpp"
 #include "scenario/scenario.hpp"
 
 namespace demlab::gap {
@@ -131,10 +130,7 @@ std::vector<Candidate> catalogue(const scn::Scenario& sc) {
     x.screen = std::min(x.hi, spread0 + 0.15);
     x.trial_lo = std::min(x.hi, spread0 + 0.1), x.trial_hi = std::min(x.hi, spread0 + 0.22);
     const double spacing0 = sc.grains.lattice_spacing;
-    dem::LatticeSpec lattice;
-    lattice.count = sc.grains.count;
-    lattice.width = sc.box.width;
-    lattice.thickness = sc.box.thickness;
+    const dem::LatticeSpec lattice = scn::lattice_spec(sc);
     const double insertion0 = sc.grains.insertion_height, box0 = sc.box.height;
     x.overrides = [=](double s) {
       const double dmin = d_mean * (1 - s), dmax = d_mean * (1 + s), spacing = std::max(spacing0, 1.04 * dmax);

@@ -128,19 +128,25 @@ std::vector<double> load_ladder(const Scenario& sc) {
   return out;
 }
 
+dem::LatticeSpec lattice_spec(const Scenario& sc) {
+  const GrainsSpec& g = sc.grains;
+  dem::LatticeSpec spec;
+  spec.count = g.count;
+  spec.d_min = g.diameter_min;
+  spec.d_max = g.diameter_max;
+  spec.width = sc.box.width;
+  spec.thickness = sc.box.thickness;
+  spec.spacing_x = g.lattice_spacing;
+  spec.velocity_jitter = g.velocity_jitter;
+  spec.seed = sc.seed;
+  return spec;
+}
+
 void create_grains(const Scenario& sc, dem::Model& m, dem::State& s, std::vector<std::string>* warnings) {
   const GrainsSpec& g = sc.grains;
   if (g.source == "lattice") {
-    dem::LatticeSpec spec;
-    spec.count = g.count;
-    spec.d_min = g.diameter_min;
-    spec.d_max = g.diameter_max;
+    dem::LatticeSpec spec = lattice_spec(sc);
     spec.material = material_id(m, g.material);
-    spec.width = sc.box.width;
-    spec.thickness = sc.box.thickness;
-    spec.spacing_x = g.lattice_spacing;
-    spec.velocity_jitter = g.velocity_jitter;
-    spec.seed = sc.seed;
     dem::generate_lattice(m, s, spec);
     double ztop = 0;
     for (int i = 0; i < s.n; ++i) ztop = std::max(ztop, s.x(2, i) + s.radius[i]);

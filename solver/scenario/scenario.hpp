@@ -136,6 +136,10 @@ dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings = 
 // The load ladder in kPa (explicit or generated).
 std::vector<double> load_ladder(const Scenario& sc);
 
+// The insertion lattice of a scenario with lattice grains ([grains] and [box]; material id 0 here,
+// create_grains sets the real one).
+dem::LatticeSpec lattice_spec(const Scenario& sc);
+
 // Creates the grains (lattice or imported dump).
 // Sets the time step from the grains (given, or a fraction of the smallest grain's Rayleigh time).
 void create_grains(const Scenario& sc, dem::Model& m, dem::State& s, std::vector<std::string>* warnings = nullptr);

@@ -13,7 +13,6 @@
 #include <gtest/gtest.h>
 
 #include "core/gap.hpp"
-#include "core/packing.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -303,14 +302,7 @@ TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
         const std::string t = scn::apply_overrides(text, path, c.overrides(v), fs::path(path).parent_path().string());
         scn::Scenario sc;
         ASSERT_NO_THROW(sc = scn::parse_scenario(t, path)) << name << ": " << c.name << " = " << v;
-        dem::LatticeSpec l;
-        l.count = sc.grains.count;
-        l.d_min = sc.grains.diameter_min;
-        l.d_max = sc.grains.diameter_max;
-        l.width = sc.box.width;
-        l.thickness = sc.box.thickness;
-        l.spacing_x = sc.grains.lattice_spacing;
-        EXPECT_LE(dem::lattice_top(l), sc.grains.insertion_height) << name << ": " << c.name << " = " << v;
+        EXPECT_LE(dem::lattice_top(scn::lattice_spec(sc)), sc.grains.insertion_height) << name << ": " << c.name << " = " << v;
       }
     }
   }

@@ -56,6 +56,7 @@ Observations read_observations(const std::string& dir);
 
 // A finished demlab run (a results folder): its curve and failure.
 struct RunResult {
+  std::string dir;                     // the results folder, for messages
   Curve curve;
   FailureInterval failure;
   double last_load_kPa = 0;

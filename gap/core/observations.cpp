@@ -159,6 +159,7 @@ Observations read_observations(const std::string& dir) {
 
 RunResult read_run(const std::string& dir) {
   RunResult r;
+  r.dir = dir;
   r.curve = read_curve(fs::path(dir) / "load_settlement.csv", false);
   const JsonValue j = read_json_file((fs::path(dir) / "summary.json").string());
   if (!j.bool_or("complete", false)) throw InputError(dir + "/summary.json: the run is not complete");
@@ -309,7 +310,9 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
     if (f[k].observable == "settlement") {
       y[static_cast<Eigen::Index>(k)] = settlement_at(c, f[k].load_kPa) - zero;
     } else if (f[k].observable == "hold_time") {
-      if (c.hold_s.size() < 2) throw InputError("the observations give hold times (hold_s) but the run has none (its load_settlement.csv lacks sim_time_s)");
+      if (c.hold_s.size() < 2)
+        throw InputError("the observations give hold times (hold_s) but the run " + (run.dir.empty() ? std::string("compared") : run.dir) +
+                         " has none (its load_settlement.csv lacks sim_time_s)");
       // the run's holds at the group's loads, without its failing step (a collapse, not a hold to rest)
       const std::size_t end = c.load_kPa.size() - (run.failure.detected && c.load_kPa.size() > 2 ? 1 : 0);
       std::vector<double> h;

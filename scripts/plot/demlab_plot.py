@@ -484,7 +484,7 @@ def gap_figures(gap_dir):
     plt.close(fig)
     hold = [r for r in g["where"]["rows"] if r["observable"] == "hold_time"]
     if hold:
-        # one row per group of load steps: observed, baseline (+/- sigma) and the best candidate, in ms
+        # the fitted and the held-out steps: observed, baseline (+/- sigma) and the best candidate, in ms
         fig, ax = plt.subplots(figsize=(7, 3.2))
         x = np.arange(len(hold))
         ms = lambda key: np.array([1e3 * r[key] for r in hold])
@@ -499,7 +499,7 @@ def gap_figures(gap_dir):
         ax.set_xticks(x)
         ax.set_xticklabels(["%.0f-%.0f kPa\n%s" % (r.get("load_from_kPa", r["load_kPa"]), r["load_kPa"], r["stage"]) for r in hold], fontsize=7)
         ax.set_ylabel("hold time [ms]")
-        ax.set_title("time each load step took to come to rest (interquartile mean of the group)")
+        ax.set_title("time each load step took to come to rest (interquartile mean of the steps)")
         ax.legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(os.path.join(gap_dir, "holds.png"), dpi=110)
@@ -531,7 +531,7 @@ def gap_report(gap_dir, out):
     html.append(img_tag(os.path.join(gap_dir, "overlay.png"), "observed and simulated settlement"))
     html.append(img_tag(os.path.join(gap_dir, "residuals.png"), "residual z-scores by load"))
     if any(r["observable"] == "hold_time" for r in g["where"]["rows"]):
-        html.append(img_tag(os.path.join(gap_dir, "holds.png"), "hold times by group of load steps"))
+        html.append(img_tag(os.path.join(gap_dir, "holds.png"), "hold times of the fitted and the held-out load steps"))
     html.append("<h2>Where</h2><p>Baseline chi2 %.1f on %d rows, p = %.3g (%s).</p><table><tr><th>stage</th><th>observable</th>"
                 "<th>rows</th><th>mean residual</th><th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>" % (
                     g["where"]["chi2"], g["where"]["n_rows"], g["where"]["p_value"],

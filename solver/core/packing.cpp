@@ -20,7 +20,7 @@ namespace {
 // only a few cm.
 struct LatticeGeometry {
   int nx = 1, ny = 1;
-  double ax = 0, ay = 0, h = 0, hmin = 0, jz = 0, z0 = 0;
+  double ax = 0, ay = 0, h = 0, jz = 0, z0 = 0;
 };
 LatticeGeometry lattice_geometry(const LatticeSpec& p) {
   const std::string where = "packing";
@@ -39,9 +39,9 @@ LatticeGeometry lattice_geometry(const LatticeSpec& p) {
                      ") m is too small for diameter_max = " + std::to_string(p.d_max) +
                      " m; the box is too thin or lattice_spacing too small");
   const double off2 = 0.25 * g.ax * g.ax + 0.25 * g.ay * g.ay;
-  g.hmin = std::sqrt(std::max(p.d_max * p.d_max - off2, 0.0));
-  g.h = std::max(g.hmin * 1.08, g.hmin + 0.2e-3);
-  g.jz = 0.4 * (g.h - g.hmin);
+  const double hmin = std::sqrt(std::max(p.d_max * p.d_max - off2, 0.0));
+  g.h = std::max(hmin * 1.08, hmin + 0.2e-3);
+  g.jz = 0.4 * (g.h - hmin);
   g.z0 = 0.5 * p.d_max + 0.3e-3;
   return g;
 }

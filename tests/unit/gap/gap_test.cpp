@@ -142,9 +142,9 @@ TEST(Features, SeedSpreadIsPooledOverNeighbouringLoads) {
 }
 
 // Hold times: a demlab results folder gives them through its clock (sim_time_s, with the hold chunk
-// from chunks); an observation folder through hold_s. They enter as one robust mean per group of
-// steps that share a stage and a held-out flag.
-TEST(HoldTimes, ReadFromTheRunClockOrGivenAndGroupedByStageAndHoldout) {
+// from chunks); an observation folder through hold_s. They enter as one robust mean over the fitted
+// steps and one over the held-out steps, each up to the observed failure.
+TEST(HoldTimes, ReadFromTheRunClockOrGivenOneRowFittedOneHeldOut) {
   const fs::path d = temp_dir("hold");
   write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,chunks,sim_time_s\n0,5,0,20,1.0\n1,10,0.1,5,1.5\n2,15,0.2,4,1.9\n");
   write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": false}, \"last_load_kPa\": 15}");

@@ -137,7 +137,7 @@ struct Settings {
   int seeds = 3;
   int leaders = 3;
   int confirm = 2;
-  int max_search = 2;
+  int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
 };
@@ -274,7 +274,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::vector<std::pair<int, double>> next;
     for (int q = 0; q < n_lead; ++q) {
       CandidateResult& x = d.cands[order[q]];
-      const double span = x.cand.hi - x.cand.lo, tol = 0.04 * span;
+      const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
       double want;
       if (it == 0) {
         want = std::clamp(x.cand.baseline + x.score.step, x.cand.lo, x.cand.hi);
@@ -289,6 +289,15 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       }
       bool near = false;
       for (const auto& e : x.evaluated) near = near || std::fabs(e.first - want) < tol;
+      if (near && it > 0) {
+        // the profile's minimum sits on a run: the interpolation between runs cannot say more, so
+        // narrow the bracket around the lowest run instead (wall friction once stopped at 0.200 with
+        // fitted-row chi2 112, next to a true 0.183, because the profile's minimum was that run)
+        std::vector<std::pair<double, double>> at;
+        for (const auto& e : x.evaluated) at.push_back({e.first, gap::chi2(d.observed - crn - e.second, d.sigma, d.train)});
+        want = gap::refine_step(at, tol, x.cand.lo, x.cand.hi);
+        near = !std::isfinite(want);
+      }
       if (!near) next.push_back({order[q], want});
     }
     if (next.empty()) break;
@@ -313,12 +322,17 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     // own interval (within 4 % of the range it once was not: mu_r 0.084 against 0.074-0.079)
     x.fitted = best >= x.profile.lo && best <= x.profile.hi ? best : x.profile.best;
     x.prediction = gap::interpolate(x.evaluated, x.fitted) + crn;
+    x.chi2_train = gap::chi2(d.observed - x.prediction, d.sigma, d.train);
     x.chi2_test = gap::chi2(d.observed - x.prediction, d.sigma, d.test);
   }
 
   // phase 3: confirm the best refits on every seed at the fitted magnitude
   std::vector<int> lead(order.begin(), order.begin() + n_lead);
-  std::sort(lead.begin(), lead.end(), [&](int a, int b) { return d.cands[a].chi2_test < d.cands[b].chi2_test; });
+  // ranked by chi2 on every row: a candidate must fit the rows it was fitted to as well as predict the
+  // held-out ones (creep once won on the held-out rows, 17.4 against drag's 25.7, with fitted-row chi2
+  // 134.5 on 18 rows and a failure load of 126 kPa against the observed 47)
+  const auto total = [&](int c) { return d.cands[c].chi2_train + d.cands[c].chi2_test; };
+  std::sort(lead.begin(), lead.end(), [&](int a, int b) { return total(a) < total(b); });
   const int n_conf = std::min<int>(st.confirm, n_lead);
   std::vector<std::string> batch;
   std::vector<std::pair<int, int>> where;   // (candidate, seed)
@@ -350,19 +364,22 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // the verdict
   int best = -1;
   for (std::size_t c = 0; c < d.cands.size(); ++c)
-    if (d.cands[c].confirmed && (best < 0 || d.cands[c].chi2_test < d.cands[best].chi2_test)) best = static_cast<int>(c);
+    if (d.cands[c].confirmed && (best < 0 || total(static_cast<int>(c)) < total(best))) best = static_cast<int>(c);
   d.best = best;
-  // held-out weights exp(-chi2/2) over the confirmed candidates and the baseline ("none"), relative to the best
-  const double ref = best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test;
-  const auto weight = [&](double chi2_test) { return std::exp(-0.5 * (chi2_test - ref)); };
-  double wsum = weight(d.x2_test);
-  for (const auto& x : d.cands)
-    if (x.confirmed) wsum += weight(x.chi2_test);
+  // Akaike weights exp(-AIC/2) on every row over the confirmed candidates (one magnitude each) and the
+  // baseline ("none", nothing fitted), relative to the best
+  const double aic_none = d.x2_train + d.x2_test;
+  const auto aic = [&](int c) { return total(c) + 2.0; };
+  const double ref = best >= 0 ? std::min(aic_none, aic(best)) : aic_none;
+  const auto weight = [&](double a) { return std::exp(-0.5 * (a - ref)); };
+  double wsum = weight(aic_none);
+  for (std::size_t c = 0; c < d.cands.size(); ++c)
+    if (d.cands[c].confirmed) wsum += weight(aic(static_cast<int>(c)));
   const bool within_noise = d.p_all > 0.01;
   if (within_noise || best < 0) {
     d.effect = "none";
     d.kind = "none";
-    d.confidence = weight(d.x2_test) / wsum;
+    d.confidence = weight(aic_none) / wsum;
     if (within_noise) {
       // Bonferroni over the screen: the strongest score's p-value times the number of candidates
       double p_min = 1.0;
@@ -383,11 +400,11 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     if (d.effect == "unexplained")
       d.confidence = 1.0 - gap::chi2_sf(b.chi2_test, static_cast<int>(n_test));
     else
-      d.confidence = (d.effect == "none" ? weight(d.x2_test) : weight(b.chi2_test)) / wsum;
+      d.confidence = (d.effect == "none" ? weight(aic_none) : weight(aic(best))) / wsum;
     for (std::size_t c = 0; c < d.cands.size(); ++c) {
       if (static_cast<int>(c) == best) continue;
       const auto& x = d.cands[c];
-      const bool close = x.refit && x.chi2_test - b.chi2_test < std::max(2.0, 0.1 * b.chi2_test);
+      const bool close = x.refit && total(static_cast<int>(c)) - total(best) < std::max(2.0, 0.1 * total(best));
       const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.sigma, d.train)) > 0.9;
       if (close || same) d.indistinguishable.push_back(x.cand.name);
     }
@@ -473,13 +490,15 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   }
   j.end_array();
   j.end_object();
-  // ranking: refitted candidates by held-out error, then the rest by score
+  // ranking: the verdict's order (confirmed, then the other refits, each by chi2 on every row), then
+  // the rest by score
   std::vector<int> rank(d.cands.size());
   for (std::size_t c = 0; c < rank.size(); ++c) rank[c] = static_cast<int>(c);
   std::sort(rank.begin(), rank.end(), [&](int a, int b) {
     const auto &x = d.cands[a], &y = d.cands[b];
     if (x.refit != y.refit) return x.refit;
-    if (x.refit) return x.chi2_test < y.chi2_test;
+    if (x.confirmed != y.confirmed) return x.confirmed;
+    if (x.refit) return x.chi2_train + x.chi2_test < y.chi2_train + y.chi2_test;
     return x.score.lm > y.score.lm;
   });
   j.key("ranking").begin_array();
@@ -629,10 +648,11 @@ ExecConfig exec_config(const Args& a, const std::string& self) {
 void print_diagnosis(const Diagnosis& d, const fs::path& out) {
   std::printf("demlab gap: baseline chi2 %.1f on %zu rows (p = %.3g); held-out gap %.2f (rms z)\n", d.x2_all, d.features.size(), d.p_all,
               d.gap_before);
-  std::printf("  %-20s %9s %9s %12s %12s %9s\n", "candidate", "LM", "p", "fitted", "held-out z", "shrink");
+  std::printf("  %-20s %9s %9s %12s %10s %10s %12s %9s\n", "candidate", "LM", "p", "fitted", "fit chi2", "out chi2", "held-out z", "shrink");
   for (const auto& x : d.cands) {
     if (!x.refit) continue;
-    std::printf("  %-20s %9.2f %9.2g %12.4g %12.2f %8.0f%%%s\n", x.cand.name.c_str(), x.score.lm, x.score.p_value, x.fitted, x.gap_after,
+    std::printf("  %-20s %9.2f %9.2g %12.4g %10.1f %10.1f %12.2f %8.0f%%%s\n", x.cand.name.c_str(), x.score.lm, x.score.p_value, x.fitted,
+                x.chi2_train, x.chi2_test, x.gap_after,
                 100.0 * (d.gap_before > 0 ? 1 - x.gap_after / d.gap_before : 0), x.confirmed ? "" : "  (seed 0 only)");
   }
   std::printf("demlab gap: diagnosis: %s (%s), confidence %.2f; %s/gap.json, report.html\n", d.effect.c_str(), d.kind.c_str(), d.confidence,

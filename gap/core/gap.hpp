@@ -176,4 +176,12 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& evalu
                     const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi);
 Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
 
+// The next magnitude to run in a 1-D search once the profile's minimum sits on a run already made:
+// from chi2 at the evaluated magnitudes, the vertex of the parabola through the lowest point and its
+// two neighbours (Brent's parabolic step), or, when that vertex lies outside their bracket or within
+// `tol` of a run, the midpoint of the wider half of the bracket. When the lowest point is an end point
+// of those evaluated, a step outwards by half the distance to its neighbour (at least tol, within
+// [lo, hi]). NaN when there is nothing left to refine: fewer than 2 points, a step shorter than tol.
+double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, double lo, double hi);
+
 }  // namespace demlab::gap

@@ -284,6 +284,37 @@ TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {
   EXPECT_LT(p.hi - p.lo, 0.1);
 }
 
+TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
+  // a non-linear response: chi2 = (eta - 0.183)^2 scaled, steeper above the minimum; runs at 0.03, 0.2, 0.5
+  const auto f = [](double eta) { return eta < 0.183 ? 400 * (eta - 0.183) * (eta - 0.183) : 4000 * (eta - 0.183) * (eta - 0.183); };
+  std::vector<std::pair<double, double>> at = {{0.5, f(0.5)}, {0.03, f(0.03)}, {0.2, f(0.2)}};   // any order
+  const double tol = 0.02;
+  // iterating the step reaches the minimum to within the tolerance; every step stays inside the
+  // bracket and at least tol from every run made so far
+  double best = 0.2;
+  for (int k = 0; k < 12; ++k) {
+    const double x = refine_step(at, tol, 0.0, 1.0);
+    if (!std::isfinite(x)) break;
+    for (const auto& e : at) EXPECT_GE(std::fabs(x - e.first), tol) << "step " << k;
+    EXPECT_GT(x, 0.03);
+    EXPECT_LT(x, 0.5);
+    at.push_back({x, f(x)});
+    if (f(x) < f(best)) best = x;
+  }
+  EXPECT_NEAR(best, 0.183, 2 * tol);
+  EXPECT_LT(f(best), f(0.2));
+  // an exact parabola: one step lands on its vertex
+  const auto g = [](double eta) { return 3.0 + 50 * (eta - 0.41) * (eta - 0.41); };
+  EXPECT_NEAR(refine_step({{0.1, g(0.1)}, {0.5, g(0.5)}, {0.9, g(0.9)}}, 0.01, 0.0, 1.0), 0.41, 1e-12);
+  // the lowest run at an end: outwards by half the distance to its neighbour, within the range
+  EXPECT_NEAR(refine_step({{0.364, 1.0}, {0.44, 2.0}, {0.59, 3.0}}, 0.02, 0.0, 1.0), 0.326, 1e-12);
+  EXPECT_NEAR(refine_step({{0.1, 3.0}, {0.5, 2.0}, {0.9, 1.0}}, 0.01, 0.0, 1.0), 1.0, 1e-12);
+  // nothing to refine: one run, a step outwards past the range's end, a bracket narrower than 2 tol
+  EXPECT_FALSE(std::isfinite(refine_step({{0.5, 1.0}}, 0.01, 0.0, 1.0)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.0, 1.0}, {0.5, 2.0}}, 0.01, 0.0, 1.0)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.49, 2.0}, {0.5, 1.0}, {0.51, 2.0}}, 0.01, 0.0, 1.0)));
+}
+
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
   // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
   // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)

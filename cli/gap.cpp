@@ -148,6 +148,7 @@ struct CandidateResult {
   gap::Score score_static;                              // without the hold-time rows (= score when there are none)
   std::vector<std::pair<double, VectorXd>> evaluated;   // on seed 0
   bool refit = false, confirmed = false;
+  bool admissible = false;                              // fits its fitted rows about as well as the best (confirmed only)
   gap::Profile profile;
   double fitted = 0;
   VectorXd prediction;                                  // seed-mean (confirmed) or CRN-corrected
@@ -328,11 +329,32 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
 
   // phase 3: confirm the best refits on every seed at the fitted magnitude
   std::vector<int> lead(order.begin(), order.begin() + n_lead);
-  // ranked by chi2 on every row: a candidate must fit the rows it was fitted to as well as predict the
-  // held-out ones (creep once won on the held-out rows, 17.4 against drag's 25.7, with fitted-row chi2
-  // 134.5 on 18 rows and a failure load of 126 kPa against the observed 47)
-  const auto total = [&](int c) { return d.cands[c].chi2_train + d.cands[c].chi2_test; };
-  std::sort(lead.begin(), lead.end(), [&](int a, int b) { return total(a) < total(b); });
+  // ranked by held-out chi2 among the candidates that fit their fitted rows (see `admissible`)
+  const long dof_train = std::max<long>(1, n_train - 1);
+  const auto admissible = [&](const std::vector<int>& set) {
+    // a candidate that fits its fitted rows much worse than the best one explains nothing, however its
+    // held-out rows come out: creep once won on the held-out rows (chi2 17.4 against drag's 25.7) with
+    // fitted-row chi2 134.5 on 18 rows against drag's 19.1. The test is the likelihood ratio of one
+    // magnitude at p = 0.001 (10.83), with chi2 scaled by the best fit's chi2/dof when that exceeds 1
+    // (quasi-likelihood: seed scatter the pooled sigma underrates, as for wall friction's 112 on 17 rows
+    // next to stiffness's 75, which are then not told apart by their fitted rows)
+    double best_train = std::numeric_limits<double>::infinity();
+    for (int c : set) best_train = std::min(best_train, d.cands[c].chi2_train);
+    const double c_hat = std::max(1.0, best_train / static_cast<double>(dof_train));
+    std::set<int> ok;
+    for (int c : set)
+      if ((d.cands[c].chi2_train - best_train) / c_hat <= 10.83) ok.insert(c);
+    return ok;
+  };
+  const auto by_verdict = [&](std::vector<int> set) {
+    const std::set<int> ok = admissible(set);
+    std::sort(set.begin(), set.end(), [&](int a, int b) {
+      if (ok.count(a) != ok.count(b)) return ok.count(a) > ok.count(b);
+      return d.cands[a].chi2_test < d.cands[b].chi2_test;
+    });
+    return set;
+  };
+  lead = by_verdict(lead);
   const int n_conf = std::min<int>(st.confirm, n_lead);
   std::vector<std::string> batch;
   std::vector<std::pair<int, int>> where;   // (candidate, seed)
@@ -362,24 +384,24 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   }
 
   // the verdict
-  int best = -1;
+  std::vector<int> confirmed;
   for (std::size_t c = 0; c < d.cands.size(); ++c)
-    if (d.cands[c].confirmed && (best < 0 || total(static_cast<int>(c)) < total(best))) best = static_cast<int>(c);
+    if (d.cands[c].confirmed) confirmed.push_back(static_cast<int>(c));
+  const std::set<int> ok = admissible(confirmed);
+  for (int c : ok) d.cands[c].admissible = true;
+  const int best = confirmed.empty() ? -1 : by_verdict(confirmed).front();
   d.best = best;
-  // Akaike weights exp(-AIC/2) on every row over the confirmed candidates (one magnitude each) and the
-  // baseline ("none", nothing fitted), relative to the best
-  const double aic_none = d.x2_train + d.x2_test;
-  const auto aic = [&](int c) { return total(c) + 2.0; };
-  const double ref = best >= 0 ? std::min(aic_none, aic(best)) : aic_none;
-  const auto weight = [&](double a) { return std::exp(-0.5 * (a - ref)); };
-  double wsum = weight(aic_none);
-  for (std::size_t c = 0; c < d.cands.size(); ++c)
-    if (d.cands[c].confirmed) wsum += weight(aic(static_cast<int>(c)));
+  // held-out weights exp(-chi2/2) over the admissible confirmed candidates and the baseline ("none"),
+  // relative to the best
+  const double ref = best >= 0 ? std::min(d.x2_test, d.cands[best].chi2_test) : d.x2_test;
+  const auto weight = [&](double chi2_test) { return std::exp(-0.5 * (chi2_test - ref)); };
+  double wsum = weight(d.x2_test);
+  for (int c : ok) wsum += weight(d.cands[c].chi2_test);
   const bool within_noise = d.p_all > 0.01;
   if (within_noise || best < 0) {
     d.effect = "none";
     d.kind = "none";
-    d.confidence = weight(aic_none) / wsum;
+    d.confidence = weight(d.x2_test) / wsum;
     if (within_noise) {
       // Bonferroni over the screen: the strongest score's p-value times the number of candidates
       double p_min = 1.0;
@@ -400,11 +422,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     if (d.effect == "unexplained")
       d.confidence = 1.0 - gap::chi2_sf(b.chi2_test, static_cast<int>(n_test));
     else
-      d.confidence = (d.effect == "none" ? weight(aic_none) : weight(aic(best))) / wsum;
+      d.confidence = (d.effect == "none" ? weight(d.x2_test) : weight(b.chi2_test)) / wsum;
     for (std::size_t c = 0; c < d.cands.size(); ++c) {
       if (static_cast<int>(c) == best) continue;
       const auto& x = d.cands[c];
-      const bool close = x.refit && total(static_cast<int>(c)) - total(best) < std::max(2.0, 0.1 * total(best));
+      const bool close = x.refit && (!x.confirmed || ok.count(static_cast<int>(c))) &&
+                         x.chi2_test - b.chi2_test < std::max(2.0, 0.1 * b.chi2_test);
       const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.sigma, d.train)) > 0.9;
       if (close || same) d.indistinguishable.push_back(x.cand.name);
     }
@@ -490,15 +513,16 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   }
   j.end_array();
   j.end_object();
-  // ranking: the verdict's order (confirmed, then the other refits, each by chi2 on every row), then
-  // the rest by score
+  // ranking: the verdict's order (confirmed, then the other refits; admissible first, each by held-out
+  // chi2), then the rest by score
   std::vector<int> rank(d.cands.size());
   for (std::size_t c = 0; c < rank.size(); ++c) rank[c] = static_cast<int>(c);
   std::sort(rank.begin(), rank.end(), [&](int a, int b) {
     const auto &x = d.cands[a], &y = d.cands[b];
     if (x.refit != y.refit) return x.refit;
     if (x.confirmed != y.confirmed) return x.confirmed;
-    if (x.refit) return x.chi2_train + x.chi2_test < y.chi2_train + y.chi2_test;
+    if (x.refit && x.admissible != y.admissible) return x.admissible;
+    if (x.refit) return x.chi2_test < y.chi2_test;
     return x.score.lm > y.score.lm;
   });
   j.key("ranking").begin_array();
@@ -520,6 +544,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.end_object();
     j.field("refit", x.refit);
     j.field("confirmed", x.confirmed);
+    j.field("admissible", x.admissible);
     if (x.refit) {
       j.key("parameters").begin_object().field("magnitude", x.fitted).end_object();
       j.key("interval").begin_array().value(x.profile.lo).value(x.profile.hi).end_array();

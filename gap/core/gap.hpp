@@ -179,9 +179,11 @@ Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>
 // The next magnitude to run in a 1-D search once the profile's minimum sits on a run already made:
 // from chi2 at the evaluated magnitudes, the vertex of the parabola through the lowest point and its
 // two neighbours (Brent's parabolic step), or, when that vertex lies outside their bracket or within
-// `tol` of a run, the midpoint of the wider half of the bracket. When the lowest point is an end point
-// of those evaluated, a step outwards by half the distance to its neighbour (at least tol, within
-// [lo, hi]). NaN when there is nothing left to refine: fewer than 2 points, a step shorter than tol.
+// `tol` of a run, the midpoint of the wider half of the bracket. NaN when the lowest point is an end
+// point (the profile, not this step, decides whether to step outwards: its minimum lies inside the
+// evaluated range, and a step outwards once took friction 0.364 to 0.303, fitted-row chi2 15.3 -> 6.4
+// on seed 0 with the held-out chi2 12 -> 474, against a true 0.341) or its bracket is narrower than
+// 2 tol: there is nothing left to refine inside the bracket.
 double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, double lo, double hi);
 
 }  // namespace demlab::gap

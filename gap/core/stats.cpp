@@ -131,24 +131,17 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, c
 double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, double lo, double hi) {
   const double none = std::numeric_limits<double>::quiet_NaN();
   std::sort(chi2_at.begin(), chi2_at.end());
-  if (chi2_at.size() < 2) return none;
+  if (chi2_at.size() < 3) return none;
   std::size_t i = 0;
   for (std::size_t k = 1; k < chi2_at.size(); ++k)
     if (chi2_at[k].second < chi2_at[i].second) i = k;
-  // the lowest run at an end: step outwards by half the distance to its neighbour (at least tol)
-  const std::size_t last = chi2_at.size() - 1;
-  if (i == 0 || i == last) {
-    const double x = chi2_at[i].first, next = chi2_at[i == 0 ? 1 : last - 1].first;
-    const double step = std::max(tol, 0.5 * std::fabs(next - x));
-    const double v = i == 0 ? std::max(lo, x - step) : std::min(hi, x + step);
-    return std::fabs(v - x) >= tol ? v : none;
-  }
+  if (i == 0 || i + 1 == chi2_at.size()) return none;
   const auto [a, fa] = chi2_at[i - 1];
   const auto [b, fb] = chi2_at[i];
   const auto [c, fc] = chi2_at[i + 1];
   if (c - a < 2 * tol) return none;
   const auto far_from_runs = [&](double x) {
-    return x > a + tol && x < c - tol && std::fabs(x - b) >= tol;
+    return x >= lo && x <= hi && x > a + tol && x < c - tol && std::fabs(x - b) >= tol;
   };
   // vertex of the parabola through (a, fa), (b, fb), (c, fc)
   const double p = (b - a) * (b - a) * (fb - fc) - (b - c) * (b - c) * (fb - fa);

@@ -306,12 +306,11 @@ TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
   // an exact parabola: one step lands on its vertex
   const auto g = [](double eta) { return 3.0 + 50 * (eta - 0.41) * (eta - 0.41); };
   EXPECT_NEAR(refine_step({{0.1, g(0.1)}, {0.5, g(0.5)}, {0.9, g(0.9)}}, 0.01, 0.0, 1.0), 0.41, 1e-12);
-  // the lowest run at an end: outwards by half the distance to its neighbour, within the range
-  EXPECT_NEAR(refine_step({{0.364, 1.0}, {0.44, 2.0}, {0.59, 3.0}}, 0.02, 0.0, 1.0), 0.326, 1e-12);
-  EXPECT_NEAR(refine_step({{0.1, 3.0}, {0.5, 2.0}, {0.9, 1.0}}, 0.01, 0.0, 1.0), 1.0, 1e-12);
-  // nothing to refine: one run, a step outwards past the range's end, a bracket narrower than 2 tol
-  EXPECT_FALSE(std::isfinite(refine_step({{0.5, 1.0}}, 0.01, 0.0, 1.0)));
-  EXPECT_FALSE(std::isfinite(refine_step({{0.0, 1.0}, {0.5, 2.0}}, 0.01, 0.0, 1.0)));
+  // nothing to refine: the lowest run at an end (the profile steps outwards), too few runs, a
+  // bracket narrower than 2 tol
+  EXPECT_FALSE(std::isfinite(refine_step({{0.364, 1.0}, {0.44, 2.0}, {0.59, 3.0}}, 0.02, 0.0, 1.0)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.1, 3.0}, {0.5, 2.0}, {0.9, 1.0}}, 0.01, 0.0, 1.0)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.1, 2.0}, {0.5, 1.0}}, 0.01, 0.0, 1.0)));
   EXPECT_FALSE(std::isfinite(refine_step({{0.49, 2.0}, {0.5, 1.0}, {0.51, 2.0}}, 0.01, 0.0, 1.0)));
 }
 

@@ -338,12 +338,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     // magnitude at p = 0.001 (10.83), with chi2 scaled by the best fit's chi2/dof when that exceeds 1
     // (quasi-likelihood: seed scatter the pooled sigma underrates, as for wall friction's 112 on 17 rows
     // next to stiffness's 75, which are then not told apart by their fitted rows)
-    double best_train = std::numeric_limits<double>::infinity();
-    for (int c : set) best_train = std::min(best_train, d.cands[c].chi2_train);
-    const double c_hat = std::max(1.0, best_train / static_cast<double>(dof_train));
+    std::vector<double> fit;
+    for (int c : set) fit.push_back(d.cands[c].chi2_train);
+    const std::vector<bool> good = gap::fits_about_as_well(fit, dof_train);
     std::set<int> ok;
-    for (int c : set)
-      if ((d.cands[c].chi2_train - best_train) / c_hat <= 10.83) ok.insert(c);
+    for (std::size_t k = 0; k < set.size(); ++k)
+      if (good[k]) ok.insert(set[k]);
     return ok;
   };
   const auto by_verdict = [&](std::vector<int> set) {

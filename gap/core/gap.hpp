@@ -176,6 +176,11 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& evalu
                     const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi);
 Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
 
+// Which of several one-magnitude fits fit their rows about as well as the best one: the likelihood
+// ratio at p = 0.001, (chi2 - min chi2) / c <= 10.83, with c = max(1, min chi2 / dof) scaling for
+// scatter the sigmas underrate (quasi-likelihood). `dof` is the rows fitted minus one.
+std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long dof);
+
 // The next magnitude to run in a 1-D search once the profile's minimum sits on a run already made:
 // from chi2 at the evaluated magnitudes, the vertex of the parabola through the lowest point and its
 // two neighbours (Brent's parabolic step), or, when that vertex lies outside their bracket or within

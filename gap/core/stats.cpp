@@ -128,6 +128,15 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, c
   return p;
 }
 
+std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long dof) {
+  if (chi2_fit.empty()) return {};
+  const double best = *std::min_element(chi2_fit.begin(), chi2_fit.end());
+  const double c = std::max(1.0, best / static_cast<double>(std::max<long>(1, dof)));
+  std::vector<bool> ok;
+  for (double x : chi2_fit) ok.push_back((x - best) / c <= 10.83);
+  return ok;
+}
+
 double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, double lo, double hi) {
   const double none = std::numeric_limits<double>::quiet_NaN();
   std::sort(chi2_at.begin(), chi2_at.end());

@@ -284,6 +284,16 @@ TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {
   EXPECT_LT(p.hi - p.lo, 0.1);
 }
 
+TEST(Stats, AFitMuchWorseThanTheBestIsNotAdmissible) {
+  // trial 2 of the selftest: drag 19.1, creep 134.5 on 18 fitted rows; the best fits well, so c = 1
+  EXPECT_EQ(fits_about_as_well({19.1, 134.5}, 17), (std::vector<bool>{true, false}));
+  // within the p = 0.001 likelihood ratio of one magnitude
+  EXPECT_EQ(fits_about_as_well({15.0, 25.8, 25.9}, 17), (std::vector<bool>{true, true, false}));
+  // trial 1: both fit poorly (75, 112 on 17 rows): scaled by 75/16, the difference is 7.9
+  EXPECT_EQ(fits_about_as_well({112.0, 75.0}, 16), (std::vector<bool>{true, true}));
+  EXPECT_TRUE(fits_about_as_well({}, 5).empty());
+}
+
 TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
   // a non-linear response: chi2 = (eta - 0.183)^2 scaled, steeper above the minimum; runs at 0.03, 0.2, 0.5
   const auto f = [](double eta) { return eta < 0.183 ? 400 * (eta - 0.183) * (eta - 0.183) : 4000 * (eta - 0.183) * (eta - 0.183); };

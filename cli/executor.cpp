@@ -4,6 +4,11 @@
 #include <cstdlib>
 #include <sstream>
 
+#include <cerrno>
+#include <cstring>
+
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +21,27 @@ namespace demlab::cli {
 namespace fs = std::filesystem;
 
 int run_case_dir(const fs::path& dir, int threads, const std::string& self, bool figures) {
+  // One process at a time per case folder: two invocations on one cache (or a run left behind by a
+  // killed one) would otherwise write the same folder at once. The lock is inherited by the run's
+  // processes, so it holds until the last of them ends, and the kernel drops it when they do.
+  const fs::path lock = dir / "lock";
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT, 0644);
+  struct Closer {
+    int fd;
+    ~Closer() { if (fd >= 0) ::close(fd); }   // held until DONE is written, so a waiter sees it
+  } closer{fd};
+  if (fd < 0) {
+    std::fprintf(stderr, "demlab: cannot open %s: %s\n", lock.string().c_str(), std::strerror(errno));
+    return 1;
+  }
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    std::fprintf(stderr, "demlab: %s is being run by another process; waiting for it to end\n", dir.string().c_str());
+    if (flock(fd, LOCK_EX) != 0) {
+      std::fprintf(stderr, "demlab: cannot lock %s: %s\n", lock.string().c_str(), std::strerror(errno));
+      return 1;
+    }
+  }
+  if (fs::exists(dir / "DONE")) return 0;   // finished by the process we waited for
   const fs::path run = dir / "run";
   std::vector<std::string> argv{self, "run", (dir / "scenario.toml").string(), "--out", run.string(), "--quiet"};
   argv.push_back(fs::exists(run / "run_state.json") ? "--resume" : "--overwrite");

@@ -100,6 +100,35 @@ TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   EXPECT_EQ(rows[2][2], "done");
 }
 
+// Two sweeps on one folder at once (two orchestrators, or a rerun beside a run left behind by a
+// killed one): each case folder is run by one process; the other waits for it and takes its result.
+TEST(Sweep, TwoSweepsOnOneFolderRunEachCaseOnce) {
+  const fs::path out = fs::temp_directory_path() / ("demlab-sweep-two-" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const std::string args = "sweep " + kSweep + " -j 2 --threads 1 --out " + out.string();
+  int code_b = -1;
+  std::thread b([&] { code_b = demlab(args, out.string() + ".b.log"); });
+  const int code_a = demlab(args, out.string() + ".a.log");
+  b.join();
+  ASSERT_EQ(code_a, 0) << read(out.string() + ".a.log");
+  ASSERT_EQ(code_b, 0) << read(out.string() + ".b.log");
+  int cases = 0;
+  for (const auto& e : fs::directory_iterator(out / "cases")) {
+    ++cases;
+    EXPECT_TRUE(fs::exists(e.path() / "DONE")) << e.path();
+    // a finished run prints its summary (with its run id) to the case's run.log, once per run
+    const std::string log = read(e.path() / "run.log");
+    std::size_t runs = 0;
+    for (std::size_t at = log.find("\"run_id\""); at != std::string::npos; at = log.find("\"run_id\"", at + 1)) ++runs;
+    EXPECT_EQ(runs, 1u) << e.path() << ":\n" << log;
+  }
+  EXPECT_EQ(cases, 2);
+  const auto rows = csv(out / "aggregate.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][2], "done");
+  EXPECT_EQ(rows[2][2], "done");
+}
+
 TEST(Sweep, BadSweepFilesNameTheKey) {
   const fs::path d = fs::temp_directory_path() / ("demlab-sweep-bad-" + std::to_string(getpid()));
   fs::create_directories(d);

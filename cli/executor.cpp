@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 
 #include <fcntl.h>
@@ -19,6 +20,11 @@
 namespace demlab::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void on_stop(int sig) { g_stop = sig; }
+}  // namespace
 
 int run_case_dir(const fs::path& dir, int threads, const std::string& self, bool figures) {
   // One process at a time per case folder: two invocations on one cache (or a run left behind by a
@@ -107,12 +113,25 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
       std::fprintf(stderr, "demlab: sbatch ended with status %d; see %s\n", WIFEXITED(st) ? WEXITSTATUS(st) : -1,
                    (out / "slurm" / "sbatch.out").string().c_str());
   } else {
+    // SIGINT / SIGTERM: pass it on to every running case (each in its own process group, so that
+    // `demlab run` inside stops its processes and keeps a resumable folder), wait for them, then end
+    // by the same signal. Without this, killing the parent alone left the runs going.
+    struct sigaction sa {}, old_int {}, old_term {};
+    sa.sa_handler = on_stop;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;   // no SA_RESTART: wait() returns EINTR
+    g_stop = 0;
+    // a signal the caller ignores stays ignored (a shell starts background jobs with SIGINT ignored)
+    sigaction(SIGINT, nullptr, &old_int);
+    sigaction(SIGTERM, nullptr, &old_term);
+    if (old_int.sa_handler != SIG_IGN) sigaction(SIGINT, &sa, nullptr);
+    if (old_term.sa_handler != SIG_IGN) sigaction(SIGTERM, &sa, nullptr);
     std::map<pid_t, std::string> running;
     std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
     std::size_t next = 0;
     std::vector<std::string> queue = todo;
     while (next < queue.size() || !running.empty()) {
-      while (running.size() < static_cast<std::size_t>(cfg.jobs) && next < queue.size()) {
+      while (!g_stop && running.size() < static_cast<std::size_t>(cfg.jobs) && next < queue.size()) {
         const std::string id = queue[next++];
         CaseStatus& s = state[id];
         if (tries[id] > cfg.retries) {
@@ -125,14 +144,27 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
         s.status = "running";
         s.started = utc_now();
         const pid_t pid = fork();
-        if (pid == 0) _exit(run_case_dir(out / "cases" / id, cfg.threads, cfg.self, cfg.figures));
+        if (pid == 0) {
+          setpgid(0, 0);
+          _exit(run_case_dir(out / "cases" / id, cfg.threads, cfg.self, cfg.figures));
+        }
+        setpgid(pid, pid);
         running[pid] = id;
         if (cfg.verbose) std::printf("demlab %s: started %s (attempt %d)\n", cfg.job_name.c_str(), id.c_str(), s.attempts);
         std::fflush(stdout);
         on_change();
       }
+      if (g_stop && next < queue.size()) next = queue.size();   // start nothing more
       int st = 0;
       const pid_t pid = wait(&st);
+      if (pid < 0 && errno == EINTR) {
+        if (g_stop) {
+          std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (their folders resume)\n", cfg.job_name.c_str(),
+                       g_stop == SIGINT ? "interrupted" : "terminated", running.size());
+          for (const auto& [p, id] : running) kill(-p, SIGTERM);
+        }
+        continue;
+      }
       if (pid < 0) break;
       const auto it = running.find(pid);
       if (it == running.end()) continue;
@@ -149,9 +181,17 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
       } else {
         s.status = "failed";
       }
+      if (g_stop && s.status == "pending") s.status = "failed";   // no retry after a stop
       if (cfg.verbose) std::printf("demlab %s: %s %s (exit %d)\n", cfg.job_name.c_str(), id.c_str(), s.status.c_str(), s.exit_code);
       std::fflush(stdout);
       on_change();
+    }
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    if (g_stop) {
+      const int sig = g_stop;
+      std::fflush(stdout);
+      raise(sig);   // the default action: end as the signal asked (130 / 143 to a shell)
     }
   }
 }

@@ -100,6 +100,65 @@ TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   EXPECT_EQ(rows[2][2], "done");
 }
 
+// The pids of the `demlab run` processes working in `out` (their command line names it).
+std::vector<pid_t> runs_in(const fs::path& out) {
+  std::vector<pid_t> pids;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmd = read(e.path() / "cmdline");
+    for (char& c : cmd) if (c == '\0') c = ' ';
+    if (cmd.find(" run ") != std::string::npos && cmd.find(out.string()) != std::string::npos) pids.push_back(std::stoi(name));
+  }
+  return pids;
+}
+
+// SIGTERM to the sweep alone (a scheduler's or a user's kill, not the whole process group): the sweep
+// stops its running case, which keeps a resumable folder, and ends by the signal; no run is left
+// behind, and the next sweep finishes the job.
+TEST(Sweep, TerminatedSweepStopsItsRunsAndResumes) {
+  const fs::path out = fs::temp_directory_path() / ("demlab-sweep-term-" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    const std::string log = out.string() + ".first.log";
+    freopen(log.c_str(), "w", stdout);
+    freopen(log.c_str(), "a", stderr);
+    execl(DEMLAB_BINARY, DEMLAB_BINARY, "sweep", kSweep.c_str(), "--threads", "1", "--out", out.c_str(), nullptr);
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  bool started = false;
+  for (int k = 0; k < 600 && !started; ++k) {
+    std::this_thread::sleep_for(100ms);
+    std::error_code ec;
+    if (!fs::exists(out / "cases", ec)) continue;
+    for (const auto& e : fs::directory_iterator(out / "cases", ec))
+      if (fs::exists(e.path() / "run" / "run_state.json", ec)) started = true;
+  }
+  ASSERT_TRUE(started);
+  ASSERT_FALSE(runs_in(out).empty());
+  kill(pid, SIGTERM);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st << "\n" << read(out.string() + ".first.log");
+  // nothing of the sweep is left running (the run's own processes take a moment to end)
+  std::vector<pid_t> left = runs_in(out);
+  for (int k = 0; k < 100 && !left.empty(); ++k) {
+    std::this_thread::sleep_for(100ms);
+    left = runs_in(out);
+  }
+  EXPECT_TRUE(left.empty()) << left.size() << " run(s) left behind";
+  for (pid_t p : left) kill(p, SIGKILL);
+  ASSERT_EQ(demlab("sweep " + kSweep + " --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");
+  const auto rows = csv(out / "aggregate.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][2], "done");
+  EXPECT_EQ(rows[2][2], "done");
+}
+
 // Two sweeps on one folder at once (two orchestrators, or a rerun beside a run left behind by a
 // killed one): each case folder is run by one process; the other waits for it and takes its result.
 TEST(Sweep, TwoSweepsOnOneFolderRunEachCaseOnce) {

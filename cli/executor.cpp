@@ -10,6 +10,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +25,13 @@ namespace fs = std::filesystem;
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_stop(int sig) { g_stop = sig; }
+// in a case's process (the leader of its own group): pass a stop on to the run, once
+void forward_to_group(int) {
+  struct sigaction ign {};
+  ign.sa_handler = SIG_IGN;
+  sigaction(SIGTERM, &ign, nullptr);
+  kill(0, SIGTERM);
+}
 }  // namespace
 
 int run_case_dir(const fs::path& dir, int threads, const std::string& self, bool figures) {
@@ -143,9 +151,19 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
         write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
         s.status = "running";
         s.started = utc_now();
+        const pid_t parent = getpid();
         const pid_t pid = fork();
         if (pid == 0) {
+          // its own process group, so a stop reaches the run and nothing else; SIGTERM (from the
+          // parent, or from the kernel when the parent dies, even by SIGKILL) goes on to the group
           setpgid(0, 0);
+          struct sigaction fw {};
+          fw.sa_handler = forward_to_group;
+          sigemptyset(&fw.sa_mask);
+          sigaction(SIGTERM, &fw, nullptr);
+          signal(SIGINT, SIG_IGN);
+          prctl(PR_SET_PDEATHSIG, SIGTERM);
+          if (getppid() != parent) forward_to_group(SIGTERM);   // the parent died before prctl
           _exit(run_case_dir(out / "cases" / id, cfg.threads, cfg.self, cfg.figures));
         }
         setpgid(pid, pid);
@@ -161,7 +179,7 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
         if (g_stop) {
           std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (their folders resume)\n", cfg.job_name.c_str(),
                        g_stop == SIGINT ? "interrupted" : "terminated", running.size());
-          for (const auto& [p, id] : running) kill(-p, SIGTERM);
+          for (const auto& [p, id] : running) kill(p, SIGTERM);   // the case's process passes it on to its group
         }
         continue;
       }

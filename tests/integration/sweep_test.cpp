@@ -70,6 +70,20 @@ TEST(Sweep, RunsEveryCaseResumesAndAggregates) {
   EXPECT_EQ(read(out / "aggregate.csv"), before);
 }
 
+// The pids of the `demlab run` processes working in `out` (their command line names it).
+std::vector<pid_t> runs_in(const fs::path& out) {
+  std::vector<pid_t> pids;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmd = read(e.path() / "cmdline");
+    for (char& c : cmd) if (c == '\0') c = ' ';
+    if (cmd.find(" run ") != std::string::npos && cmd.find(out.string()) != std::string::npos) pids.push_back(std::stoi(name));
+  }
+  return pids;
+}
+
 TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   const fs::path out = fs::temp_directory_path() / ("demlab-sweep-int-" + std::to_string(getpid()));
   fs::remove_all(out);
@@ -93,25 +107,19 @@ TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   kill(-pid, SIGKILL);
   int st = 0;
   waitpid(pid, &st, 0);
+  // the case was told to stop when its parent died, even by SIGKILL: no run is left behind
+  std::vector<pid_t> left = runs_in(out);
+  for (int k = 0; k < 100 && !left.empty(); ++k) {
+    std::this_thread::sleep_for(100ms);
+    left = runs_in(out);
+  }
+  EXPECT_TRUE(left.empty()) << left.size() << " run(s) left behind";
+  for (pid_t p : left) kill(p, SIGKILL);
   ASSERT_EQ(demlab("sweep " + kSweep + " --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");
   const auto rows = csv(out / "aggregate.csv");
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[1][2], "done");
   EXPECT_EQ(rows[2][2], "done");
-}
-
-// The pids of the `demlab run` processes working in `out` (their command line names it).
-std::vector<pid_t> runs_in(const fs::path& out) {
-  std::vector<pid_t> pids;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/proc", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmd = read(e.path() / "cmdline");
-    for (char& c : cmd) if (c == '\0') c = ' ';
-    if (cmd.find(" run ") != std::string::npos && cmd.find(out.string()) != std::string::npos) pids.push_back(std::stoi(name));
-  }
-  return pids;
 }
 
 // SIGTERM to the sweep alone (a scheduler's or a user's kill, not the whole process group): the sweep

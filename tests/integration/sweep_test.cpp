@@ -84,6 +84,16 @@ std::vector<pid_t> runs_in(const fs::path& out) {
   return pids;
 }
 
+// Those still there after waiting up to `wait` for them to end.
+std::vector<pid_t> runs_after(const fs::path& out, std::chrono::milliseconds wait) {
+  std::vector<pid_t> left = runs_in(out);
+  for (auto t = 0ms; t < wait && !left.empty(); t += 100ms) {
+    std::this_thread::sleep_for(100ms);
+    left = runs_in(out);
+  }
+  return left;
+}
+
 TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   const fs::path out = fs::temp_directory_path() / ("demlab-sweep-int-" + std::to_string(getpid()));
   fs::remove_all(out);
@@ -108,11 +118,7 @@ TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   int st = 0;
   waitpid(pid, &st, 0);
   // the case was told to stop when its parent died, even by SIGKILL: no run is left behind
-  std::vector<pid_t> left = runs_in(out);
-  for (int k = 0; k < 100 && !left.empty(); ++k) {
-    std::this_thread::sleep_for(100ms);
-    left = runs_in(out);
-  }
+  const std::vector<pid_t> left = runs_after(out, 10s);
   EXPECT_TRUE(left.empty()) << left.size() << " run(s) left behind";
   for (pid_t p : left) kill(p, SIGKILL);
   ASSERT_EQ(demlab("sweep " + kSweep + " --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");
@@ -153,11 +159,7 @@ TEST(Sweep, TerminatedSweepStopsItsRunsAndResumes) {
   waitpid(pid, &st, 0);
   EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st << "\n" << read(out.string() + ".first.log");
   // nothing of the sweep is left running (the run's own processes take a moment to end)
-  std::vector<pid_t> left = runs_in(out);
-  for (int k = 0; k < 100 && !left.empty(); ++k) {
-    std::this_thread::sleep_for(100ms);
-    left = runs_in(out);
-  }
+  const std::vector<pid_t> left = runs_after(out, 10s);
   EXPECT_TRUE(left.empty()) << left.size() << " run(s) left behind";
   for (pid_t p : left) kill(p, SIGKILL);
   ASSERT_EQ(demlab("sweep " + kSweep + " --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");

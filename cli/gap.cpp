@@ -296,7 +296,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         // fitted-row chi2 112, next to a true 0.183, because the profile's minimum was that run)
         std::vector<std::pair<double, double>> at;
         for (const auto& e : x.evaluated) at.push_back({e.first, gap::chi2(d.observed - crn - e.second, d.sigma, d.train)});
-        want = gap::refine_step(at, tol, x.cand.lo, x.cand.hi);
+        want = gap::refine_step(at, tol);
         near = !std::isfinite(want);
       }
       if (!near) next.push_back({order[q], want});
@@ -346,15 +346,14 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (good[k]) ok.insert(set[k]);
     return ok;
   };
-  const auto by_verdict = [&](std::vector<int> set) {
-    const std::set<int> ok = admissible(set);
+  const auto by_verdict = [&](std::vector<int> set, const std::set<int>& ok) {
     std::sort(set.begin(), set.end(), [&](int a, int b) {
       if (ok.count(a) != ok.count(b)) return ok.count(a) > ok.count(b);
       return d.cands[a].chi2_test < d.cands[b].chi2_test;
     });
     return set;
   };
-  lead = by_verdict(lead);
+  lead = by_verdict(lead, admissible(lead));
   const int n_conf = std::min<int>(st.confirm, n_lead);
   std::vector<std::string> batch;
   std::vector<std::pair<int, int>> where;   // (candidate, seed)
@@ -389,7 +388,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     if (d.cands[c].confirmed) confirmed.push_back(static_cast<int>(c));
   const std::set<int> ok = admissible(confirmed);
   for (int c : ok) d.cands[c].admissible = true;
-  const int best = confirmed.empty() ? -1 : by_verdict(confirmed).front();
+  const int best = confirmed.empty() ? -1 : by_verdict(confirmed, ok).front();
   d.best = best;
   // held-out weights exp(-chi2/2) over the admissible confirmed candidates and the baseline ("none"),
   // relative to the best

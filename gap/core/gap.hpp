@@ -189,6 +189,6 @@ std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long d
 // evaluated range, and a step outwards once took friction 0.364 to 0.303, fitted-row chi2 15.3 -> 6.4
 // on seed 0 with the held-out chi2 12 -> 474, against a true 0.341) or its bracket is narrower than
 // 2 tol: there is nothing left to refine inside the bracket.
-double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, double lo, double hi);
+double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol);
 
 }  // namespace demlab::gap

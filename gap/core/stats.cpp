@@ -137,7 +137,7 @@ std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long d
   return ok;
 }
 
-double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, double lo, double hi) {
+double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol) {
   const double none = std::numeric_limits<double>::quiet_NaN();
   std::sort(chi2_at.begin(), chi2_at.end());
   if (chi2_at.size() < 3) return none;
@@ -150,7 +150,7 @@ double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol, d
   const auto [c, fc] = chi2_at[i + 1];
   if (c - a < 2 * tol) return none;
   const auto far_from_runs = [&](double x) {
-    return x >= lo && x <= hi && x > a + tol && x < c - tol && std::fabs(x - b) >= tol;
+    return x > a + tol && x < c - tol && std::fabs(x - b) >= tol;   // inside the runs' bracket, so inside the range
   };
   // vertex of the parabola through (a, fa), (b, fb), (c, fc)
   const double p = (b - a) * (b - a) * (fb - fc) - (b - c) * (b - c) * (fb - fa);

@@ -303,7 +303,7 @@ TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
   // bracket and at least tol from every run made so far
   double best = 0.2;
   for (int k = 0; k < 12; ++k) {
-    const double x = refine_step(at, tol, 0.0, 1.0);
+    const double x = refine_step(at, tol);
     if (!std::isfinite(x)) break;
     for (const auto& e : at) EXPECT_GE(std::fabs(x - e.first), tol) << "step " << k;
     EXPECT_GT(x, 0.03);
@@ -315,13 +315,13 @@ TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
   EXPECT_LT(f(best), f(0.2));
   // an exact parabola: one step lands on its vertex
   const auto g = [](double eta) { return 3.0 + 50 * (eta - 0.41) * (eta - 0.41); };
-  EXPECT_NEAR(refine_step({{0.1, g(0.1)}, {0.5, g(0.5)}, {0.9, g(0.9)}}, 0.01, 0.0, 1.0), 0.41, 1e-12);
+  EXPECT_NEAR(refine_step({{0.1, g(0.1)}, {0.5, g(0.5)}, {0.9, g(0.9)}}, 0.01), 0.41, 1e-12);
   // nothing to refine: the lowest run at an end (the profile steps outwards), too few runs, a
   // bracket narrower than 2 tol
-  EXPECT_FALSE(std::isfinite(refine_step({{0.364, 1.0}, {0.44, 2.0}, {0.59, 3.0}}, 0.02, 0.0, 1.0)));
-  EXPECT_FALSE(std::isfinite(refine_step({{0.1, 3.0}, {0.5, 2.0}, {0.9, 1.0}}, 0.01, 0.0, 1.0)));
-  EXPECT_FALSE(std::isfinite(refine_step({{0.1, 2.0}, {0.5, 1.0}}, 0.01, 0.0, 1.0)));
-  EXPECT_FALSE(std::isfinite(refine_step({{0.49, 2.0}, {0.5, 1.0}, {0.51, 2.0}}, 0.01, 0.0, 1.0)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.364, 1.0}, {0.44, 2.0}, {0.59, 3.0}}, 0.02)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.1, 3.0}, {0.5, 2.0}, {0.9, 1.0}}, 0.01)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.1, 2.0}, {0.5, 1.0}}, 0.01)));
+  EXPECT_FALSE(std::isfinite(refine_step({{0.49, 2.0}, {0.5, 1.0}, {0.51, 2.0}}, 0.01)));
 }
 
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {

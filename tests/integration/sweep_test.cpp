@@ -94,30 +94,36 @@ std::vector<pid_t> runs_after(const fs::path& out, std::chrono::milliseconds wai
   return left;
 }
 
-TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
-  const fs::path out = fs::temp_directory_path() / ("demlab-sweep-int-" + std::to_string(getpid()));
-  fs::remove_all(out);
+// `demlab sweep` on the test sweep as a child in its own process group (output to `log` if given).
+pid_t start_sweep(const fs::path& out, const std::string& log = "") {
   const pid_t pid = fork();
   if (pid == 0) {
     setpgid(0, 0);
+    if (!log.empty()) {
+      freopen(log.c_str(), "w", stdout);
+      freopen(log.c_str(), "a", stderr);
+    }
     execl(DEMLAB_BINARY, DEMLAB_BINARY, "sweep", kSweep.c_str(), "--threads", "1", "--out", out.c_str(), nullptr);
     _exit(127);
   }
   setpgid(pid, pid);
-  // wait until the first case has completed a few load steps, then kill the whole sweep
-  bool started = false;
-  for (int k = 0; k < 600 && !started; ++k) {
+  return pid;
+}
+
+// Waits (up to 60 s) until a case has completed a few load steps (its run_state.json exists).
+bool a_case_started(const fs::path& out) {
+  for (int k = 0; k < 600; ++k) {
     std::this_thread::sleep_for(100ms);
     std::error_code ec;
     if (!fs::exists(out / "cases", ec)) continue;
     for (const auto& e : fs::directory_iterator(out / "cases", ec))
-      if (fs::exists(e.path() / "run" / "run_state.json", ec)) started = true;
+      if (fs::exists(e.path() / "run" / "run_state.json", ec)) return true;
   }
-  ASSERT_TRUE(started);
-  kill(-pid, SIGKILL);
-  int st = 0;
-  waitpid(pid, &st, 0);
-  // the case was told to stop when its parent died, even by SIGKILL: no run is left behind
+  return false;
+}
+
+// After a stopped sweep: no run of it is left behind, and the next sweep finishes both cases.
+void expect_nothing_left_and_resume(const fs::path& out) {
   const std::vector<pid_t> left = runs_after(out, 10s);
   EXPECT_TRUE(left.empty()) << left.size() << " run(s) left behind";
   for (pid_t p : left) kill(p, SIGKILL);
@@ -128,45 +134,34 @@ TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
   EXPECT_EQ(rows[2][2], "done");
 }
 
+TEST(Sweep, InterruptedSweepResumesTheUnfinishedCase) {
+  const fs::path out = fs::temp_directory_path() / ("demlab-sweep-int-" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const pid_t pid = start_sweep(out);
+  // wait until the first case has completed a few load steps, then kill the whole sweep
+  ASSERT_TRUE(a_case_started(out));
+  kill(-pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  // the case was told to stop when its parent died, even by SIGKILL
+  expect_nothing_left_and_resume(out);
+}
+
 // SIGTERM to the sweep alone (a scheduler's or a user's kill, not the whole process group): the sweep
 // stops its running case, which keeps a resumable folder, and ends by the signal; no run is left
 // behind, and the next sweep finishes the job.
 TEST(Sweep, TerminatedSweepStopsItsRunsAndResumes) {
   const fs::path out = fs::temp_directory_path() / ("demlab-sweep-term-" + std::to_string(getpid()));
   fs::remove_all(out);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    setpgid(0, 0);
-    const std::string log = out.string() + ".first.log";
-    freopen(log.c_str(), "w", stdout);
-    freopen(log.c_str(), "a", stderr);
-    execl(DEMLAB_BINARY, DEMLAB_BINARY, "sweep", kSweep.c_str(), "--threads", "1", "--out", out.c_str(), nullptr);
-    _exit(127);
-  }
-  setpgid(pid, pid);
-  bool started = false;
-  for (int k = 0; k < 600 && !started; ++k) {
-    std::this_thread::sleep_for(100ms);
-    std::error_code ec;
-    if (!fs::exists(out / "cases", ec)) continue;
-    for (const auto& e : fs::directory_iterator(out / "cases", ec))
-      if (fs::exists(e.path() / "run" / "run_state.json", ec)) started = true;
-  }
-  ASSERT_TRUE(started);
+  const pid_t pid = start_sweep(out, out.string() + ".first.log");
+  ASSERT_TRUE(a_case_started(out));
   ASSERT_FALSE(runs_in(out).empty());
   kill(pid, SIGTERM);
   int st = 0;
   waitpid(pid, &st, 0);
   EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st << "\n" << read(out.string() + ".first.log");
   // nothing of the sweep is left running (the run's own processes take a moment to end)
-  const std::vector<pid_t> left = runs_after(out, 10s);
-  EXPECT_TRUE(left.empty()) << left.size() << " run(s) left behind";
-  for (pid_t p : left) kill(p, SIGKILL);
-  ASSERT_EQ(demlab("sweep " + kSweep + " --threads 1 --out " + out.string(), out.string() + ".log"), 0) << read(out.string() + ".log");
-  const auto rows = csv(out / "aggregate.csv");
-  ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[1][2], "done");
-  EXPECT_EQ(rows[2][2], "done");
+  expect_nothing_left_and_resume(out);
 }
 
 // Two sweeps on one folder at once (two orchestrators, or a rerun beside a run left behind by a

@@ -56,6 +56,7 @@ endif()
 demlab_add_test(unit_controller SOURCES unit/controller/failure_test.cpp LIBS ctl_core LABELS unit)
 demlab_add_test(unit_analyzer SOURCES unit/analyzer/chains_test.cpp LIBS ana_core LABELS unit)
 demlab_add_test(unit_bus SOURCES unit/bus/protocol_test.cpp unit/bus/curve_test.cpp LIBS demlab_bus LABELS unit)
+demlab_add_test(unit_util SOURCES unit/util/files_test.cpp LIBS demlab_util LABELS unit)
 
 # Fuzzing: the seed-corpus writer is built always; the libFuzzer target only with clang and
 # -DDEMLAB_FUZZ=ON (scripts/fuzz.sh, run by scripts/test.sh).

@@ -7,7 +7,8 @@
 
 namespace demlab {
 
-// Writes text to PATH.tmp and renames it over PATH. InputError naming the file if it cannot.
+// Writes text to a temporary beside PATH (unique to the process and call) and renames it over PATH,
+// so readers see the old or the new text, never part of one. InputError naming the file if it cannot.
 void write_atomic(const std::filesystem::path& path, const std::string& text);
 // The whole file; InputError naming it if it cannot be read.
 std::string read_file(const std::filesystem::path& path);

@@ -140,12 +140,16 @@ struct Settings {
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
+  double cap_kPa = 0;   // the resolved --max-kPa (0: none); the candidates' runs stop there, the baseline's do not
+  bool cap_binds = false;   // below the scenario's own top load
 };
 
 struct CandidateResult {
   gap::Candidate cand;
   gap::Score score;
   gap::Score score_static;                              // without the hold-time rows (= score when there are none)
+  double gain = 0, gain_static = 0;                     // the score's chi2 reduction within the range (gap::gain_within_range)
+  double screen_drop = 0, screen_drop_static = 0;       // fitted-row chi2 at the baseline minus at the screening run (seed 0)
   std::vector<std::pair<double, VectorXd>> evaluated;   // on seed 0
   bool refit = false, confirmed = false;
   bool admissible = false;                              // fits its fitted rows about as well as the best (confirmed only)
@@ -172,9 +176,12 @@ struct Diagnosis {
   double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
 };
 
-std::string seeded(const Settings& s, const std::vector<std::pair<std::string, std::string>>& ov, int seed_index) {
+// The scenario of one run: the base with `ov`, the common overrides (the load cap unless `capped` is
+// false) and the packing seed.
+std::string seeded(const Settings& s, const std::vector<std::pair<std::string, std::string>>& ov, int seed_index, bool capped = true) {
   auto o = ov;
-  o.insert(o.end(), s.common.begin(), s.common.end());
+  for (const auto& c : s.common)
+    if (capped || c.first != "loading.max_kPa") o.push_back(c);
   o.push_back({"run.seed", std::to_string(s.base.seed + static_cast<std::uint64_t>(seed_index))});
   return scn::apply_overrides(s.base_text, s.scenario_path, o, s.base_dir);
 }
@@ -212,7 +219,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
 
   // phase 1: baseline on every seed, one screening run per candidate on seed 0
   std::vector<std::string> base_ids, ids;
-  for (int k = 0; k < st.seeds; ++k) base_ids.push_back(cache.add(seeded(st, {}, k), st.scenario_path));
+  // the baseline runs to its own failure, uncapped: a cap would censor its failure loads and hide their
+  // spread between seeds (on the reduced box they fail between 44 and 74 kPa; capped at 45 kPa, the
+  // failure load's sigma fell from about 12 to 1.1 kPa and that one row steered every fit)
+  for (int k = 0; k < st.seeds; ++k) base_ids.push_back(cache.add(seeded(st, {}, k, !st.cap_binds), st.scenario_path));
   ids = base_ids;
   std::vector<std::string> screen_ids;
   for (auto& c : d.cands) {
@@ -220,9 +230,14 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     ids.push_back(screen_ids.back());
   }
   cache.run(ids, "baseline x" + std::to_string(st.seeds) + " + screening");
-  for (const auto& id : base_ids) d.base_seeds.push_back(gap::predict(d.features, cache.result(id), p0));
+  std::vector<VectorXd> base_raw;   // the seeds' spread is taken from these, the comparisons from the censored ones
+  for (const auto& id : base_ids) {
+    base_raw.push_back(gap::predict(d.features, cache.result(id), p0));
+    d.base_seeds.push_back(base_raw.back());
+    gap::censor_at(d.base_seeds.back(), d.features, cache.result(id), st.cap_kPa);
+  }
   d.base_mean = mean_of(d.base_seeds);
-  d.sigma = gap::noise_sigma(d.features, d.base_seeds, st.base.loading.coarse_step_kPa,
+  d.sigma = gap::noise_sigma(d.features, base_raw, st.base.loading.coarse_step_kPa,
                              cache.result(base_ids.front()).curve.hold_resolution_s);
   const VectorXd r = d.observed - d.base_mean;
   std::vector<bool> all(n, true);
@@ -252,23 +267,43 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (j != c && (d.cands[j].cand.name == "friction" || d.cands[j].cand.name == "stiffness")) theta.push_back(static_cast<int>(j));
     Eigen::MatrixXd s_theta(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(theta.size()));
     for (std::size_t j = 0; j < theta.size(); ++j) s_theta.col(static_cast<Eigen::Index>(j)) = sens[static_cast<std::size_t>(theta[j])];
-    d.cands[c].score = gap::score_test(r, sens[c], s_theta, d.sigma, d.train);
-    d.cands[c].score_static = has_hold ? gap::score_test(r, sens[c], s_theta, d.sigma, train_static) : d.cands[c].score;
+    auto& x = d.cands[c];
+    x.score = gap::score_test(r, sens[c], s_theta, d.sigma, d.train);
+    x.score_static = has_hold ? gap::score_test(r, sens[c], s_theta, d.sigma, train_static) : x.score;
+    x.gain = gap::gain_within_range(x.score, x.cand.baseline, x.cand.lo, x.cand.hi);
+    x.gain_static = gap::gain_within_range(x.score_static, x.cand.baseline, x.cand.lo, x.cand.hi);
+    // the screening run against the baseline on its seed, both against the observations moved to seed 0
+    const VectorXd r0 = d.observed - (d.base_mean - b0) - b0, rs = d.observed - (d.base_mean - b0) - x.evaluated.back().second;
+    x.screen_drop = gap::chi2(r0, d.sigma, d.train) - gap::chi2(rs, d.sigma, d.train);
+    x.screen_drop_static = has_hold ? gap::chi2(r0, d.sigma, train_static) - gap::chi2(rs, d.sigma, train_static) : x.screen_drop;
   }
 
   // phase 2: refit the leaders on seed 0 (1-D search on the fitted rows). The leaders are the highest
   // scores on all fitted rows; with hold times, the highest score without them is always among them:
   // a hold time responds to a candidate far from linearly (it grows steeply towards failure), so a
   // screening step's linear signature can overrate every candidate that lengthens the holds at all
-  std::vector<int> order(d.cands.size());
-  for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return d.cands[a].score.lm > d.cands[b].score.lm; });
+  std::vector<double> gain, drop, gain_static, drop_static;
+  for (const auto& x : d.cands) {
+    gain.push_back(x.gain), drop.push_back(x.screen_drop);
+    gain_static.push_back(x.gain_static), drop_static.push_back(x.screen_drop_static);
+  }
+  std::vector<int> order = gap::lead_order(gain, drop);
   const int n_lead = std::min<int>(st.leaders, static_cast<int>(order.size()));
   if (has_hold && n_lead >= 2) {
-    const int top_static = *std::max_element(order.begin(), order.end(), [&](int a, int b) {
-      return d.cands[a].score_static.lm < d.cands[b].score_static.lm; });
+    const int top_static = gap::lead_order(gain_static, drop_static).front();
     const auto at = std::find(order.begin(), order.end(), top_static);
     if (at - order.begin() >= n_lead) std::rotate(order.begin() + n_lead - 1, at, at + 1);
+  }
+  {
+    std::string names;
+    for (int q = 0; q < n_lead; ++q) {
+      const auto& x = d.cands[order[q]];
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s%s (gain %.1f, screening run %.1f)", q ? ", " : "", x.cand.name.c_str(), x.gain, x.screen_drop);
+      names += buf;
+    }
+    std::printf("demlab gap: screening done; refitting %s\n", names.c_str());
+    std::fflush(stdout);
   }
   const VectorXd crn = d.base_mean - b0;   // seed 0 -> seed mean, from the baseline
   for (int it = 0; it < st.max_search; ++it) {
@@ -513,7 +548,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.end_array();
   j.end_object();
   // ranking: the verdict's order (confirmed, then the other refits; admissible first, each by held-out
-  // chi2), then the rest by score
+  // chi2), then the rest by what leads the refits (gap::lead_order)
   std::vector<int> rank(d.cands.size());
   for (std::size_t c = 0; c < rank.size(); ++c) rank[c] = static_cast<int>(c);
   std::sort(rank.begin(), rank.end(), [&](int a, int b) {
@@ -522,7 +557,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     if (x.confirmed != y.confirmed) return x.confirmed;
     if (x.refit && x.admissible != y.admissible) return x.admissible;
     if (x.refit) return x.chi2_test < y.chi2_test;
-    return x.score.lm > y.score.lm;
+    return x.gain != y.gain ? x.gain > y.gain : x.screen_drop > y.screen_drop;
   });
   j.key("ranking").begin_array();
   for (int c : rank) {
@@ -537,6 +572,9 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("lm", x.score.lm);
     j.field("p_value", x.score.p_value);
     j.field("lm_without_hold_time", x.score_static.lm);
+    j.field("projected", x.score.projected);
+    j.field("gain_within_range", x.gain);
+    j.field("screen_chi2_drop", x.screen_drop);
     j.field("one_step_magnitude", x.cand.baseline + x.score.step);
     j.field("explained_share", x.score.explained);
     j.field("signature_cosine", x.score.cosine);
@@ -605,6 +643,12 @@ void set_load_cap(Settings& s, double cap) {
   std::string v = b;
   if (v.find_first_of(".e") == std::string::npos) v += ".0";
   s.common.push_back({"loading.max_kPa", v});
+  s.cap_kPa = cap;
+  // the scenario's own top load: a cap at or above it changes no run
+  const auto& l = s.base.loading;
+  double top = l.steps_kPa.empty() ? l.max_kPa : l.steps_kPa.back();
+  for (double p : l.surcharge_kPa) top = std::max(top, p);
+  s.cap_binds = cap < top;
 }
 
 // --max-kPa auto: 1.25 x the highest load the observations speak of, in whole kPa. The model beyond

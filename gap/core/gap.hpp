@@ -104,6 +104,11 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // its failing step left out (its last 3 holds when it failed before them). InputError when the observations have hold times
 // and the run has none.
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
+// The failure-load rows of `y` (predicted from `run`) as a run capped at `cap_kPa` would report them: a
+// failure beyond the last ladder load at or below the cap is not seen, and the run counts as failing
+// at that load (the capped runs' own rule). So an uncapped baseline, whose spread between seeds sets
+// the noise, compares with capped candidates on the same footing. No change when cap_kPa <= 0.
+void censor_at(Eigen::VectorXd& y, const std::vector<Feature>& f, const RunResult& run, double cap_kPa);
 
 // The noise: sigma^2 = sigma_obs^2 + sigma_seed^2 + sigma_floor^2, with sigma_seed the spread of the
 // baseline over packing seeds (for a settlement, the largest over the settlement rows within 2 load
@@ -157,9 +162,25 @@ struct Score {
   double explained = 0;      // lm / X^2 of the residual
   double cosine = 0;         // of the projected signature with the residual (weighted)
   Eigen::VectorXd signature; // the projected sensitivity
+  bool projected = false;    // false when the fitted rows are too few to project the recalibration out
 };
 Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta,
                  const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
+
+// The chi2 reduction the score's linear model reaches within a candidate's range [lo, hi] from its
+// baseline: lm when the one-step magnitude lies inside the range, lm t (2 - t) when the range cuts
+// the step to the fraction t, and 0 when the step points out of the range (a candidate at its lower
+// bound cannot lower the magnitude). So a score whose linear estimate no magnitude can reach does not
+// lead the refits.
+double gain_within_range(const Score& s, double baseline, double lo, double hi);
+
+// Which candidates lead the refits: by the score's reachable gain (gain_within_range), ties broken by
+// screen_drop, the fitted-row chi2 at the baseline minus at the screening run (same seed, nothing
+// projected out). Ties arise on one fitted row, where every candidate's linear model fits it exactly
+// (the paper's experiment): then the candidates whose screening run already moved that row towards
+// the observation lead, ahead of those whose linear model extrapolates to the other side. Returns the
+// candidates' indices, leaders first.
+std::vector<int> lead_order(const std::vector<double>& gain, const std::vector<double>& screen_drop);
 
 // Weighted cosine between two signatures.
 double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma,

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/gap.hpp"
@@ -328,6 +329,18 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
     }
   }
   return y;
+}
+
+void censor_at(Eigen::VectorXd& y, const std::vector<Feature>& f, const RunResult& run, double cap_kPa) {
+  if (!(cap_kPa > 0)) return;
+  const double tol = 1e-9 * cap_kPa;
+  if (run.failure.detected && run.failure.max_kPa <= cap_kPa + tol) return;   // seen below the cap
+  double last = -std::numeric_limits<double>::infinity();
+  for (double p : run.curve.load_kPa)
+    if (p <= cap_kPa + tol) last = std::max(last, p);
+  if (!std::isfinite(last)) return;
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (f[k].observable == "failure_load") y[static_cast<Eigen::Index>(k)] = std::min(y[static_cast<Eigen::Index>(k)], last);
 }
 
 Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -63,7 +65,11 @@ Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen
                  const std::vector<bool>& mask) {
   const Eigen::VectorXd w = masked_weights(sigma, mask);
   Eigen::VectorXd st = s;
-  if (s_theta.cols() > 0) {
+  // with no more fitted rows than recalibration directions, recalibrating would absorb every residual
+  // and leave nothing to score (the paper's experiment has one fitted row, its failure load): then
+  // nothing is projected out, and the score says what the candidate alone could explain
+  const long rows = std::count(mask.begin(), mask.end(), true);
+  if (s_theta.cols() > 0 && rows > s_theta.cols()) {
     // P_perp = I - S (S^T W S)^-1 S^T W: what recalibrating theta would absorb is removed
     const Eigen::MatrixXd a = s_theta.transpose() * w.asDiagonal() * s_theta;
     const Eigen::VectorXd b = s_theta.transpose() * w.asDiagonal() * s;
@@ -71,6 +77,7 @@ Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen
     st = s - s_theta * coef;
   }
   Score out;
+  out.projected = s_theta.cols() > 0 && rows > s_theta.cols();
   out.signature = st;
   const double g = st.dot(w.asDiagonal() * r);
   const double info = st.dot(w.asDiagonal() * st);
@@ -83,6 +90,26 @@ Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen
     out.cosine = g / std::sqrt(info * x2 + std::numeric_limits<double>::min());
   }
   return out;
+}
+
+double gain_within_range(const Score& s, double baseline, double lo, double hi) {
+  if (!(s.lm > 0) || s.step == 0) return 0.0;
+  const double d = std::clamp(baseline + s.step, lo, hi) - baseline;
+  const double t = d / s.step;   // in [0, 1]: 1 inside the range, 0 when the step points out of it
+  return s.lm * t * (2 - t);
+}
+
+std::vector<int> lead_order(const std::vector<double>& gain, const std::vector<double>& screen_drop) {
+  if (gain.size() != screen_drop.size()) throw std::invalid_argument("gap::lead_order: sizes differ");
+  std::vector<int> order(gain.size());
+  for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const double ga = gain[static_cast<std::size_t>(a)], gb = gain[static_cast<std::size_t>(b)];
+    // equal within rounding: on one fitted row every reachable linear model fits it exactly
+    if (std::fabs(ga - gb) > 1e-9 * std::max({1.0, std::fabs(ga), std::fabs(gb)})) return ga > gb;
+    return screen_drop[static_cast<std::size_t>(a)] > screen_drop[static_cast<std::size_t>(b)];
+  });
+  return order;
 }
 
 double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {

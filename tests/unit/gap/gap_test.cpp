@@ -126,6 +126,34 @@ TEST(Features, PredictInterpolatesAndCensors) {
   EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[4], 20.0);  // censored at the last load
 }
 
+// An uncapped baseline is compared as a capped run would report it: a failure beyond the cap's last
+// ladder load becomes a hold there; one below it stays; settlements are untouched.
+TEST(Features, CensorAtTheCapLikeACappedRun) {
+  const Observations o = synthetic(5, 20);
+  const auto f = make_features(o, Holdout{});
+  RunResult run;
+  run.curve.load_kPa = {5, 10, 20, 30, 40};
+  run.curve.settlement_mm = {1.0, 2.0, 6.0, 7.0, 9.0};
+  run.failure = {true, true, 30, 40};
+  run.last_load_kPa = 40;
+  Eigen::VectorXd y = predict(f, run, 5.0);
+  ASSERT_DOUBLE_EQ(y[4], 35.0);
+  const Eigen::VectorXd raw = y;
+  censor_at(y, f, run, 25.0);   // the capped run would hold 20 kPa, its last load at or below 25
+  EXPECT_DOUBLE_EQ(y[4], 20.0);
+  EXPECT_EQ(y.head(4), raw.head(4));
+  y = raw;
+  censor_at(y, f, run, 40.0);   // seen below the cap
+  EXPECT_DOUBLE_EQ(y[4], 35.0);
+  y = raw;
+  censor_at(y, f, run, 0.0);    // no cap
+  EXPECT_DOUBLE_EQ(y[4], 35.0);
+  run.failure.detected = false;   // held the whole ladder, capped at 30: holds 30
+  y = predict(f, run, 5.0);
+  censor_at(y, f, run, 30.0);
+  EXPECT_DOUBLE_EQ(y[4], 30.0);
+}
+
 // The seed spread is pooled over +-2 load steps: a collapse one seed has at one load widens the band
 // of its neighbours, not of rows further away, and not of the failure load.
 TEST(Features, SeedSpreadIsPooledOverNeighbouringLoads) {
@@ -265,6 +293,43 @@ TEST(Stats, ScoreTestRecoversAnEffectAndProjectsOutRecalibration) {
   Eigen::VectorXd noise(n);
   for (int k = 0; k < n; ++k) noise[k] = nd(rng);
   EXPECT_GT(score_test(noise, s, theta, sigma, all).p_value, 1e-3);
+}
+
+TEST(Stats, WithOneFittedRowNothingIsProjectedOut) {
+  // the paper's experiment fits one row (its failure load): projecting two recalibration directions
+  // out of one row leaves every signature zero, and every candidate would score 0
+  Eigen::VectorXd r(1), s(1), sigma(1);
+  r << 45.0, s << 460.0, sigma << 15.0;
+  Eigen::MatrixXd theta(1, 2);
+  theta << 197.0, 1.6e-6;
+  const Score sc = score_test(r, s, theta, sigma, {true});
+  EXPECT_FALSE(sc.projected);
+  EXPECT_NEAR(sc.lm, 9.0, 1e-9);   // (45/15)^2: one row is fitted exactly by any signature
+  EXPECT_NEAR(sc.step, 45.0 / 460.0, 1e-12);
+  // with rows to spare, it is
+  Eigen::VectorXd r3(3), s3(3), sig3 = Eigen::VectorXd::Constant(3, 1.0);
+  r3 << 1, 2, 3, s3 << 1, 0, 1;
+  Eigen::MatrixXd th3(3, 2);
+  th3 << 1, 0, 0, 1, 1, 1;
+  EXPECT_TRUE(score_test(r3, s3, th3, sig3, {true, true, true}).projected);
+}
+
+TEST(Stats, GainWithinRangeCountsOnlyWhatTheRangeAllows) {
+  Score sc;
+  sc.lm = 100, sc.step = 0.5;
+  EXPECT_DOUBLE_EQ(gain_within_range(sc, 0.0, 0.0, 2.0), 100.0);   // the step lies inside
+  EXPECT_DOUBLE_EQ(gain_within_range(sc, 0.0, 0.0, 0.25), 75.0);   // cut to half: 100 * 0.5 * 1.5
+  sc.step = -0.5;
+  EXPECT_DOUBLE_EQ(gain_within_range(sc, 0.0, 0.0, 2.0), 0.0);     // at its lower bound, it cannot go lower
+  sc.lm = 0;
+  EXPECT_DOUBLE_EQ(gain_within_range(sc, 0.3, 0.0, 2.0), 0.0);
+}
+
+TEST(Stats, LeadersByReachableGainTiesByTheScreeningRun) {
+  EXPECT_EQ(lead_order({0.0, 12.0, 2.7}, {-5.0, 8.0, 30.0}), (std::vector<int>{1, 2, 0}));
+  // one fitted row: every reachable linear gain is the whole chi2; the screening runs break the tie
+  EXPECT_EQ(lead_order({9.0, 9.0, 9.0, 0.0}, {-1.0, 8.9, 8.7, -3.0}), (std::vector<int>{1, 2, 0, 3}));
+  EXPECT_THROW(lead_order({1.0}, {}), std::invalid_argument);
 }
 
 TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {

@@ -136,7 +136,7 @@ struct Settings {
   std::string holdout_spec;
   int seeds = 3;
   int leaders = 3;
-  int confirm = 2;
+  int confirm = 3;   // --confirm, default --leaders
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
@@ -685,7 +685,10 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
   if (s.holdout_spec.empty()) s.holdout_spec = gap::kDefaultHoldoutSpec;   // parsed as Holdout{}, reported by name
   s.seeds = static_cast<int>(a.integer("--seeds", 3));
   s.leaders = static_cast<int>(a.integer("--leaders", 3));
-  s.confirm = static_cast<int>(a.integer("--confirm", 2));
+  // every leader by default: which refit carries over best is not told reliably by seed 0 alone (on the
+  // README's example friction 0.344, true 0.341, was left unconfirmed behind polydispersity on its
+  // seed-0 held-out chi2, and stiffness was named)
+  s.confirm = static_cast<int>(a.integer("--confirm", s.leaders));
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
   if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");

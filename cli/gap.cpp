@@ -150,6 +150,7 @@ struct CandidateResult {
   gap::Score score_static;                              // without the hold-time rows (= score when there are none)
   double gain = 0, gain_static = 0;                     // the score's chi2 reduction within the range (gap::gain_within_range)
   double screen_drop = 0, screen_drop_static = 0;       // fitted-row chi2 at the baseline minus at the screening run (seed 0)
+  int lead_rank = 0;                                    // place in gap::lead_order (before the hold-time rule)
   std::vector<std::pair<double, VectorXd>> evaluated;   // on seed 0
   bool refit = false, confirmed = false;
   bool admissible = false;                              // fits its fitted rows about as well as the best (confirmed only)
@@ -272,10 +273,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     x.score_static = has_hold ? gap::score_test(r, sens[c], s_theta, d.sigma, train_static) : x.score;
     x.gain = gap::gain_within_range(x.score, x.cand.baseline, x.cand.lo, x.cand.hi);
     x.gain_static = gap::gain_within_range(x.score_static, x.cand.baseline, x.cand.lo, x.cand.hi);
-    // the screening run against the baseline on its seed, both against the observations moved to seed 0
-    const VectorXd r0 = d.observed - (d.base_mean - b0) - b0, rs = d.observed - (d.base_mean - b0) - x.evaluated.back().second;
-    x.screen_drop = gap::chi2(r0, d.sigma, d.train) - gap::chi2(rs, d.sigma, d.train);
-    x.screen_drop_static = has_hold ? gap::chi2(r0, d.sigma, train_static) - gap::chi2(rs, d.sigma, train_static) : x.screen_drop;
+    // the screening run against the baseline on its seed (common random numbers: r moved by its change)
+    const VectorXd rs = r - (x.evaluated.back().second - b0);
+    x.screen_drop = d.x2_train - gap::chi2(rs, d.sigma, d.train);
+    x.screen_drop_static = has_hold ? gap::chi2(r, d.sigma, train_static) - gap::chi2(rs, d.sigma, train_static) : x.screen_drop;
   }
 
   // phase 2: refit the leaders on seed 0 (1-D search on the fitted rows). The leaders are the highest
@@ -288,6 +289,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     gain_static.push_back(x.gain_static), drop_static.push_back(x.screen_drop_static);
   }
   std::vector<int> order = gap::lead_order(gain, drop);
+  for (std::size_t q = 0; q < order.size(); ++q) d.cands[static_cast<std::size_t>(order[q])].lead_rank = static_cast<int>(q);
   const int n_lead = std::min<int>(st.leaders, static_cast<int>(order.size()));
   if (has_hold && n_lead >= 2) {
     const int top_static = gap::lead_order(gain_static, drop_static).front();
@@ -557,7 +559,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     if (x.confirmed != y.confirmed) return x.confirmed;
     if (x.refit && x.admissible != y.admissible) return x.admissible;
     if (x.refit) return x.chi2_test < y.chi2_test;
-    return x.gain != y.gain ? x.gain > y.gain : x.screen_drop > y.screen_drop;
+    return x.lead_rank < y.lead_rank;
   });
   j.key("ranking").begin_array();
   for (int c : rank) {

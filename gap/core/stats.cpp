@@ -68,8 +68,8 @@ Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen
   // with no more fitted rows than recalibration directions, recalibrating would absorb every residual
   // and leave nothing to score (the paper's experiment has one fitted row, its failure load): then
   // nothing is projected out, and the score says what the candidate alone could explain
-  const long rows = std::count(mask.begin(), mask.end(), true);
-  if (s_theta.cols() > 0 && rows > s_theta.cols()) {
+  const bool project = s_theta.cols() > 0 && std::count(mask.begin(), mask.end(), true) > s_theta.cols();
+  if (project) {
     // P_perp = I - S (S^T W S)^-1 S^T W: what recalibrating theta would absorb is removed
     const Eigen::MatrixXd a = s_theta.transpose() * w.asDiagonal() * s_theta;
     const Eigen::VectorXd b = s_theta.transpose() * w.asDiagonal() * s;
@@ -77,7 +77,7 @@ Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen
     st = s - s_theta * coef;
   }
   Score out;
-  out.projected = s_theta.cols() > 0 && rows > s_theta.cols();
+  out.projected = project;
   out.signature = st;
   const double g = st.dot(w.asDiagonal() * r);
   const double info = st.dot(w.asDiagonal() * st);

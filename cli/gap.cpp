@@ -138,6 +138,7 @@ struct Settings {
   int leaders = 3;
   int confirm = 3;   // --confirm, default --leaders
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
+  int mean_steps = 1;   // --mean-steps: rounds of the seed-mean step after the confirmation (0: none)
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
   double cap_kPa = 0;   // the resolved --max-kPa (0: none); the candidates' runs stop there, the baseline's do not
@@ -405,18 +406,85 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     conf[where[k].first].push_back(gap::predict(d.features, cache.result(batch[k]), p0));
     d.cands[where[k].first].runs.push_back(batch[k]);
   }
+  // the magnitudes run on every seed, per candidate: (magnitude, seed mean), and the seed-0 runs
+  std::map<int, std::vector<std::pair<double, VectorXd>>> means;
   for (auto& [c, ys] : conf) {
-    d.cands[c].prediction = mean_of(ys);
-    d.cands[c].confirmed = true;
+    CandidateResult& x = d.cands[c];
+    x.prediction = mean_of(ys);
+    x.confirmed = true;
+    means[c] = {{x.cand.baseline, d.base_mean}, {x.fitted, x.prediction}};
+    // the confirmation's seed-0 run is a seed-0 point of the search (the same run when the fitted
+    // magnitude was one already made)
+    const bool have = std::any_of(x.evaluated.begin(), x.evaluated.end(), [&](const auto& e) { return std::fabs(e.first - x.fitted) <= 1e-12 * std::max(1.0, std::fabs(x.fitted)); });
+    if (!have) x.evaluated.push_back({x.fitted, ys.front()});
   }
-  for (auto& x : d.cands) {
-    if (!x.refit) continue;
-    const VectorXd rr = d.observed - x.prediction;
-    x.chi2_train = gap::chi2(rr, d.sigma, d.train);
-    x.chi2_test = gap::chi2(rr, d.sigma, d.test);
-    x.gap_after = gap::rms_z(rr, d.sigma, d.test);
-    x.explained_test = d.x2_test > 0 ? 1.0 - x.chi2_test / d.x2_test : 0.0;
-    x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
+  const auto update_figures = [&] {
+    for (auto& x : d.cands) {
+      if (!x.refit) continue;
+      const VectorXd rr = d.observed - x.prediction;
+      x.chi2_train = gap::chi2(rr, d.sigma, d.train);
+      x.chi2_test = gap::chi2(rr, d.sigma, d.test);
+      x.gap_after = gap::rms_z(rr, d.sigma, d.test);
+      x.explained_test = d.x2_test > 0 ? 1.0 - x.chi2_test / d.x2_test : 0.0;
+      x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
+    }
+  };
+  update_figures();
+
+  // phase 4: the seed-mean step. The search ran on seed 0, and one packing's response to a candidate is
+  // not the mean's (every drag of the selftest came out about 30 % short). For the admissible confirmed
+  // candidates, the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and
+  // at the confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step); where
+  // the picture promises a fitted-row chi2 at least 1 lower, that magnitude is run on every seed and kept
+  // when its seed mean fits the fitted rows better. The interval is then the picture's.
+  for (int round = 0; round < st.mean_steps; ++round) {
+    std::vector<int> conf_ids;
+    for (const auto& [c, m] : means) conf_ids.push_back(c);
+    const std::set<int> fit_ok = admissible(conf_ids);
+    std::vector<std::pair<int, double>> step;
+    for (int c : fit_ok) {
+      CandidateResult& x = d.cands[c];
+      const auto pic = gap::seed_mean_picture(x.evaluated, means[c]);
+      const double eta = gap::seed_mean_step(pic, d.observed, d.sigma, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
+      const double tol = 0.02 * (x.cand.hi - x.cand.lo);
+      bool near = false;
+      for (const auto& e : means[c]) near = near || std::fabs(e.first - eta) < tol;
+      const double promised = x.chi2_train - gap::chi2(d.observed - gap::interpolate(pic, eta), d.sigma, d.train);
+      if (!near && promised >= 1.0) step.push_back({c, eta});
+    }
+    if (step.empty()) break;
+    for (const auto& [c, eta] : step)
+      std::printf("demlab gap: seed-mean step: %s %.4g -> %.4g\n", d.cands[c].cand.name.c_str(), d.cands[c].fitted, eta);
+    std::fflush(stdout);
+    std::vector<std::string> ids2;
+    for (const auto& [c, eta] : step)
+      for (int k = 0; k < st.seeds; ++k) ids2.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(eta), k), st.scenario_path));
+    cache.run(ids2, "seed-mean step, round " + std::to_string(round + 1));
+    for (std::size_t q = 0; q < step.size(); ++q) {
+      const auto [c, eta] = step[q];
+      CandidateResult& x = d.cands[c];
+      std::vector<VectorXd> ys;
+      for (int k = 0; k < st.seeds; ++k) {
+        const std::string& id = ids2[q * static_cast<std::size_t>(st.seeds) + static_cast<std::size_t>(k)];
+        ys.push_back(gap::predict(d.features, cache.result(id), p0));
+        x.runs.push_back(id);
+      }
+      const VectorXd m = mean_of(ys);
+      x.evaluated.push_back({eta, ys.front()});
+      means[c].push_back({eta, m});
+      if (gap::chi2(d.observed - m, d.sigma, d.train) < x.chi2_train) {
+        x.fitted = eta;
+        x.prediction = m;
+      }
+    }
+    update_figures();
+  }
+  for (auto& [c, m] : means) {
+    CandidateResult& x = d.cands[c];
+    if (m.size() < 3) continue;   // no step taken: the seed-0 interval stands
+    x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.sigma, d.train, x.cand.lo, x.cand.hi);
+    x.profile.lo = std::min(x.profile.lo, x.fitted);
+    x.profile.hi = std::max(x.profile.hi, x.fitted);
   }
 
   // the verdict
@@ -691,6 +759,8 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
   // README's example friction 0.344, true 0.341, was left unconfirmed behind polydispersity on its
   // seed-0 held-out chi2, and stiffness was named)
   s.confirm = static_cast<int>(a.integer("--confirm", s.leaders));
+  s.mean_steps = static_cast<int>(a.integer("--mean-steps", 1));
+  if (s.mean_steps < 0 || s.mean_steps > 5) throw InputError("demlab gap: --mean-steps " + std::to_string(s.mean_steps) + "; allowed 0-5");
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
   if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");
@@ -784,9 +854,27 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   const long seed = a.integer("--seed", 1);
   const double noise = number_option(a, "--noise-mm", 0.03);
   const fs::path out = a.option("--out", "results/gap-selftest");
+  const std::string only_spec = a.option("--only", "");
   ExecConfig ec = exec_config(a, self);
   a.reject_unknown();
   if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
+  // --only I,J,...: run just these trials of the N drawn (the draws do not depend on which are run),
+  // so a long selftest can be split over machines or sessions and its trials compared one by one
+  std::vector<int> only;
+  {
+    std::stringstream ss(only_spec);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      char* end = nullptr;
+      const long t = std::strtol(item.c_str(), &end, 10);
+      if (item.empty() || *end || t < 0 || t >= trials)
+        throw InputError("demlab gap selftest: --only '" + only_spec + "': '" + item + "' is not a trial number 0-" + std::to_string(trials - 1));
+      if (std::find(only.begin(), only.end(), static_cast<int>(t)) == only.end()) only.push_back(static_cast<int>(t));
+    }
+    if (only.empty())
+      for (int t = 0; t < trials; ++t) only.push_back(t);
+    std::sort(only.begin(), only.end());
+  }
   if (!(noise >= 0)) throw InputError("demlab gap selftest: --noise-mm must be >= 0");
   fs::create_directories(out);
   RunCache cache(a.option("--cache", (out / "cache").string()), ec);
@@ -829,6 +917,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     const std::pair<std::string, std::string> own_seed{
         "run.seed", std::to_string(st.base.seed + 7919ULL * static_cast<std::uint64_t>(seed) + 101ULL * static_cast<std::uint64_t>(t + 1))};
     ov.push_back(own_seed);
+    if (std::find(only.begin(), only.end(), t) == only.end()) continue;
     x.obs_id = cache.add(scn::apply_overrides(st.base_text, st.scenario_path, ov, st.base_dir), st.scenario_path);
     obs_ids.push_back(x.obs_id);
     // the twin: the same packing without the hidden cause, to measure how large the hidden effect is
@@ -840,7 +929,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       obs_ids.push_back(x.twin_id);
     }
   }
-  std::printf("demlab gap selftest: %d trials on %s; pseudo-observations and their twins first\n", trials, st.scenario_path.c_str());
+  std::printf("demlab gap selftest: %zu of %d trials on %s; pseudo-observations and their twins first\n", only.size(), trials, st.scenario_path.c_str());
   cache.run(obs_ids, "pseudo-observations and twins");
 
   struct Record {
@@ -874,6 +963,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("noise_mm", noise);
     j.field("seeds", st.seeds);
     j.field("complete", complete);
+    j.field("trials_drawn", trials);
+    j.key("only").begin_array();
+    for (int t : only) j.value(t);
+    j.end_array();
     j.key("trials").begin_array();
     std::map<std::string, std::map<std::string, int>> confusion;
     int correct = 0, detectable = 0, consistent = 0;
@@ -941,7 +1034,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
                   "median magnitude error %.2f, median held-out shrink %.2f; %.0f s; %s\n",
                   correct, done.size(), consistent, median(mag_err), median(shrink), wall, (out / "selftest.json").string().c_str());
   };
-  for (int t = 0; t < trials; ++t) {
+  for (int t : only) {
     Trial& x = tr[static_cast<std::size_t>(t)];
     std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 7777ULL + static_cast<std::uint64_t>(t));
     write_pseudo_observation(x.dir / "observed", cache.result(x.obs_id), noise, rng);
@@ -980,7 +1073,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       if (all_runs.insert(id).second) all_run_seconds += w;
     }
     done.push_back(r);
-    write_selftest(t + 1 == trials);
+    write_selftest(done.size() == only.size());
     std::printf("demlab gap selftest: trial %d: hidden %s (%.4g%s), named %s%s\n", t, x.hidden.c_str(), x.magnitude,
                 x.twin_id.empty() ? "" : (r.detectable ? ", detectable" : ", within noise of its twin"), d.effect.c_str(), r.ok ? "  [ok]" : "  [wrong]");
     std::fflush(stdout);

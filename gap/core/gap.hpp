@@ -197,6 +197,23 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& evalu
                     const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi);
 Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
 
+// The seed-mean picture of a 1-D search made on seed 0 (docs/gap.md, Method step 8). `seed0` holds the
+// seed-0 runs of the search, `mean` the seed means at the magnitudes run on every seed (the baseline and
+// the confirmation), whose seed-0 runs must be in `seed0`. At each seed-0 magnitude the picture is that
+// run moved by the seed-mean-minus-seed-0 difference, interpolated linearly in the magnitude between
+// the magnitudes run on every seed and held at the ends; at those magnitudes it is the seed mean itself.
+// So a seed whose response to the candidate differs from the mean's (a steeper or flatter sensitivity)
+// no longer decides the magnitude by itself: the seed mean's own slope between the baseline and the
+// confirmation corrects it.
+std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vector<std::pair<double, Eigen::VectorXd>>& seed0,
+                                                                  const std::vector<std::pair<double, Eigen::VectorXd>>& mean);
+
+// The next magnitude for the seed mean: the minimum of the chi2 profile over the picture on `mask`;
+// when that is an end of the picture and the range goes on, one Gauss-Newton step on the slope of the
+// end segment, at most as far again from `baseline` as that end (the range's own ends bound it).
+double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& picture, const Eigen::VectorXd& observed,
+                      const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi, double baseline);
+
 // Which of several one-magnitude fits fit their rows about as well as the best one: the likelihood
 // ratio at p = 0.001, (chi2 - min chi2) / c <= 10.83, with c = max(1, min chi2 / dof) scaling for
 // scatter the sigmas underrate (quasi-likelihood). `dof` is the rows fitted minus one.

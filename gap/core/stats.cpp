@@ -155,6 +155,49 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, c
   return p;
 }
 
+std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vector<std::pair<double, Eigen::VectorXd>>& seed0,
+                                                                  const std::vector<std::pair<double, Eigen::VectorXd>>& mean) {
+  if (seed0.empty() || mean.empty()) throw std::invalid_argument("seed_mean_picture: no runs");
+  // the seed-mean-minus-seed-0 difference at every magnitude run on all seeds
+  std::vector<std::pair<double, Eigen::VectorXd>> diff;
+  for (const auto& [eta, m] : mean) {
+    const auto at = std::find_if(seed0.begin(), seed0.end(), [&](const auto& e) { return std::fabs(e.first - eta) <= 1e-12 * std::max(1.0, std::fabs(eta)); });
+    if (at == seed0.end()) throw std::invalid_argument("seed_mean_picture: a magnitude run on every seed has no seed-0 run");
+    const bool again = std::any_of(diff.begin(), diff.end(), [&](const auto& e) { return std::fabs(e.first - at->first) <= 1e-12 * std::max(1.0, std::fabs(eta)); });
+    if (!again) diff.push_back({at->first, m - at->second});   // a magnitude given twice counts once
+  }
+  std::vector<std::pair<double, Eigen::VectorXd>> pic;
+  for (const auto& [eta, y] : seed0) pic.push_back({eta, y + interpolate(diff, eta)});
+  std::sort(pic.begin(), pic.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  return pic;
+}
+
+double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& pic, const Eigen::VectorXd& observed, const Eigen::VectorXd& sigma,
+                      const std::vector<bool>& mask, double lo, double hi, double baseline) {
+  const Profile p = fit_profile(pic, observed, sigma, mask, lo, hi);
+  if (pic.size() < 2) return p.best;
+  std::vector<std::pair<double, Eigen::VectorXd>> e = pic;
+  std::sort(e.begin(), e.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  const bool at_top = std::fabs(p.best - e.back().first) < 1e-12 && e.back().first < hi;
+  const bool at_bottom = std::fabs(p.best - e.front().first) < 1e-12 && e.front().first > lo;
+  if (!at_top && !at_bottom) return p.best;
+  // Gauss-Newton on the end segment: y(eta) = y_end + J (eta - eta_end)
+  const auto& end = at_top ? e.back() : e.front();
+  const auto& next = at_top ? e[e.size() - 2] : e[1];
+  const Eigen::VectorXd J = (end.second - next.second) / (end.first - next.first);
+  double jwj = 0, jwr = 0;
+  for (Eigen::Index k = 0; k < J.size(); ++k) {
+    if (!mask[static_cast<std::size_t>(k)]) continue;
+    const double w = 1.0 / (sigma[k] * sigma[k]);
+    jwj += w * J[k] * J[k];
+    jwr += w * J[k] * (observed[k] - end.second[k]);
+  }
+  if (!(jwj > 0)) return p.best;
+  const double reach = std::max(std::fabs(end.first - baseline), 1e-12);
+  const double eta = end.first + jwr / jwj;
+  return at_top ? std::clamp(eta, end.first, std::min(hi, end.first + reach)) : std::clamp(eta, std::max(lo, end.first - reach), end.first);
+}
+
 std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long dof) {
   if (chi2_fit.empty()) return {};
   const double best = *std::min_element(chi2_fit.begin(), chi2_fit.end());

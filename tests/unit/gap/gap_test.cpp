@@ -349,6 +349,46 @@ TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {
   EXPECT_LT(p.hi - p.lo, 0.1);
 }
 
+TEST(Stats, SeedMeanStepCorrectsASeedWhoseResponseIsNotTheMeans) {
+  // seed 0 responds to the candidate 30 % less steeply than the seed mean, and sits 0.2 above it; the
+  // observations are the seed mean's response at 0.7, beyond the search's runs (0, 0.4, 0.5)
+  const int n = 6;
+  const Eigen::VectorXd sigma = Eigen::VectorXd::Constant(n, 0.05);
+  const auto mean_at = [&](double eta) {
+    Eigen::VectorXd y(n);
+    for (int k = 0; k < n; ++k) y[k] = 1.0 + 0.3 * k + eta * (k + 1);
+    return y;
+  };
+  const auto seed0_at = [&](double eta) {
+    Eigen::VectorXd y(n);
+    for (int k = 0; k < n; ++k) y[k] = 1.2 + 0.3 * k + 0.7 * eta * (k + 1);
+    return y;
+  };
+  const std::vector<bool> all(n, true);
+  const std::vector<std::pair<double, Eigen::VectorXd>> seed0 = {{0.0, seed0_at(0.0)}, {0.4, seed0_at(0.4)}, {0.5, seed0_at(0.5)}};
+  const std::vector<std::pair<double, Eigen::VectorXd>> mean = {{0.0, mean_at(0.0)}, {0.5, mean_at(0.5)}};
+  const auto pic = seed_mean_picture(seed0, mean);
+  ASSERT_EQ(pic.size(), 3u);
+  for (const auto& [eta, y] : pic) EXPECT_LT((y - mean_at(eta)).cwiseAbs().maxCoeff(), 1e-12) << eta;   // exact: both are linear
+  // the seed-0 search with the baseline's constant shift stops at its end, 0.5: 29 % short of 0.7
+  std::vector<std::pair<double, Eigen::VectorXd>> shifted;
+  for (const auto& [eta, y] : seed0) shifted.push_back({eta, y + (mean_at(0.0) - seed0_at(0.0))});
+  EXPECT_NEAR(fit_profile(shifted, mean_at(0.7), sigma, all, 0.0, 2.0).best, 0.5, 1e-9);
+  // the picture's minimum is its end too, and the Gauss-Newton step on the mean's slope reaches 0.7
+  EXPECT_NEAR(seed_mean_step(pic, mean_at(0.7), sigma, all, 0.0, 2.0, 0.0), 0.7, 1e-9);
+  // at most as far again from the baseline as the end: observations at 1.6 give 1.0; the range bounds it too
+  EXPECT_NEAR(seed_mean_step(pic, mean_at(1.6), sigma, all, 0.0, 2.0, 0.0), 1.0, 1e-9);
+  EXPECT_NEAR(seed_mean_step(pic, mean_at(1.6), sigma, all, 0.0, 0.8, 0.0), 0.8, 1e-9);
+  // inside the runs: the profile's minimum (its grid spacing 0.5/400)
+  EXPECT_NEAR(seed_mean_step(pic, mean_at(0.3), sigma, all, 0.0, 2.0, 0.0), 0.3, 2e-3);
+  // below the runs, stepping down towards the range's lower end (a parameter lowered from 0.5)
+  const std::vector<std::pair<double, Eigen::VectorXd>> down0 = {{0.3, seed0_at(0.3)}, {0.4, seed0_at(0.4)}, {0.5, seed0_at(0.5)}};
+  const auto pic_down = seed_mean_picture(down0, {{0.5, mean_at(0.5)}, {0.3, mean_at(0.3)}});
+  EXPECT_NEAR(seed_mean_step(pic_down, mean_at(0.2), sigma, all, 0.0, 1.0, 0.5), 0.2, 1e-9);
+  // a magnitude run on every seed needs its seed-0 run
+  EXPECT_THROW(seed_mean_picture(seed0, {{0.45, mean_at(0.45)}}), std::invalid_argument);
+}
+
 TEST(Stats, AFitMuchWorseThanTheBestIsNotAdmissible) {
   // trial 2 of the selftest: drag 19.1, creep 134.5 on 18 fitted rows; the best fits well, so c = 1
   EXPECT_EQ(fits_about_as_well({19.1, 134.5}, 17), (std::vector<bool>{true, false}));

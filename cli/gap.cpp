@@ -432,25 +432,35 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   update_figures();
 
   // phase 4: the seed-mean step. The search ran on seed 0, and one packing's response to a candidate is
-  // not the mean's (every drag of the selftest came out about 30 % short). For the admissible confirmed
-  // candidates, the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and
-  // at the confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step); where
-  // the picture promises a fitted-row chi2 at least 1 lower, that magnitude is run on every seed and kept
-  // when its seed mean fits the fitted rows better. The interval is then the picture's.
+  // not the mean's (every drag of the selftest came out 25-31 % short). For every confirmed candidate,
+  // the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and at the
+  // confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step). It is run on
+  // every seed where the picture promises a fitted-row chi2 at least 1 lower and the candidate would
+  // then be admissible (a step cannot change the verdict otherwise), and kept when its seed mean fits
+  // the fitted rows better. The interval is then the picture's.
   for (int round = 0; round < st.mean_steps; ++round) {
     std::vector<int> conf_ids;
-    for (const auto& [c, m] : means) conf_ids.push_back(c);
-    const std::set<int> fit_ok = admissible(conf_ids);
-    std::vector<std::pair<int, double>> step;
-    for (int c : fit_ok) {
+    std::vector<double> eta_of, promised_of;
+    for (const auto& [c, m] : means) {
       CandidateResult& x = d.cands[c];
-      const auto pic = gap::seed_mean_picture(x.evaluated, means[c]);
+      const auto pic = gap::seed_mean_picture(x.evaluated, m);
       const double eta = gap::seed_mean_step(pic, d.observed, d.sigma, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
+      conf_ids.push_back(c);
+      eta_of.push_back(eta);
+      promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.sigma, d.train));
+    }
+    // admissible with the promised fits (each candidate at the better of now and its promise)
+    std::vector<double> optimistic;
+    for (std::size_t q = 0; q < conf_ids.size(); ++q) optimistic.push_back(std::min(d.cands[conf_ids[q]].chi2_train, promised_of[q]));
+    const std::vector<bool> could = gap::fits_about_as_well(optimistic, dof_train);
+    std::vector<std::pair<int, double>> step;
+    for (std::size_t q = 0; q < conf_ids.size(); ++q) {
+      const int c = conf_ids[q];
+      const CandidateResult& x = d.cands[c];
       const double tol = 0.02 * (x.cand.hi - x.cand.lo);
       bool near = false;
-      for (const auto& e : means[c]) near = near || std::fabs(e.first - eta) < tol;
-      const double promised = x.chi2_train - gap::chi2(d.observed - gap::interpolate(pic, eta), d.sigma, d.train);
-      if (!near && promised >= 1.0) step.push_back({c, eta});
+      for (const auto& e : means[c]) near = near || std::fabs(e.first - eta_of[q]) < tol;
+      if (could[q] && !near && x.chi2_train - promised_of[q] >= 1.0) step.push_back({c, eta_of[q]});
     }
     if (step.empty()) break;
     for (const auto& [c, eta] : step)

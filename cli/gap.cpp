@@ -160,6 +160,14 @@ struct CandidateResult {
   VectorXd prediction;                                  // seed-mean (confirmed) or CRN-corrected
   double chi2_train = 0, chi2_test = 0, gap_after = 0, explained_test = 0, delta_aic = 0;
   std::vector<std::string> runs;
+  // the seed-mean step (phase 4), per round: where the picture pointed, what it promised, and whether
+  // it was run on every seed and kept
+  struct MeanStep {
+    double magnitude = 0, promised_fit_chi2 = 0, fit_chi2 = std::nan("");
+    bool run = false, kept = false;
+  };
+  std::vector<MeanStep> mean_steps;
+  std::vector<double> all_seeds;   // the magnitudes run on every seed (the baseline's included)
 };
 
 struct Diagnosis {
@@ -456,11 +464,13 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::vector<std::pair<int, double>> step;
     for (std::size_t q = 0; q < conf_ids.size(); ++q) {
       const int c = conf_ids[q];
-      const CandidateResult& x = d.cands[c];
+      CandidateResult& x = d.cands[c];
       const double tol = 0.02 * (x.cand.hi - x.cand.lo);
       bool near = false;
       for (const auto& e : means[c]) near = near || std::fabs(e.first - eta_of[q]) < tol;
-      if (could[q] && !near && x.chi2_train - promised_of[q] >= 1.0) step.push_back({c, eta_of[q]});
+      const bool go = could[q] && !near && x.chi2_train - promised_of[q] >= 1.0;
+      x.mean_steps.push_back({eta_of[q], promised_of[q], std::nan(""), go, false});
+      if (go) step.push_back({c, eta_of[q]});
     }
     if (step.empty()) break;
     for (const auto& [c, eta] : step)
@@ -482,15 +492,18 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const VectorXd m = mean_of(ys);
       x.evaluated.push_back({eta, ys.front()});
       means[c].push_back({eta, m});
-      if (gap::chi2(d.observed - m, d.sigma, d.train) < x.chi2_train) {
+      x.mean_steps.back().fit_chi2 = gap::chi2(d.observed - m, d.sigma, d.train);
+      if (x.mean_steps.back().fit_chi2 < x.chi2_train) {
         x.fitted = eta;
         x.prediction = m;
+        x.mean_steps.back().kept = true;
       }
     }
     update_figures();
   }
   for (auto& [c, m] : means) {
     CandidateResult& x = d.cands[c];
+    for (const auto& e : m) x.all_seeds.push_back(e.first);
     if (m.size() < 3) continue;   // no step taken: the seed-0 interval stands
     x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.sigma, d.train, x.cand.lo, x.cand.hi);
     x.profile.lo = std::min(x.profile.lo, x.fitted);
@@ -672,6 +685,16 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.field("delta_aic", x.delta_aic);
       j.key("evaluated").begin_array();
       for (const auto& e : x.evaluated) j.value(e.first);
+      j.end_array();
+      j.key("evaluated_all_seeds").begin_array();
+      for (double e : x.all_seeds) j.value(e);
+      j.end_array();
+      j.key("seed_mean_steps").begin_array();
+      for (const auto& m : x.mean_steps) {
+        j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("run", m.run);
+        if (m.run) j.field("fit_chi2", m.fit_chi2).field("kept", m.kept);
+        j.end_object();
+      }
       j.end_array();
     } else {
       j.key("parameters").begin_object().field("magnitude", x.cand.baseline + x.score.step).end_object();

@@ -110,7 +110,8 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
 // the noise, compares with capped candidates on the same footing. No change when cap_kPa <= 0.
 void censor_at(Eigen::VectorXd& y, const std::vector<Feature>& f, const RunResult& run, double cap_kPa);
 
-// The noise: sigma^2 = sigma_obs^2 + sigma_seed^2 + sigma_floor^2, with sigma_seed the spread of the
+// The noise: sigma^2 = sigma_obs^2 + sigma_seed^2 + sigma_floor^2 (sigma_obs of a hold-time row is the
+// standard error of the observation's interquartile mean, interquartile_mean_se), with sigma_seed the spread of the
 // baseline over packing seeds (for a settlement, the largest over the settlement rows within 2 load
 // steps: collapses come at random loads) and the floor 0.02 mm + 1 % of the observed settlement, or
 // half a ladder step for the failure load, or for a hold time half the model's hold chunk and 5 % of
@@ -121,6 +122,10 @@ Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eig
 // The interquartile mean: the mean of the values between the 25th and 75th percentiles (the median of
 // 1-3 values). NaN for none.
 double interquartile_mean(std::vector<double> v);
+// Its standard error from the values' own scatter (Tukey-McLaughlin: the winsorized standard deviation
+// over (1 - 2g) sqrt(n), g the fraction trimmed at each end; for 2-3 values the median's, 1.2533 s /
+// sqrt(n)); 0 for fewer than 2. A hold-time row's measurement sigma.
+double interquartile_mean_se(std::vector<double> v);
 
 // ---------------------------------------------------------------------------------------------
 // Candidates

@@ -259,6 +259,9 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";   // where most of its steps are
       x.held_out = out;
       x.observed = interquartile_mean(v);
+      // the observation's own sampling error: holds scatter from step to step (a liquid-filled bed's
+      // from 7 to 30 chunks within one run), so the mean of a few of them is known only so well
+      x.sigma_obs = interquartile_mean_se(v);
       f.push_back(x);
     }
   }
@@ -301,6 +304,26 @@ double interquartile_mean(std::vector<double> v) {
   double s = 0;
   for (std::size_t k = cut; k < n - cut; ++k) s += v[k];
   return s / static_cast<double>(n - 2 * cut);
+}
+
+double interquartile_mean_se(std::vector<double> v) {
+  const std::size_t n = v.size();
+  if (n < 2) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto sd = [](const std::vector<double>& x) {
+    double m = 0, q = 0;
+    for (double e : x) m += e;
+    m /= static_cast<double>(x.size());
+    for (double e : x) q += (e - m) * (e - m);
+    return std::sqrt(q / static_cast<double>(x.size() - 1));
+  };
+  const double root_n = std::sqrt(static_cast<double>(n));
+  if (n <= 3) return 1.2533 * sd(v) / root_n;   // the median's: sqrt(pi/2) s / sqrt(n)
+  // Tukey-McLaughlin: the winsorized standard deviation over (1 - 2 g) sqrt(n), g the fraction trimmed each side
+  const std::size_t cut = n / 4;
+  for (std::size_t k = 0; k < cut; ++k) v[k] = v[cut], v[n - 1 - k] = v[n - 1 - cut];
+  const double kept = static_cast<double>(n - 2 * cut) / static_cast<double>(n);
+  return sd(v) / (kept * root_n);
 }
 
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {

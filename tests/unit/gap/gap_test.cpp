@@ -202,6 +202,7 @@ TEST(HoldTimes, ReadFromTheRunClockOrGivenOneRowFittedOneHeldOut) {
   EXPECT_DOUBLE_EQ(hold[0].load_kPa, 45);
   EXPECT_EQ(hold[0].stage, "elastic");   // 5 of its 8 steps
   EXPECT_DOUBLE_EQ(hold[0].observed, 0.01) << "the interquartile mean ignores the one long hold";
+  EXPECT_DOUBLE_EQ(hold[0].sigma_obs, 0.0) << "and so does its standard error (winsorized)";
   EXPECT_TRUE(hold[1].held_out);
   EXPECT_DOUBLE_EQ(hold[1].load_from_kPa, 50);
   EXPECT_DOUBLE_EQ(hold[1].load_kPa, 60) << "the hold after the observed failure is not a hold to rest";
@@ -259,6 +260,34 @@ TEST(HoldTimes, InterquartileMean) {
   EXPECT_DOUBLE_EQ(interquartile_mean({3, 1, 100}), 3);
   EXPECT_DOUBLE_EQ(interquartile_mean({1, 2, 3, 100}), 2.5);          // drops 1 and 100
   EXPECT_DOUBLE_EQ(interquartile_mean({5, 5, 5, 5, 5, 5, 5, 90}), 5);  // drops the lowest and highest 2
+}
+
+TEST(HoldTimes, InterquartileMeanStandardError) {
+  EXPECT_DOUBLE_EQ(interquartile_mean_se({}), 0.0);
+  EXPECT_DOUBLE_EQ(interquartile_mean_se({7, 7, 7, 7, 7}), 0.0);
+  // 1..8: winsorized {3,3,3,4,5,6,6,6}, s = sqrt(14/7), over (4/8) sqrt(8): exactly 1
+  EXPECT_NEAR(interquartile_mean_se({8, 1, 7, 2, 6, 3, 5, 4}), 1.0, 1e-12);
+  // it estimates the interquartile mean's own scatter: 12 normal holds, 4000 times over (and for
+  // heavy-tailed holds, a Student t with 3 degrees of freedom, where the plain mean's error would be
+  // far larger); the average estimate within 15 % of the scatter of the means
+  std::mt19937_64 rng(7);
+  for (const bool heavy : {false, true}) {
+    std::normal_distribution<double> nd(10.0, 2.0);
+    std::student_t_distribution<double> td(3.0);
+    std::vector<double> means;
+    double se = 0;
+    const int reps = 4000;
+    for (int r = 0; r < reps; ++r) {
+      std::vector<double> v;
+      for (int k = 0; k < 12; ++k) v.push_back(heavy ? 10.0 + 2.0 * td(rng) : nd(rng));
+      means.push_back(interquartile_mean(v));
+      se += interquartile_mean_se(v) / reps;
+    }
+    double m = 0, q = 0;
+    for (double x : means) m += x / reps;
+    for (double x : means) q += (x - m) * (x - m) / (reps - 1);
+    EXPECT_NEAR(se / std::sqrt(q), 1.0, 0.15) << (heavy ? "t(3)" : "normal");
+  }
 }
 
 TEST(Stats, ChiSquareTailMatchesKnownQuantiles) {

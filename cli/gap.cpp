@@ -726,7 +726,11 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.end_array();
   if (d.best >= 0) j.field("best_candidate", d.cands[d.best].cand.name);
   j.end_object();
-  j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", static_cast<int>(std::count(d.test.begin(), d.test.end(), true))).end_object();
+  const int n_out = static_cast<int>(std::count(d.test.begin(), d.test.end(), true));
+  // the gap above the noise: sqrt(max(0, chi2/n - 1)), 0 for a model that is right (rms z 1 is noise,
+  // so the rms z shrink of a gap already near the noise cannot reach 60 %: 1 - 1/1.59 = 37 %)
+  const auto excess = [&](double chi2) { return std::sqrt(std::max(0.0, chi2 / n_out - 1.0)); };
+  j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", n_out).field("excess_rms_z", excess(d.x2_test)).end_object();
   j.key("gap_after").begin_object();
   if (d.best >= 0) {
     const auto& b = d.cands[d.best];
@@ -734,6 +738,8 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("heldout_rms_z", b.gap_after);
     j.field("heldout_chi2", b.chi2_test);
     j.field("shrink", d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0);
+    j.field("excess_rms_z", excess(b.chi2_test));
+    j.field("excess_shrink", excess(d.x2_test) > 0 ? 1.0 - excess(b.chi2_test) / excess(d.x2_test) : 0.0);
   }
   j.end_object();
   j.end_object();
@@ -973,6 +979,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     fs::path json;
     double effect_chi2 = std::nan(""), effect_p = std::nan("");   // hidden run against its twin
     bool detectable = false;
+    double excess_shrink = std::nan("");   // the shrink of the held-out gap above the noise (gap.json gap_after)
     int runs = 0;
     double run_seconds = 0;   // the trial's runs (diagnosis, observation, twin), their recorded wall times
   };
@@ -1003,7 +1010,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.key("trials").begin_array();
     std::map<std::string, std::map<std::string, int>> confusion;
     int correct = 0, detectable = 0, consistent = 0;
-    std::vector<double> mag_err, shrink;
+    std::vector<double> mag_err, shrink, excess_shrink;
     for (const Record& r : done) {
       j.begin_object();
       j.field("trial", r.trial);
@@ -1020,6 +1027,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       j.field("gap_before", r.before);
       j.field("gap_after", r.after);
       j.field("shrink", r.shrink);
+      j.field("excess_shrink", r.excess_shrink);
       j.field("effect_chi2", r.effect_chi2);
       j.field("effect_p_value", r.effect_p);
       j.field("detectable", r.detectable);
@@ -1035,6 +1043,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       if (r.ok && r.hidden != "none") {
         mag_err.push_back(r.err);
         shrink.push_back(r.shrink);
+        excess_shrink.push_back(r.excess_shrink);
       }
     }
     j.end_array();
@@ -1056,6 +1065,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("named_effects", static_cast<int>(mag_err.size()));
     j.field("median_shrink", median(shrink));
     j.field("shrink_at_least_60_percent", static_cast<int>(std::count_if(shrink.begin(), shrink.end(), [](double e) { return e >= 0.6; })));
+    j.field("median_excess_shrink", median(excess_shrink));
+    j.field("excess_shrink_at_least_60_percent", static_cast<int>(std::count_if(excess_shrink.begin(), excess_shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("wall_time_s", wall);
     j.field("runs", static_cast<int>(all_runs.size()));
     j.field("run_seconds", all_run_seconds);
@@ -1082,6 +1093,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       const auto& b = d.cands[d.best];
       r.after = b.gap_after;
       r.shrink = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
+      const double n_out = static_cast<double>(std::count(d.test.begin(), d.test.end(), true));
+      const double e0 = std::sqrt(std::max(0.0, d.x2_test / n_out - 1.0)), e1 = std::sqrt(std::max(0.0, b.chi2_test / n_out - 1.0));
+      r.excess_shrink = e0 > 0 ? 1 - e1 / e0 : 0;
       if (r.ok && x.hidden != "none") {
         r.fitted = b.fitted;
         r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -107,6 +109,11 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_TRUE(kind == "effect" || kind == "parameter" || kind == "none" || kind == "unexplained") << kind;
   const double before = g.number_or("gap_before.heldout_rms_z", -1);
   EXPECT_GT(before, 0.0);
+  {
+    // the gap above the noise: sqrt(max(0, chi2/n - 1)) of the held-out rows
+    const double chi2 = g.number_or("gap_before.heldout_chi2", -1), rows = g.number_or("gap_before.rows", 0);
+    EXPECT_NEAR(g.number_or("gap_before.excess_rms_z", -1), std::sqrt(std::max(0.0, chi2 / rows - 1.0)), 1e-9);
+  }
   const double conf = g.number_or("diagnosis.confidence", -1);
   EXPECT_GE(conf, 0.0);
   EXPECT_LE(conf, 1.0);

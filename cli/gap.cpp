@@ -423,8 +423,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     means[c] = {{x.cand.baseline, d.base_mean}, {x.fitted, x.prediction}};
     // the confirmation's seed-0 run is a seed-0 point of the search (the same run when the fitted
     // magnitude was one already made)
-    const bool have = std::any_of(x.evaluated.begin(), x.evaluated.end(), [&](const auto& e) { return std::fabs(e.first - x.fitted) <= 1e-12 * std::max(1.0, std::fabs(x.fitted)); });
-    if (!have) x.evaluated.push_back({x.fitted, ys.front()});
+    if (!gap::has_magnitude(x.evaluated, x.fitted)) x.evaluated.push_back({x.fitted, ys.front()});
   }
   const auto update_figures = [&] {
     for (auto& x : d.cands) {
@@ -490,7 +489,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         x.runs.push_back(id);
       }
       const VectorXd m = mean_of(ys);
-      x.evaluated.push_back({eta, ys.front()});
+      if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
       means[c].push_back({eta, m});
       x.mean_steps.back().fit_chi2 = gap::chi2(d.observed - m, d.sigma, d.train);
       if (x.mean_steps.back().fit_chi2 < x.chi2_train) {
@@ -727,9 +726,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   if (d.best >= 0) j.field("best_candidate", d.cands[d.best].cand.name);
   j.end_object();
   const int n_out = static_cast<int>(std::count(d.test.begin(), d.test.end(), true));
-  // the gap above the noise: sqrt(max(0, chi2/n - 1)), 0 for a model that is right (rms z 1 is noise,
-  // so the rms z shrink of a gap already near the noise cannot reach 60 %: 1 - 1/1.59 = 37 %)
-  const auto excess = [&](double chi2) { return std::sqrt(std::max(0.0, chi2 / n_out - 1.0)); };
+  const auto excess = [&](double chi2) { return gap::excess_rms_z(chi2, n_out); };
   j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", n_out).field("excess_rms_z", excess(d.x2_test)).end_object();
   j.key("gap_after").begin_object();
   if (d.best >= 0) {
@@ -1093,8 +1090,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       const auto& b = d.cands[d.best];
       r.after = b.gap_after;
       r.shrink = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
-      const double n_out = static_cast<double>(std::count(d.test.begin(), d.test.end(), true));
-      const double e0 = std::sqrt(std::max(0.0, d.x2_test / n_out - 1.0)), e1 = std::sqrt(std::max(0.0, b.chi2_test / n_out - 1.0));
+      const long n_out = std::count(d.test.begin(), d.test.end(), true);
+      const double e0 = gap::excess_rms_z(d.x2_test, n_out), e1 = gap::excess_rms_z(b.chi2_test, n_out);
       r.excess_shrink = e0 > 0 ? 1 - e1 / e0 : 0;
       if (r.ok && x.hidden != "none") {
         r.fitted = b.fitted;

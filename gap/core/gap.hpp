@@ -201,6 +201,12 @@ struct Profile {
 Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, const Eigen::VectorXd& observed,
                     const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi);
 Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
+// Whether `eta` is one of the evaluated magnitudes (to rounding: 1e-12 relative).
+bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
+
+// The held-out gap above the noise: sqrt(max(0, chi2/n - 1)), 0 for a model that is right (whose rms z
+// is 1). The rms z shrink of a gap already near the noise cannot reach 60 % (1 - 1/1.59 = 37 %).
+double excess_rms_z(double chi2, long n);
 
 // The seed-mean picture of a 1-D search made on seed 0 (docs/gap.md, Method step 8). `seed0` holds the
 // seed-0 runs of the search, `mean` the seed means at the magnitudes run on every seed (the baseline and

@@ -155,6 +155,12 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, c
   return p;
 }
 
+bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, double eta) {
+  return std::any_of(ev.begin(), ev.end(), [&](const auto& e) { return std::fabs(e.first - eta) <= 1e-12 * std::max(1.0, std::fabs(eta)); });
+}
+
+double excess_rms_z(double chi2, long n) { return n > 0 ? std::sqrt(std::max(0.0, chi2 / static_cast<double>(n) - 1.0)) : 0.0; }
+
 std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vector<std::pair<double, Eigen::VectorXd>>& seed0,
                                                                   const std::vector<std::pair<double, Eigen::VectorXd>>& mean) {
   if (seed0.empty() || mean.empty()) throw std::invalid_argument("seed_mean_picture: no runs");
@@ -163,8 +169,7 @@ std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vec
   for (const auto& [eta, m] : mean) {
     const auto at = std::find_if(seed0.begin(), seed0.end(), [&](const auto& e) { return std::fabs(e.first - eta) <= 1e-12 * std::max(1.0, std::fabs(eta)); });
     if (at == seed0.end()) throw std::invalid_argument("seed_mean_picture: a magnitude run on every seed has no seed-0 run");
-    const bool again = std::any_of(diff.begin(), diff.end(), [&](const auto& e) { return std::fabs(e.first - at->first) <= 1e-12 * std::max(1.0, std::fabs(eta)); });
-    if (!again) diff.push_back({at->first, m - at->second});   // a magnitude given twice counts once
+    if (!has_magnitude(diff, at->first)) diff.push_back({at->first, m - at->second});   // a magnitude given twice counts once
   }
   std::vector<std::pair<double, Eigen::VectorXd>> pic;
   for (const auto& [eta, y] : seed0) pic.push_back({eta, y + interpolate(diff, eta)});

@@ -80,14 +80,15 @@ void LoadRecord::truncate(std::size_t n) {
 }
 
 std::string csv_header() {
-  return "step,load_kPa,settlement_mm,converged,chunks,force_ratio,settlement_from_placement_mm,sim_time_s\n";
+  return "step,load_kPa,settlement_mm,converged,chunks,force_ratio,settlement_from_placement_mm,sim_time_s,first_chunk_mm,half_settle_chunks\n";
 }
 
 std::string csv_row(const LoadRecord& rec, std::size_t k) {
   const StepRecord& s = rec.steps()[k];
-  char buf[320];
-  std::snprintf(buf, sizeof buf, "%d,%.4f,%.5f,%d,%d,%.5f,%.5f,%.6f\n", s.index, s.load_kPa, rec.relative_settlement_mm(k),
-                s.converged ? 1 : 0, s.chunks, s.force_ratio, 1e3 * s.settlement_m, s.sim_time_s);
+  char buf[384];
+  std::snprintf(buf, sizeof buf, "%d,%.4f,%.5f,%d,%d,%.5f,%.5f,%.6f,%.6f,%.3f\n", s.index, s.load_kPa, rec.relative_settlement_mm(k),
+                s.converged ? 1 : 0, s.chunks, s.force_ratio, 1e3 * s.settlement_m, s.sim_time_s, 1e3 * s.first_chunk_move_m,
+                s.half_settle_chunks);
   return buf;
 }
 

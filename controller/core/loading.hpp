@@ -39,6 +39,8 @@ struct StepRecord {
   double settlement_m = 0;          // foundation base drop from its placement [m]
   double force_ratio = 0;
   double last_chunk_move_m = 0;
+  double first_chunk_move_m = 0;    // the footing's drop over the hold's first chunk [m]
+  double half_settle_chunks = 0;    // chunks until half of the hold's drop [-]
   double kinetic_energy_J = 0;
   double unbalanced_ratio = 0;
   int contacts = 0;

@@ -297,6 +297,8 @@ class Controller {
     s.settlement_m = lr.settlement_m();
     s.force_ratio = lr.force_ratio();
     s.last_chunk_move_m = lr.last_chunk_move_m();
+    s.first_chunk_move_m = lr.first_chunk_move_m();
+    s.half_settle_chunks = lr.half_settle_chunks();
     s.kinetic_energy_J = lr.kinetic_energy_j();
     s.unbalanced_ratio = lr.unbalanced_ratio();
     s.contacts = lr.contacts();
@@ -317,11 +319,19 @@ class Controller {
                                       {"steps", static_cast<double>(s.steps)},
                                       {"force_ratio", s.force_ratio},
                                       {"last_chunk_move_m", s.last_chunk_move_m},
+                                      {"first_chunk_move_m", s.first_chunk_move_m},
+                                      {"half_settle_chunks", s.half_settle_chunks},
                                       {"kinetic_energy_J", s.kinetic_energy_J},
                                       {"unbalanced_ratio", s.unbalanced_ratio},
                                       {"contacts", static_cast<double>(s.contacts)},
                                       {"sim_time_s", s.sim_time_s},
                                       {"wall_time_s", s.wall_time_s}});
+      // the hold's time course, one row per chunk
+      for (int c = 0; c < lr.drop_m_size(); ++c)
+        h5_->append_row("/hold_course", {{"index", s.index},
+                                         {"chunk", static_cast<double>(c + 1)},
+                                         {"time_s", (c + 1) * lr.chunk_time_s()},
+                                         {"drop_mm", 1e3 * lr.drop_m(c)}});
       write_csv();
     }
     char line[256];
@@ -496,6 +506,7 @@ class Controller {
     bus::log_info("resuming after " + std::to_string(n) + " completed load steps from " + ck);
     // the solver answers the completed steps from its restored record (replayed), which rebuilds ours
     h5_->truncate_table("/load_steps", 0);
+    if (h5_->exists("/hold_course")) h5_->truncate_table("/hold_course", 0);
     for (std::size_t k = 0; k < n; ++k) {
       pb::Envelope r = request([&](pb::Command& c) {
         auto* a = c.mutable_apply_load();

@@ -2,10 +2,25 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "util/errors.hpp"
 
 namespace demlab::dem {
+
+double half_time_chunks(const std::vector<double>& drop) {
+  if (drop.empty() || !(drop.back() > 0)) return 0.0;
+  const double half = 0.5 * drop.back();
+  double prev = 0.0;   // the drop at the start of the hold
+  for (std::size_t c = 0; c < drop.size(); ++c) {
+    if (drop[c] >= half) {
+      const double f = drop[c] > prev ? (half - prev) / (drop[c] - prev) : 1.0;
+      return static_cast<double>(c) + f;
+    }
+    prev = drop[c];
+  }
+  return static_cast<double>(drop.size());
+}
 
 HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_force, const HoldSpec& spec,
                       const std::function<bool(int, const HoldOutcome&)>& on_chunk) {
@@ -16,6 +31,9 @@ HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_for
   const double down = target_force - m.foundation.mass * m.gravity.z();
   HoldOutcome out;
   const double z_start = s.foundation.z;
+  // the drop after each chunk (one allocation per hold, none per step)
+  std::vector<double>& drop = out.drop;
+  drop.reserve(static_cast<std::size_t>(std::min(spec.max_chunks, 4096)));
   for (int c = 1; c <= spec.max_chunks; ++c) {
     const double z0 = s.foundation.z;
     double fsum = 0.0;
@@ -26,6 +44,8 @@ HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_for
     out.chunks = c;
     out.steps += spec.chunk_steps;
     out.last_move = std::fabs(s.foundation.z - z0);
+    drop.push_back(z_start - s.foundation.z);
+    if (c == 1) out.first_move = drop.back();
     out.force_ratio = down > 0 ? fsum / static_cast<double>(spec.chunk_steps) / down : 0.0;
     if (spec.stop_settlement > 0 && spec.reference_z - s.foundation.z > spec.stop_settlement) {
       out.stopped = true;
@@ -38,6 +58,7 @@ HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_for
     }
     if (on_chunk && !on_chunk(c, out)) break;
   }
+  out.half_chunks = half_time_chunks(drop);
   if (on_chunk && (out.converged || out.stopped)) on_chunk(out.chunks, out);
   return out;
 }

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <functional>
+#include <vector>
 
 #include "core/model.hpp"
 #include "core/state.hpp"
@@ -34,7 +35,16 @@ struct HoldOutcome {
   long steps = 0;
   double last_move = 0.0;         // |dz| of the foundation in the last chunk [m]
   double force_ratio = 0.0;       // mean over the last chunk of grain force / (target + own weight) [-]
+  // the hold's time course: how fast the footing answered the load
+  double first_move = 0.0;        // foundation drop over the first chunk (down > 0) [m]
+  double half_chunks = 0.0;       // chunks until half of the hold's drop, interpolated; 0 without a drop [-]
+  std::vector<double> drop;       // the drop since the load was applied, after each chunk (down > 0) [m]
 };
+
+// The first time, in chunks and interpolated linearly within a chunk, at which the drop reaches half
+// of its final value drop.back(); drop[c] is the drop after chunk c + 1, from 0 at the start. A drop
+// that rises and falls back counts its first crossing. 0 when the final drop is not positive.
+double half_time_chunks(const std::vector<double>& drop);
 
 // Sets s.foundation.target_force = target_force and holds. on_chunk(k, outcome so far) runs after every
 // chunk (progress, servicing sockets); returning false aborts the hold (outcome not converged).

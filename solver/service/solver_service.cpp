@@ -338,6 +338,10 @@ class Service {
     out.set_foundation_z_m(state_->foundation.z);
     out.set_settlement_m(placement_z_ - state_->foundation.z);
     out.set_last_chunk_move_m(o.last_move);
+    out.set_first_chunk_move_m(o.first_move);
+    out.set_half_settle_chunks(o.half_chunks);
+    for (double d : o.drop) out.add_drop_m(d);
+    out.set_chunk_time_s(static_cast<double>(h.chunk_steps) * model_->dt);
     out.set_force_ratio(o.force_ratio);
     out.set_kinetic_energy_j(q.kinetic_energy);
     out.set_unbalanced_ratio(q.unbalanced_ratio);

@@ -160,6 +160,21 @@ struct Trio {
 
 int run_demlab(const std::string& args, const fs::path& log) { return demlab::test::demlab(args, log); }
 
+// The hold chunks of a load_settlement.csv, summed (its fifth column).
+long long total_chunks(const std::string& table) {
+  std::istringstream in(table);
+  std::string line;
+  std::getline(in, line);
+  long long n = 0;
+  while (std::getline(in, line)) {
+    std::istringstream cells(line);
+    std::string cell;
+    for (int c = 0; c < 5 && std::getline(cells, cell, ','); ++c) {}
+    n += std::stoll(cell);
+  }
+  return n;
+}
+
 std::string reference_table() {
   static std::string table;
   if (table.empty()) {
@@ -190,6 +205,8 @@ TEST(CoSimulation, RunToFailureWritesACompleteResultsFolder) {
   // HDF5: every load step, its snapshot and its chain report; the XDMF sidecar names the frames
   demlab::h5::ResultsFile h5((out / "results.h5").string(), demlab::h5::ResultsFile::Mode::kAppend);
   EXPECT_EQ(h5.table_rows("/load_steps"), static_cast<long long>(rows.size()));
+  // the holds' time course: one row per chunk of every hold
+  EXPECT_EQ(h5.table_rows("/hold_course"), total_chunks(read(out / "load_settlement.csv")));
   EXPECT_EQ(h5.members("/snapshots").size(), rows.size());
   EXPECT_EQ(h5.members("/chains").size(), rows.size());
   EXPECT_TRUE(h5.exists("/scenario"));
@@ -247,6 +264,7 @@ TEST(CoSimulation, ControllerKilledSolverCheckpointsAndResumeGivesTheSameTable) 
   demlab::h5::ResultsFile h5((t.dir / "out" / "results.h5").string(), demlab::h5::ResultsFile::Mode::kAppend);
   const long long rows = h5.table_rows("/load_steps");
   EXPECT_EQ(static_cast<std::size_t>(rows), h5.members("/snapshots").size());
+  EXPECT_EQ(h5.table_rows("/hold_course"), total_chunks(reference));   // rebuilt from the replayed steps, none twice
 }
 
 TEST(CoSimulation, SolverKilledControllerNamesTheStepInFlightAndResumeWorks) {

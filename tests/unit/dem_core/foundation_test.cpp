@@ -190,6 +190,13 @@ TEST_F(FoundationOnBed, HoldRuleConvergesStopsAndAdapts) {
   EXPECT_GE(a.chunks, 3);
   EXPECT_LT(a.last_move, 1e-6);
   EXPECT_NEAR(a.force_ratio, 1.0, 0.05);
+  // the time course: the footing drops in its first chunk, by no more than the whole hold's drop
+  // (the servo seats it in ~20 ms, 250 steps are a fraction of that), and is half-way down inside the hold
+  const double whole = h.reference_z - s.foundation.z;
+  EXPECT_GT(a.first_move, 0.0);
+  EXPECT_LT(a.first_move, whole + 1e-9);
+  EXPECT_GT(a.half_chunks, 0.0);
+  EXPECT_LE(a.half_chunks, static_cast<double>(a.chunks));
   // an impossible absolute tolerance never converges; the relative one does, after min_chunks
   HoldSpec strict = h;
   strict.tolerance = 1e-15;
@@ -211,6 +218,17 @@ TEST_F(FoundationOnBed, HoldRuleConvergesStopsAndAdapts) {
   EXPECT_TRUE(d.stopped);
   EXPECT_EQ(d.chunks, 1);
   EXPECT_THROW(hold_load(m, s, ws, 0.4, HoldSpec{250, 5, 3, 1e-6, 0, 0, 0}), demlab::InputError);  // min > max
+}
+
+// The half-time of a hold's drop, interpolated within the chunk that crosses half the final drop.
+TEST(HoldTimeCourse, HalfTimeInterpolatesTheFirstCrossing) {
+  EXPECT_DOUBLE_EQ(half_time_chunks({1, 2, 3, 4}), 2.0);        // half = 2, reached at the end of chunk 2
+  EXPECT_DOUBLE_EQ(half_time_chunks({4}), 0.5);                 // linear from 0 at the start
+  EXPECT_DOUBLE_EQ(half_time_chunks({1, 1.5, 1.6, 2}), 1.0);    // half = 1, reached at the end of chunk 1
+  EXPECT_NEAR(half_time_chunks({3, 1, 2}), 1.0 / 3.0, 1e-15);   // an overshoot: the first crossing counts
+  EXPECT_DOUBLE_EQ(half_time_chunks({0.5, 0.5, 3.5, 4}), 2.5);  // 2 lies half-way from 0.5 to 3.5, in chunk 3
+  EXPECT_EQ(half_time_chunks({}), 0.0);
+  EXPECT_EQ(half_time_chunks({-1, -2}), 0.0);                   // the footing rose: no half-time
 }
 
 }  // namespace

@@ -155,7 +155,7 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
           // an explicit step of a dashpot c is stable for c dt / m* < 2; the coefficient is capped at
           // m* / (2 dt), which at the 1.2e-5 s half-scale step acts only below h ~ 10-100 um (eta dependent)
           const double c_lub = std::min(6.0 * kPi * fx.fluid_viscosity * re * re / std::max(h, fx.lubrication_min_gap),
-                                        0.5 * effective_mass(mass[i], mass[j]) / m.dt);
+                                        lubrication_cap(mass[i], mass[j], m.dt));
           const V3 f = (-c_lub * vn) * n;
           fi += f;
           double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
@@ -349,6 +349,11 @@ void force_pass(const Model& m, State& s, Workspace& ws, bool setup) {
 }
 
 }  // namespace
+
+double lubrication_cap_viscosity(double r, double rho, double dt, double min_gap) {
+  const double mass = rho * 4.0 / 3.0 * kPi * r * r * r, re = 0.5 * r;
+  return lubrication_cap(mass, mass, dt) * min_gap / (6.0 * kPi * re * re);
+}
 
 void compute_forces(const Model& m, State& s, Workspace& ws, bool setup) { force_pass<false>(m, s, ws, setup); }
 

@@ -4,6 +4,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/forces.hpp"
 #include "core/materials.hpp"
 #include "core/random.hpp"
 #include "scenario/scenario.hpp"
@@ -20,6 +21,7 @@ int material_id(const dem::Model& m, const std::string& name) {
 
 void set_time_step(const Scenario& sc, dem::Model& m, double r_min, std::vector<std::string>* warnings) {
   const dem::Material& g = m.materials.material(material_id(m, sc.grains.material));
+  const double r_grain = r_min;   // the smallest grain (r_min may become a surcharge bead's below)
   double tr = dem::rayleigh_time(r_min, g);
   if (sc.surcharge.mode == "beads") {
     const dem::Material& b = m.materials.material(material_id(m, sc.surcharge.bead_material));
@@ -53,6 +55,20 @@ void set_time_step(const Scenario& sc, dem::Model& m, double r_min, std::vector<
     m.dt = sc.time.step;
   } else {
     m.dt = sc.time.rayleigh_fraction * tr;
+  }
+  // lubrication beyond the stable explicit step is capped, and the drag then stops following eta
+  const dem::EffectsSpec& fx = sc.effects;
+  if (fx.drag() && fx.lubrication_max_gap > 0 && warnings) {
+    const double eta_cap = dem::lubrication_cap_viscosity(r_grain, g.density, m.dt, fx.lubrication_min_gap);
+    if (fx.fluid_viscosity > eta_cap) {
+      std::ostringstream os;
+      os << sc.path << ": [effects] fluid_viscosity = " << fx.fluid_viscosity << " Pa s exceeds " << eta_cap
+         << " Pa s, at which the lubrication of the smallest grains (R = " << r_grain << " m) at gaps below lubrication_min_gap = "
+         << fx.lubrication_min_gap << " m reaches the stable limit m*/(2 dt) of the " << m.dt
+         << " s step; those pairs are capped there, so the drag grows less than the viscosity and depends on the step."
+         << " Raise lubrication_min_gap (to " << fx.lubrication_min_gap * fx.fluid_viscosity / eta_cap << " m) or lower [time] step";
+      warnings->push_back(os.str());
+    }
   }
 }
 }  // namespace

@@ -462,7 +462,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     dem::EffectsSpec& e = sc.effects;
     e.fluid_density = s.in_range("fluid_density", 0.0, 0.0, 3000.0, false, false, "kg/m^3");
     e.fluid_viscosity = s.in_range("fluid_viscosity", 0.0, 0.0, 5.0, false, false, "Pa s");
-    e.lubrication_min_gap = s.in_range("lubrication_min_gap", 1e-5, 0.0, 1e-2, true, false, "m");
+    e.lubrication_min_gap = s.in_range("lubrication_min_gap", 4e-5, 0.0, 1e-2, true, false, "m");
     e.lubrication_max_gap = s.in_range("lubrication_max_gap", 1e-4, 0.0, 1e-2, false, false, "m");
     e.cohesion_energy_density = s.in_range("cohesion_energy_density", 0.0, 0.0, 1e7, false, false, "J/m^3");
     e.creep_fraction = s.in_range("creep_fraction", 0.0, 0.0, 0.95, false, false, "");

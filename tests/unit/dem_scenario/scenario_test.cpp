@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/forces.hpp"
+
 #include "util/errors.hpp"
 
 namespace demlab::scn {
@@ -117,6 +119,27 @@ TEST(Scenario, LargeButStableTimeStepOnlyWarns) {
   build_model(sc, &notes);
   ASSERT_EQ(notes.size(), 1u);
   EXPECT_NE(notes[0].find("Rayleigh"), std::string::npos);
+}
+
+// The lubrication cap m*/(2 dt) binds first between the smallest grains at the closest gap: for quick.toml
+// (R = 1.625 mm PDMS of 970 kg/m^3, dt = 1.2e-5 s) at eta = 0.29 Pa s with a 10 um gap, 1.16 Pa s with the
+// default 40 um. Above it the scenario is accepted with a warning that names the key and the remedy.
+TEST(Scenario, ViscosityAboveTheLubricationCapWarns) {
+  const double r = 1.625e-3, m = 970.0 * 4.0 / 3.0 * 3.14159265358979 * r * r * r;
+  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 1e-5), 0.25 * m / 1.2e-5 * 1e-5 / (6 * 3.14159265358979 * 0.25 * r * r), 1e-12);
+  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 4e-5), 1.17, 0.01);
+  const auto notes_for = [](const std::string& text) {
+    std::vector<std::string> notes;
+    build_model(parse_scenario(text, "drag.toml"), &notes);
+    return notes;
+  };
+  EXPECT_TRUE(notes_for(quick_text() + "\n[effects]\nfluid_viscosity = 1.0\n").empty());
+  const auto over = notes_for(quick_text() + "\n[effects]\nfluid_viscosity = 1.5\n");
+  ASSERT_EQ(over.size(), 1u);
+  for (const char* k : {"drag.toml", "fluid_viscosity = 1.5", "lubrication_min_gap", "[time] step"})
+    EXPECT_NE(over[0].find(k), std::string::npos) << k << " in: " << over[0];
+  EXPECT_EQ(notes_for(quick_text() + "\n[effects]\nfluid_viscosity = 0.5\nlubrication_min_gap = 1e-5\n").size(), 1u);
+  EXPECT_TRUE(notes_for(quick_text() + "\n[effects]\nfluid_viscosity = 0.5\nlubrication_max_gap = 0\n").empty());   // no lubrication
 }
 
 TEST(Scenario, InsertionRegionOutsideTheBoxIsRejected) {

@@ -123,13 +123,17 @@ std::uint64_t model_fingerprint(const Model& m) {
   f.pod(m.gravity.x());
   f.pod(m.gravity.y());
   f.pod(m.gravity.z());
+  // an effect's own parameters count only when it is on (a default changed for drag leaves a dry run's
+  // checkpoints valid)
   f.pod(m.effects.fluid_density);
   f.pod(m.effects.fluid_viscosity);
-  f.pod(m.effects.lubrication_min_gap);
-  f.pod(m.effects.lubrication_max_gap);
+  if (m.effects.drag()) {
+    f.pod(m.effects.lubrication_min_gap);
+    f.pod(m.effects.lubrication_max_gap);
+  }
   f.pod(m.effects.cohesion_energy_density);
   f.pod(m.effects.creep_fraction);
-  f.pod(m.effects.creep_time);
+  if (m.effects.creep()) f.pod(m.effects.creep_time);
   for (int a = 0; a < m.materials.size(); ++a) {
     const Material& mat = m.materials.material(a);
     f.pod(mat.youngs);

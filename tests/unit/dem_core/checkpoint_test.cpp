@@ -132,6 +132,24 @@ TEST(Checkpoint, OtherModelIsRefused) {
   std::remove(path.c_str());
 }
 
+// The fingerprint covers an effect's own parameters only while the effect is on.
+TEST(Checkpoint, FingerprintIgnoresTheParametersOfAnEffectThatIsOff) {
+  Case a(RollingModelKind::kNone);
+  Model b = a.m;
+  b.effects.lubrication_min_gap *= 3;
+  b.effects.creep_time *= 2;
+  EXPECT_EQ(model_fingerprint(a.m), model_fingerprint(b));
+  Model c = a.m, d = a.m;
+  c.effects.fluid_viscosity = d.effects.fluid_viscosity = 0.5;
+  d.effects.lubrication_min_gap *= 3;
+  EXPECT_NE(model_fingerprint(c), model_fingerprint(d));
+  c.effects.creep_fraction = d.effects.creep_fraction = 0.3;
+  d.effects.lubrication_min_gap = c.effects.lubrication_min_gap;
+  d.effects.creep_time *= 2;
+  EXPECT_NE(model_fingerprint(c), model_fingerprint(d));
+  EXPECT_NE(model_fingerprint(a.m), model_fingerprint(c));
+}
+
 TEST(Checkpoint, MissingFileIsNamed) {
   Case a(RollingModelKind::kNone);
   State t;

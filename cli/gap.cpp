@@ -891,6 +891,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   const double noise = number_option(a, "--noise-mm", 0.03);
   const fs::path out = a.option("--out", "results/gap-selftest");
   const std::string only_spec = a.option("--only", "");
+  const fs::path cache_dir = a.option("--cache", (out / "cache").string());
   ExecConfig ec = exec_config(a, self);
   a.reject_unknown();
   if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
@@ -913,7 +914,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   }
   if (!(noise >= 0)) throw InputError("demlab gap selftest: --noise-mm must be >= 0");
   fs::create_directories(out);
-  RunCache cache(a.option("--cache", (out / "cache").string()), ec);
+  RunCache cache(cache_dir, ec);
   const auto t0 = std::chrono::steady_clock::now();
 
   // the trials: hidden cause and magnitude, drawn from the seed

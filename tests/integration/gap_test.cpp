@@ -209,8 +209,9 @@ TEST_F(Gap, BadInputIsNamed) {
   EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --mean-steps 9 --out " + (dir_ / "x").string(), dir_ / "e5.log"), 2);
   EXPECT_NE(read(dir_ / "e5.log").find("--mean-steps 9"), std::string::npos) << read(dir_ / "e5.log");
   EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
-  // a selftest trial that was not drawn is named, and nothing runs
-  EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --only 1,2 --max-kPa 50 --out " + (dir_ / "st").string(), dir_ / "e6.log"), 2);
+  // a selftest trial that was not drawn is named, and nothing runs (--cache is an option of the selftest too)
+  EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --only 1,2 --max-kPa 50 --cache " + (dir_ / "stc").string() +
+                       " --out " + (dir_ / "st").string(), dir_ / "e6.log"), 2);
   EXPECT_NE(read(dir_ / "e6.log").find("'2' is not a trial number 0-1"), std::string::npos) << read(dir_ / "e6.log");
   EXPECT_FALSE(fs::exists(dir_ / "st" / "selftest.json"));
 }

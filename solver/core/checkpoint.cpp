@@ -123,17 +123,16 @@ std::uint64_t model_fingerprint(const Model& m) {
   f.pod(m.gravity.x());
   f.pod(m.gravity.y());
   f.pod(m.gravity.z());
-  // an effect's own parameters count only when it is on (a default changed for drag leaves a dry run's
-  // checkpoints valid)
   f.pod(m.effects.fluid_density);
   f.pod(m.effects.fluid_viscosity);
-  if (m.effects.drag()) {
-    f.pod(m.effects.lubrication_min_gap);
-    f.pod(m.effects.lubrication_max_gap);
-  }
+  // the minimum gap counts only with drag on; without, the former default 1e-5 m stands in for it, so
+  // that the fingerprint of a dry model, and its checkpoints, are those from before the default became 4e-5
+  const double min_gap = m.effects.drag() ? m.effects.lubrication_min_gap : 1e-5;
+  f.pod(min_gap);
+  f.pod(m.effects.lubrication_max_gap);
   f.pod(m.effects.cohesion_energy_density);
   f.pod(m.effects.creep_fraction);
-  if (m.effects.creep()) f.pod(m.effects.creep_time);
+  f.pod(m.effects.creep_time);
   for (int a = 0; a < m.materials.size(); ++a) {
     const Material& mat = m.materials.material(a);
     f.pod(mat.youngs);

@@ -56,7 +56,9 @@ void set_time_step(const Scenario& sc, dem::Model& m, double r_min, std::vector<
   } else {
     m.dt = sc.time.rayleigh_fraction * tr;
   }
-  // lubrication beyond the stable explicit step is capped, and the drag then stops following eta
+  // lubrication beyond the stable explicit step is capped, and the drag then stops following eta. Two of
+  // the smallest grains reach the cap first while d_max / d_min <= 2 (m* / R*^2 falls with the size
+  // ratio only beyond it); every shipped scenario and the polydispersity candidate are below 1.9.
   const dem::EffectsSpec& fx = sc.effects;
   if (fx.drag() && fx.lubrication_max_gap > 0 && warnings) {
     const double eta_cap = dem::lubrication_cap_viscosity(r_grain, g.density, m.dt, fx.lubrication_min_gap);
@@ -65,8 +67,13 @@ void set_time_step(const Scenario& sc, dem::Model& m, double r_min, std::vector<
       os << sc.path << ": [effects] fluid_viscosity = " << fx.fluid_viscosity << " Pa s exceeds " << eta_cap
          << " Pa s, at which the lubrication of the smallest grains (R = " << r_grain << " m) at gaps below lubrication_min_gap = "
          << fx.lubrication_min_gap << " m reaches the stable limit m*/(2 dt) of the " << m.dt
-         << " s step; those pairs are capped there, so the drag grows less than the viscosity and depends on the step."
-         << " Raise lubrication_min_gap (to " << fx.lubrication_min_gap * fx.fluid_viscosity / eta_cap << " m) or lower [time] step";
+         << " s step; those pairs are capped there, so the drag grows less than the viscosity and depends on the step.";
+      const double gap = fx.lubrication_min_gap * fx.fluid_viscosity / eta_cap;
+      if (gap < fx.lubrication_max_gap)
+        os << " Raise lubrication_min_gap (to " << gap << " m) or lower [time] step";
+      else
+        os << " Lower [time] step (to " << m.dt * eta_cap / fx.fluid_viscosity << " s; a minimum gap of " << gap
+           << " m would exceed lubrication_max_gap)";
       warnings->push_back(os.str());
     }
   }

@@ -132,20 +132,21 @@ TEST(Checkpoint, OtherModelIsRefused) {
   std::remove(path.c_str());
 }
 
-// The fingerprint covers an effect's own parameters only while the effect is on.
-TEST(Checkpoint, FingerprintIgnoresTheParametersOfAnEffectThatIsOff) {
+// The minimum lubrication gap counts in the fingerprint only while drag is on, so a dry run's checkpoint
+// does not depend on its default (1e-5 m until 2026-12-16, now 4e-5 m).
+TEST(Checkpoint, FingerprintIgnoresTheLubricationGapOfADryModel) {
   Case a(RollingModelKind::kNone);
   Model b = a.m;
-  b.effects.lubrication_min_gap *= 3;
-  b.effects.creep_time *= 2;
+  a.m.effects.lubrication_min_gap = 1e-5;
+  b.effects.lubrication_min_gap = 4e-5;
   EXPECT_EQ(model_fingerprint(a.m), model_fingerprint(b));
+  // pinned: checkpoints written by earlier builds stay readable only while this holds
+  EXPECT_EQ(model_fingerprint(a.m), 6962072510914269436ull);
+  b.effects.creep_time *= 2;   // other parameters count as before, on or off
+  EXPECT_NE(model_fingerprint(a.m), model_fingerprint(b));
   Model c = a.m, d = a.m;
   c.effects.fluid_viscosity = d.effects.fluid_viscosity = 0.5;
-  d.effects.lubrication_min_gap *= 3;
-  EXPECT_NE(model_fingerprint(c), model_fingerprint(d));
-  c.effects.creep_fraction = d.effects.creep_fraction = 0.3;
-  d.effects.lubrication_min_gap = c.effects.lubrication_min_gap;
-  d.effects.creep_time *= 2;
+  d.effects.lubrication_min_gap = 4e-5;
   EXPECT_NE(model_fingerprint(c), model_fingerprint(d));
   EXPECT_NE(model_fingerprint(a.m), model_fingerprint(c));
 }

@@ -192,11 +192,14 @@ TEST_F(FoundationOnBed, HoldRuleConvergesStopsAndAdapts) {
   EXPECT_NEAR(a.force_ratio, 1.0, 0.05);
   // the time course: the footing drops in its first chunk, by no more than the whole hold's drop
   // (the servo seats it in ~20 ms, 250 steps are a fraction of that), and is half-way down inside the hold
-  const double whole = h.reference_z - s.foundation.z;
+  const double whole = h.reference_z - s.foundation.z;   // the hold started at reference_z
+  ASSERT_EQ(a.drop.size(), static_cast<std::size_t>(a.chunks)) << "one drop per chunk";
+  EXPECT_DOUBLE_EQ(a.drop.back(), whole);
+  EXPECT_EQ(a.first_move, a.drop.front());
   EXPECT_GT(a.first_move, 0.0);
-  EXPECT_LT(a.first_move, whole + 1e-9);
+  EXPECT_LT(a.first_move, whole);
+  EXPECT_EQ(a.half_chunks, half_time_chunks(a.drop));
   EXPECT_GT(a.half_chunks, 0.0);
-  EXPECT_LE(a.half_chunks, static_cast<double>(a.chunks));
   // an impossible absolute tolerance never converges; the relative one does, after min_chunks
   HoldSpec strict = h;
   strict.tolerance = 1e-15;

@@ -122,12 +122,15 @@ TEST(Scenario, LargeButStableTimeStepOnlyWarns) {
 }
 
 // The lubrication cap m*/(2 dt) binds first between the smallest grains at the closest gap: for quick.toml
-// (R = 1.625 mm PDMS of 970 kg/m^3, dt = 1.2e-5 s) at eta = 0.29 Pa s with a 10 um gap, 1.16 Pa s with the
+// (R = 1.625 mm PDMS of 970 kg/m^3, dt = 1.2e-5 s) at eta = 0.29 Pa s with a 10 um gap, 1.17 Pa s with the
 // default 40 um. Above it the scenario is accepted with a warning that names the key and the remedy.
 TEST(Scenario, ViscosityAboveTheLubricationCapWarns) {
-  const double r = 1.625e-3, m = 970.0 * 4.0 / 3.0 * 3.14159265358979 * r * r * r;
-  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 1e-5), 0.25 * m / 1.2e-5 * 1e-5 / (6 * 3.14159265358979 * 0.25 * r * r), 1e-12);
-  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 4e-5), 1.17, 0.01);
+  // equal grains: m* = m/2 = (2/3) pi rho r^3 and R* = r/2, so m*/(2 dt) = 6 pi eta (r/2)^2 / h at
+  // eta = (2/9) rho r h / dt
+  const double r = 1.625e-3;
+  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 1e-5), 2.0 / 9.0 * 970.0 * r * 1e-5 / 1.2e-5, 1e-12);
+  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 1e-5), 0.2919, 1e-4);
+  EXPECT_NEAR(dem::lubrication_cap_viscosity(r, 970.0, 1.2e-5, 4e-5), 1.1676, 1e-4);
   const auto notes_for = [](const std::string& text) {
     std::vector<std::string> notes;
     build_model(parse_scenario(text, "drag.toml"), &notes);

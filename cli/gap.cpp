@@ -168,6 +168,7 @@ struct CandidateResult {
   };
   std::vector<MeanStep> mean_steps;
   std::vector<double> all_seeds;   // the magnitudes run on every seed (the baseline's included)
+  double confirmed_at = std::nan("");   // the confirmation's magnitude when the search ended at the baseline
 };
 
 struct Diagnosis {
@@ -401,13 +402,26 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   };
   lead = by_verdict(lead, admissible(lead));
   const int n_conf = std::min<int>(st.confirm, n_lead);
+  // A leader is confirmed at its fitted magnitude. One whose seed-0 search came back to its baseline is
+  // confirmed at its screen's one-step magnitude instead (or the screening magnitude when that step
+  // leaves the range): seed 0's own response can run against the mean's. In selftest trial 7 (drag 0.88
+  // hidden), drag at 0.26 and 0.5 Pa s settled seed 0 by 0.4 mm more at 20.6 kPa than seed 0 without
+  // (z +2), the hidden drag's own packing by 0.1 mm; its search returned to 0 and the trial was named
+  // none. The seed mean at that magnitude, rather than seed 0, then decides (the seed-mean step below).
+  const auto confirm_at = [&](const CandidateResult& x) {
+    return gap::confirmation_magnitude(x.fitted, x.cand.baseline, x.score.step, x.cand.lo, x.cand.hi, x.cand.screen);
+  };
   std::vector<std::string> batch;
   std::vector<std::pair<int, int>> where;   // (candidate, seed)
-  for (int q = 0; q < n_conf; ++q)
+  std::map<int, double> conf_at;
+  for (int q = 0; q < n_conf; ++q) {
+    const int c = lead[q];
+    conf_at[c] = confirm_at(d.cands[c]);
     for (int k = 0; k < st.seeds; ++k) {
-      batch.push_back(cache.add(seeded(st, d.cands[lead[q]].cand.overrides(d.cands[lead[q]].fitted), k), st.scenario_path));
-      where.push_back({lead[q], k});
+      batch.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(conf_at[c]), k), st.scenario_path));
+      where.push_back({c, k});
     }
+  }
   cache.run(batch, "confirmation on every seed");
   std::map<int, std::vector<VectorXd>> conf;
   for (std::size_t k = 0; k < batch.size(); ++k) {
@@ -418,12 +432,25 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   std::map<int, std::vector<std::pair<double, VectorXd>>> means;
   for (auto& [c, ys] : conf) {
     CandidateResult& x = d.cands[c];
-    x.prediction = mean_of(ys);
+    const double at = conf_at[c];
+    const VectorXd m = mean_of(ys);
     x.confirmed = true;
-    means[c] = {{x.cand.baseline, d.base_mean}, {x.fitted, x.prediction}};
-    // the confirmation's seed-0 run is a seed-0 point of the search (the same run when the fitted
-    // magnitude was one already made)
-    if (!gap::has_magnitude(x.evaluated, x.fitted)) x.evaluated.push_back({x.fitted, ys.front()});
+    means[c] = {{x.cand.baseline, d.base_mean}, {at, m}};
+    if (at == x.fitted) {
+      x.prediction = m;
+    } else {
+      // fitted at the baseline: the baseline's seeds are its prediction, unless the seed mean at the
+      // probe fits the fitted rows better
+      x.confirmed_at = at;
+      x.prediction = d.base_mean;
+      if (gap::chi2(d.observed - m, d.sigma, d.train) < gap::chi2(d.observed - d.base_mean, d.sigma, d.train)) {
+        x.fitted = at;
+        x.prediction = m;
+      }
+    }
+    // the confirmation's seed-0 run is a seed-0 point of the search (the same run when the magnitude
+    // was one already made)
+    if (!gap::has_magnitude(x.evaluated, at)) x.evaluated.push_back({at, ys.front()});
   }
   const auto update_figures = [&] {
     for (auto& x : d.cands) {
@@ -688,6 +715,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.key("evaluated_all_seeds").begin_array();
       for (double e : x.all_seeds) j.value(e);
       j.end_array();
+      if (x.confirmed && std::isfinite(x.confirmed_at)) j.field("confirmed_at", x.confirmed_at);
       j.key("seed_mean_steps").begin_array();
       for (const auto& m : x.mean_steps) {
         j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("run", m.run);

@@ -219,6 +219,12 @@ double excess_rms_z(double chi2, long n);
 std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vector<std::pair<double, Eigen::VectorXd>>& seed0,
                                                                   const std::vector<std::pair<double, Eigen::VectorXd>>& mean);
 
+// Where a leader is confirmed on every seed: at its fitted magnitude, or, when its seed-0 search came back
+// to within 2 % of the range of its baseline, at the screen's one-step magnitude baseline + step (the
+// screening magnitude when that step is not finite, leaves [lo, hi] or is itself that close to the
+// baseline), so that the seed mean, not seed 0 alone, judges the candidate.
+double confirmation_magnitude(double fitted, double baseline, double step, double lo, double hi, double screen);
+
 // The next magnitude for the seed mean: the minimum of the chi2 profile over the picture on `mask`;
 // when that is an end of the picture and the range goes on, one Gauss-Newton step on the slope of the
 // end segment, at most as far again from `baseline` as that end (the range's own ends bound it).

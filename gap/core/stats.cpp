@@ -177,6 +177,14 @@ std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vec
   return pic;
 }
 
+double confirmation_magnitude(double fitted, double baseline, double step, double lo, double hi, double screen) {
+  const double tol = 0.02 * (hi - lo);   // as the seed-mean step's "already run"
+  if (std::fabs(fitted - baseline) >= tol) return fitted;
+  const double one_step = baseline + step;
+  const bool usable = std::isfinite(one_step) && one_step >= lo && one_step <= hi && std::fabs(one_step - baseline) >= tol;
+  return usable ? one_step : screen;
+}
+
 double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& pic, const Eigen::VectorXd& observed, const Eigen::VectorXd& sigma,
                       const std::vector<bool>& mask, double lo, double hi, double baseline) {
   const Profile p = fit_profile(pic, observed, sigma, mask, lo, hi);

@@ -503,5 +503,19 @@ TEST(JsonRead, ParsesNestedValuesAndReportsTheLine) {
   EXPECT_NE(error_of([] { parse_json("[1, 2] x", "g.json"); }).find("after the JSON value"), std::string::npos);
 }
 
+// A leader's confirmation runs at its fitted magnitude; back at its baseline, at the screen's one-step
+// magnitude, or the screening magnitude when that step is unusable.
+TEST(Stats, ConfirmationMagnitudeProbesALeaderWhoseSearchCameBack) {
+  // drag of selftest trial 7: range 0-2 Pa s, screened at 0.5, one-step 0.259
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.344, 0.0, 0.259, 0.0, 2.0, 0.5), 0.344);   // fitted away from the baseline
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.0, 0.0, 0.259, 0.0, 2.0, 0.5), 0.259);     // back: the one-step magnitude
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.03, 0.0, 0.259, 0.0, 2.0, 0.5), 0.259);    // within 2 % of the range counts as back
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.0, 0.0, -0.3, 0.0, 2.0, 0.5), 0.5);        // the step leaves the range
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.0, 0.0, 0.01, 0.0, 2.0, 0.5), 0.5);        // the step is too small to tell
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.0, 0.0, std::nan(""), 0.0, 2.0, 0.5), 0.5);
+  // a parameter with its baseline inside the range: friction 0.59 in 0.05-1.2, stepping down
+  EXPECT_DOUBLE_EQ(confirmation_magnitude(0.59, 0.59, -0.2, 0.05, 1.2, 0.44), 0.39);
+}
+
 }  // namespace
 }  // namespace demlab::gap

@@ -292,6 +292,21 @@ double settlement_at(const Curve& c, double p) {
   const double t = (p - L[a]) / (L[b] - L[a]);
   return c.settlement_mm[a] + t * (c.settlement_mm[b] - c.settlement_mm[a]);
 }
+
+// The curve through the steps whose hold came to rest (the zero's always counts): a run's collapse,
+// where the stop rule fired, is no settlement at rest, so a load beyond a run's failure is compared
+// with its last settlement at rest, as the observation's own collapse is not compared at all. The
+// failure load is the failure-load row's. Unchanged when at_rest is not given.
+Curve at_rest_curve(const Curve& c) {
+  if (c.at_rest.size() != c.load_kPa.size()) return c;
+  Curve r;
+  for (std::size_t k = 0; k < c.load_kPa.size(); ++k)
+    if (k == 0 || c.at_rest[k]) {
+      r.load_kPa.push_back(c.load_kPa[k]);
+      r.settlement_mm.push_back(c.settlement_mm[k]);
+    }
+  return r;
+}
 }  // namespace
 
 double interquartile_mean(std::vector<double> v) {
@@ -328,11 +343,12 @@ double interquartile_mean_se(std::vector<double> v) {
 
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
   Eigen::VectorXd y(static_cast<Eigen::Index>(f.size()));
-  const double zero = settlement_at(run.curve, first_load_kPa);
+  const Curve rest = at_rest_curve(run.curve);
+  const double zero = settlement_at(rest, first_load_kPa);
   const Curve& c = run.curve;
   for (std::size_t k = 0; k < f.size(); ++k) {
     if (f[k].observable == "settlement") {
-      y[static_cast<Eigen::Index>(k)] = settlement_at(c, f[k].load_kPa) - zero;
+      y[static_cast<Eigen::Index>(k)] = settlement_at(rest, f[k].load_kPa) - zero;
     } else if (f[k].observable == "hold_time") {
       if (c.hold_s.size() < 2)
         throw InputError("the observations give hold times (hold_s) but the run " + (run.dir.empty() ? std::string("compared") : run.dir) +

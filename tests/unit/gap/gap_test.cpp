@@ -124,6 +124,15 @@ TEST(Features, PredictInterpolatesAndCensors) {
   EXPECT_DOUBLE_EQ(y[4], 15.0);  // failure midpoint
   run.failure.detected = false;
   EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[4], 20.0);  // censored at the last load
+  // a run's collapse (converged = 0, where the stop rule fired) is no settlement at rest: the loads at
+  // and beyond it are compared with the last settlement at rest, and the failure load carries the rest
+  run.failure.detected = true;
+  run.curve.at_rest = {1, 1, 0};
+  const Eigen::VectorXd z = predict(f, run, 5.0);
+  EXPECT_DOUBLE_EQ(z[0], 1.0);   // 10 kPa, at rest
+  EXPECT_DOUBLE_EQ(z[1], 1.0);   // 15 kPa: towards the collapse, the last settlement at rest
+  EXPECT_DOUBLE_EQ(z[3], 1.0);   // 25 kPa
+  EXPECT_DOUBLE_EQ(z[4], 15.0);  // the failure load as before
 }
 
 // An uncapped baseline is compared as a capped run would report it: a failure beyond the cap's last

@@ -1133,7 +1133,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       const VectorXd e = gap::predict(d.features, cache.result(x.obs_id), p0) - gap::predict(d.features, cache.result(x.twin_id), p0);
       const std::vector<bool> all(d.features.size(), true);
       r.effect_chi2 = gap::chi2(e, d.sigma, all);
-      r.effect_p = gap::chi2_sf(r.effect_chi2, static_cast<int>(d.features.size()));
+      // chi2 over every row, or one row far out: the hold row of drag 0.88 (trial 7) alone was z 5.2,
+      // while chi2 over all 35 rows gave p = 0.04
+      r.effect_p = gap::noise_p_value(e, d.sigma);
       r.detectable = r.effect_p < 0.01;
     }
     std::set<std::string> ids = d.run_ids;

@@ -157,6 +157,10 @@ double chi2(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::v
 double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
 // Upper tail of the chi-square distribution with k degrees of freedom.
 double chi2_sf(double x, int k);
+// The p-value of "r is noise of scale sigma" from two tests, Bonferroni-combined: chi2 over all rows
+// (a gap spread over many rows) and the largest |z| against its n rows (a gap in one or two rows, such
+// as the hold time, that chi2 over 35 rows dilutes): min(1, 2 min(p_chi2, min(1, n P(|Z| > max|z|)))).
+double noise_p_value(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma);
 
 // The score test of one candidate (science.md 6.3) on the rows in `mask`: residual r, its sensitivity
 // s (per unit of magnitude), and the recalibration directions S_theta projected out first.

@@ -30,6 +30,20 @@ double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::
 }
 
 // Regularised upper incomplete gamma Q(a, x) (Numerical Recipes' series / continued fraction).
+double noise_p_value(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma) {
+  const Eigen::Index n = r.size();
+  if (n == 0) return 1.0;
+  double x2 = 0, zmax = 0;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double z = r[k] / sigma[k];
+    x2 += z * z;
+    zmax = std::max(zmax, std::fabs(z));
+  }
+  const double p_chi2 = chi2_sf(x2, static_cast<int>(n));
+  const double p_max = std::min(1.0, static_cast<double>(n) * std::erfc(zmax / std::sqrt(2.0)));
+  return std::min(1.0, 2.0 * std::min(p_chi2, p_max));
+}
+
 double chi2_sf(double x, int k) {
   if (x <= 0) return 1.0;
   const double a = 0.5 * k, y = 0.5 * x;

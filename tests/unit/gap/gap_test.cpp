@@ -526,5 +526,21 @@ TEST(Stats, ConfirmationMagnitudeProbesALeaderWhoseSearchCameBack) {
   EXPECT_DOUBLE_EQ(confirmation_magnitude(0.59, 0.59, -0.2, 0.05, 1.2, 0.44), 0.39);
 }
 
+// Noise or not: chi2 over all rows catches a gap spread over many, the largest |z| one in a single row.
+TEST(Stats, NoisePValueSeesAGapSpreadOutOrInOneRow) {
+  const Eigen::VectorXd sigma = Eigen::VectorXd::Ones(35);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(35);
+  EXPECT_DOUBLE_EQ(noise_p_value(r, sigma), 1.0);
+  r[3] = 5.2;   // one row at z 5.2 (chi2 27 on 35 rows alone would be p = 0.83)
+  EXPECT_GT(chi2_sf(27.04, 35), 0.8);
+  EXPECT_NEAR(noise_p_value(r, sigma), 2.0 * 35.0 * std::erfc(5.2 / std::sqrt(2.0)), 1e-12);
+  EXPECT_LT(noise_p_value(r, sigma), 1e-4);
+  r.setConstant(1.3);   // every row a little out: chi2 59 on 35 rows, p = 0.006, no row beyond 1.3
+  EXPECT_NEAR(noise_p_value(r, sigma), 2.0 * chi2_sf(35 * 1.69, 35), 1e-12);
+  EXPECT_LT(noise_p_value(r, sigma), 0.02);
+  r.setConstant(0.9);   // noise: neither test fires
+  EXPECT_GT(noise_p_value(r, sigma), 0.5);
+}
+
 }  // namespace
 }  // namespace demlab::gap

@@ -408,17 +408,15 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // hidden), drag at 0.26 and 0.5 Pa s settled seed 0 by 0.4 mm more at 20.6 kPa than seed 0 without
   // (z +2), the hidden drag's own packing by 0.1 mm; its search returned to 0 and the trial was named
   // none. The seed mean at that magnitude, rather than seed 0, then decides (the seed-mean step below).
-  const auto confirm_at = [&](const CandidateResult& x) {
-    return gap::confirmation_magnitude(x.fitted, x.cand.baseline, x.score.step, x.cand.lo, x.cand.hi, x.cand.screen);
-  };
   std::vector<std::string> batch;
   std::vector<std::pair<int, int>> where;   // (candidate, seed)
   std::map<int, double> conf_at;
   for (int q = 0; q < n_conf; ++q) {
     const int c = lead[q];
-    conf_at[c] = confirm_at(d.cands[c]);
+    const CandidateResult& x = d.cands[c];
+    conf_at[c] = gap::confirmation_magnitude(x.fitted, x.cand.baseline, x.score.step, x.cand.lo, x.cand.hi, x.cand.screen);
     for (int k = 0; k < st.seeds; ++k) {
-      batch.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(conf_at[c]), k), st.scenario_path));
+      batch.push_back(cache.add(seeded(st, x.cand.overrides(conf_at[c]), k), st.scenario_path));
       where.push_back({c, k});
     }
   }
@@ -443,7 +441,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       // probe fits the fitted rows better
       x.confirmed_at = at;
       x.prediction = d.base_mean;
-      if (gap::chi2(d.observed - m, d.sigma, d.train) < gap::chi2(d.observed - d.base_mean, d.sigma, d.train)) {
+      if (gap::chi2(d.observed - m, d.sigma, d.train) < d.x2_train) {
         x.fitted = at;
         x.prediction = m;
       }
@@ -754,8 +752,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   if (d.best >= 0) j.field("best_candidate", d.cands[d.best].cand.name);
   j.end_object();
   const int n_out = static_cast<int>(std::count(d.test.begin(), d.test.end(), true));
-  const auto excess = [&](double chi2) { return gap::excess_rms_z(chi2, n_out); };
-  j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", n_out).field("excess_rms_z", excess(d.x2_test)).end_object();
+  j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", n_out).field("excess_rms_z", gap::excess_rms_z(d.x2_test, n_out)).end_object();
   j.key("gap_after").begin_object();
   if (d.best >= 0) {
     const auto& b = d.cands[d.best];
@@ -763,8 +760,8 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("heldout_rms_z", b.gap_after);
     j.field("heldout_chi2", b.chi2_test);
     j.field("shrink", d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0);
-    j.field("excess_rms_z", excess(b.chi2_test));
-    j.field("excess_shrink", excess(d.x2_test) > 0 ? 1.0 - excess(b.chi2_test) / excess(d.x2_test) : 0.0);
+    j.field("excess_rms_z", gap::excess_rms_z(b.chi2_test, n_out));
+    j.field("excess_shrink", gap::excess_shrink(d.x2_test, b.chi2_test, n_out));
   }
   j.end_object();
   j.end_object();
@@ -1119,9 +1116,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       const auto& b = d.cands[d.best];
       r.after = b.gap_after;
       r.shrink = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
-      const long n_out = std::count(d.test.begin(), d.test.end(), true);
-      const double e0 = gap::excess_rms_z(d.x2_test, n_out), e1 = gap::excess_rms_z(b.chi2_test, n_out);
-      r.excess_shrink = e0 > 0 ? 1 - e1 / e0 : 0;
+      r.excess_shrink = gap::excess_shrink(d.x2_test, b.chi2_test, std::count(d.test.begin(), d.test.end(), true));
       if (r.ok && x.hidden != "none") {
         r.fitted = b.fitted;
         r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);

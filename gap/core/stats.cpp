@@ -30,20 +30,6 @@ double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::
 }
 
 // Regularised upper incomplete gamma Q(a, x) (Numerical Recipes' series / continued fraction).
-double noise_p_value(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma) {
-  const Eigen::Index n = r.size();
-  if (n == 0) return 1.0;
-  double x2 = 0, zmax = 0;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const double z = r[k] / sigma[k];
-    x2 += z * z;
-    zmax = std::max(zmax, std::fabs(z));
-  }
-  const double p_chi2 = chi2_sf(x2, static_cast<int>(n));
-  const double p_max = std::min(1.0, static_cast<double>(n) * std::erfc(zmax / std::sqrt(2.0)));
-  return std::min(1.0, 2.0 * std::min(p_chi2, p_max));
-}
-
 double chi2_sf(double x, int k) {
   if (x <= 0) return 1.0;
   const double a = 0.5 * k, y = 0.5 * x;
@@ -73,6 +59,20 @@ double chi2_sf(double x, int k) {
     if (std::fabs(del - 1) < 1e-15) break;
   }
   return std::clamp(std::exp(-y + a * std::log(y) - lg) * h, 0.0, 1.0);
+}
+
+double noise_p_value(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma) {
+  const Eigen::Index n = r.size();
+  if (n == 0) return 1.0;
+  double x2 = 0, zmax = 0;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double z = r[k] / sigma[k];
+    x2 += z * z;
+    zmax = std::max(zmax, std::fabs(z));
+  }
+  const double p_chi2 = chi2_sf(x2, static_cast<int>(n));
+  const double p_max = std::min(1.0, static_cast<double>(n) * std::erfc(zmax / std::sqrt(2.0)));
+  return std::min(1.0, 2.0 * std::min(p_chi2, p_max));
 }
 
 Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta, const Eigen::VectorXd& sigma,
@@ -174,6 +174,11 @@ bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, do
 }
 
 double excess_rms_z(double chi2, long n) { return n > 0 ? std::sqrt(std::max(0.0, chi2 / static_cast<double>(n) - 1.0)) : 0.0; }
+
+double excess_shrink(double chi2_before, double chi2_after, long n) {
+  const double before = excess_rms_z(chi2_before, n);
+  return before > 0 ? 1.0 - excess_rms_z(chi2_after, n) / before : 0.0;
+}
 
 std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vector<std::pair<double, Eigen::VectorXd>>& seed0,
                                                                   const std::vector<std::pair<double, Eigen::VectorXd>>& mean) {

@@ -174,7 +174,8 @@ struct CandidateResult {
 struct Diagnosis {
   std::vector<gap::Feature> features;
   std::vector<bool> train, test;
-  VectorXd observed, sigma, base_mean;
+  VectorXd observed, base_mean;
+  gap::Noise noise;   // of the rows: sigma and covariance
   std::vector<VectorXd> base_seeds;
   double x2_all = 0, p_all = 1, x2_train = 0, x2_test = 0, gap_before = 0;
   std::vector<CandidateResult> cands;
@@ -248,15 +249,15 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     gap::censor_at(d.base_seeds.back(), d.features, cache.result(id), st.cap_kPa);
   }
   d.base_mean = mean_of(d.base_seeds);
-  d.sigma = gap::noise_sigma(d.features, base_raw, st.base.loading.coarse_step_kPa,
+  d.noise = gap::noise_model(d.features, base_raw, st.base.loading.coarse_step_kPa,
                              cache.result(base_ids.front()).curve.hold_resolution_s);
   const VectorXd r = d.observed - d.base_mean;
   std::vector<bool> all(n, true);
-  d.x2_all = gap::chi2(r, d.sigma, all);
+  d.x2_all = gap::chi2(r, d.noise, all);
   d.p_all = gap::chi2_sf(d.x2_all, static_cast<int>(n));
-  d.x2_train = gap::chi2(r, d.sigma, d.train);
-  d.x2_test = gap::chi2(r, d.sigma, d.test);
-  d.gap_before = gap::rms_z(r, d.sigma, d.test);
+  d.x2_train = gap::chi2(r, d.noise, d.train);
+  d.x2_test = gap::chi2(r, d.noise, d.test);
+  d.gap_before = gap::rms_z(r, d.noise, d.test);
 
   const bool has_hold = std::any_of(d.features.begin(), d.features.end(), [](const gap::Feature& f) { return f.observable == "hold_time"; });
   std::vector<bool> train_static = d.train;
@@ -279,14 +280,14 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     Eigen::MatrixXd s_theta(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(theta.size()));
     for (std::size_t j = 0; j < theta.size(); ++j) s_theta.col(static_cast<Eigen::Index>(j)) = sens[static_cast<std::size_t>(theta[j])];
     auto& x = d.cands[c];
-    x.score = gap::score_test(r, sens[c], s_theta, d.sigma, d.train);
-    x.score_static = has_hold ? gap::score_test(r, sens[c], s_theta, d.sigma, train_static) : x.score;
+    x.score = gap::score_test(r, sens[c], s_theta, d.noise, d.train);
+    x.score_static = has_hold ? gap::score_test(r, sens[c], s_theta, d.noise, train_static) : x.score;
     x.gain = gap::gain_within_range(x.score, x.cand.baseline, x.cand.lo, x.cand.hi);
     x.gain_static = gap::gain_within_range(x.score_static, x.cand.baseline, x.cand.lo, x.cand.hi);
     // the screening run against the baseline on its seed (common random numbers: r moved by its change)
     const VectorXd rs = r - (x.evaluated.back().second - b0);
-    x.screen_drop = d.x2_train - gap::chi2(rs, d.sigma, d.train);
-    x.screen_drop_static = has_hold ? gap::chi2(r, d.sigma, train_static) - gap::chi2(rs, d.sigma, train_static) : x.screen_drop;
+    x.screen_drop = d.x2_train - gap::chi2(rs, d.noise, d.train);
+    x.screen_drop_static = has_hold ? gap::chi2(r, d.noise, train_static) - gap::chi2(rs, d.noise, train_static) : x.screen_drop;
   }
 
   // phase 2: refit the leaders on seed 0 (1-D search on the fitted rows). The leaders are the highest
@@ -327,7 +328,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (it == 0) {
         want = std::clamp(x.cand.baseline + x.score.step, x.cand.lo, x.cand.hi);
       } else {
-        x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.sigma, d.train, x.cand.lo, x.cand.hi);
+        x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.noise, d.train, x.cand.lo, x.cand.hi);
         double emin = x.evaluated.front().first, emax = emin;
         for (const auto& e : x.evaluated) emin = std::min(emin, e.first), emax = std::max(emax, e.first);
         want = x.profile.best;
@@ -342,7 +343,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         // narrow the bracket around the lowest run instead (wall friction once stopped at 0.200 with
         // fitted-row chi2 112, next to a true 0.183, because the profile's minimum was that run)
         std::vector<std::pair<double, double>> at;
-        for (const auto& e : x.evaluated) at.push_back({e.first, gap::chi2(d.observed - crn - e.second, d.sigma, d.train)});
+        for (const auto& e : x.evaluated) at.push_back({e.first, gap::chi2(d.observed - crn - e.second, d.noise, d.train)});
         want = gap::refine_step(at, tol);
         near = !std::isfinite(want);
       }
@@ -361,7 +362,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   for (int q = 0; q < n_lead; ++q) {
     CandidateResult& x = d.cands[order[q]];
     x.refit = true;
-    x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.sigma, d.train, x.cand.lo, x.cand.hi);
+    x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.noise, d.train, x.cand.lo, x.cand.hi);
     // the best evaluated magnitude nearest the profile's minimum (a run exists there)
     double best = x.evaluated.front().first, dist = 1e300;
     for (const auto& e : x.evaluated)
@@ -370,8 +371,8 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     // own interval (within 4 % of the range it once was not: mu_r 0.084 against 0.074-0.079)
     x.fitted = best >= x.profile.lo && best <= x.profile.hi ? best : x.profile.best;
     x.prediction = gap::interpolate(x.evaluated, x.fitted) + crn;
-    x.chi2_train = gap::chi2(d.observed - x.prediction, d.sigma, d.train);
-    x.chi2_test = gap::chi2(d.observed - x.prediction, d.sigma, d.test);
+    x.chi2_train = gap::chi2(d.observed - x.prediction, d.noise, d.train);
+    x.chi2_test = gap::chi2(d.observed - x.prediction, d.noise, d.test);
   }
 
   // phase 3: confirm the best refits on every seed at the fitted magnitude
@@ -441,7 +442,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       // probe fits the fitted rows better
       x.confirmed_at = at;
       x.prediction = d.base_mean;
-      if (gap::chi2(d.observed - m, d.sigma, d.train) < d.x2_train) {
+      if (gap::chi2(d.observed - m, d.noise, d.train) < d.x2_train) {
         x.fitted = at;
         x.prediction = m;
       }
@@ -454,9 +455,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     for (auto& x : d.cands) {
       if (!x.refit) continue;
       const VectorXd rr = d.observed - x.prediction;
-      x.chi2_train = gap::chi2(rr, d.sigma, d.train);
-      x.chi2_test = gap::chi2(rr, d.sigma, d.test);
-      x.gap_after = gap::rms_z(rr, d.sigma, d.test);
+      x.chi2_train = gap::chi2(rr, d.noise, d.train);
+      x.chi2_test = gap::chi2(rr, d.noise, d.test);
+      x.gap_after = gap::rms_z(rr, d.noise, d.test);
       x.explained_test = d.x2_test > 0 ? 1.0 - x.chi2_test / d.x2_test : 0.0;
       x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
     }
@@ -476,10 +477,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     for (const auto& [c, m] : means) {
       CandidateResult& x = d.cands[c];
       const auto pic = gap::seed_mean_picture(x.evaluated, m);
-      const double eta = gap::seed_mean_step(pic, d.observed, d.sigma, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
+      const double eta = gap::seed_mean_step(pic, d.observed, d.noise, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
       conf_ids.push_back(c);
       eta_of.push_back(eta);
-      promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.sigma, d.train));
+      promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.noise, d.train));
     }
     // admissible with the promised fits (each candidate at the better of now and its promise)
     std::vector<double> optimistic;
@@ -516,7 +517,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const VectorXd m = mean_of(ys);
       if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
       means[c].push_back({eta, m});
-      x.mean_steps.back().fit_chi2 = gap::chi2(d.observed - m, d.sigma, d.train);
+      x.mean_steps.back().fit_chi2 = gap::chi2(d.observed - m, d.noise, d.train);
       if (x.mean_steps.back().fit_chi2 < x.chi2_train) {
         x.fitted = eta;
         x.prediction = m;
@@ -529,7 +530,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     CandidateResult& x = d.cands[c];
     for (const auto& e : m) x.all_seeds.push_back(e.first);
     if (m.size() < 3) continue;   // no step taken: the seed-0 interval stands
-    x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.sigma, d.train, x.cand.lo, x.cand.hi);
+    x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.noise, d.train, x.cand.lo, x.cand.hi);
     x.profile.lo = std::min(x.profile.lo, x.fitted);
     x.profile.hi = std::max(x.profile.hi, x.fitted);
   }
@@ -579,7 +580,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const auto& x = d.cands[c];
       const bool close = x.refit && (!x.confirmed || ok.count(static_cast<int>(c))) &&
                          x.chi2_test - b.chi2_test < std::max(2.0, 0.1 * b.chi2_test);
-      const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.sigma, d.train)) > 0.9;
+      const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.noise, d.train)) > 0.9;
       if (close || same) d.indistinguishable.push_back(x.cand.name);
     }
   }
@@ -616,6 +617,10 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.field("p_value", d.p_all);
   j.field("within_noise", d.p_all > 0.01);
   j.key("by_stage").begin_array();
+  // the shares are of the rows' marginal z^2 (independent rows), which add up to 1 over the groups;
+  // chi2 with the covariance does not split by rows
+  const gap::Noise marginal(d.noise.sigma);
+  const double x2_marginal = gap::chi2(d.observed - d.base_mean, marginal, std::vector<bool>(d.features.size(), true));
   for (const std::string stage : {"elastic", "approach", "failure"}) {
     for (const std::string obsname : {"settlement", "hold_time", "failure_load"}) {
       std::vector<bool> m(d.features.size());
@@ -627,7 +632,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         const auto i = static_cast<Eigen::Index>(k);
         ++cnt;
         mean += d.observed[i] - d.base_mean[i];
-        maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.sigma[i]));
+        maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.noise[i]));
       }
       if (!cnt) continue;
       j.begin_object();
@@ -636,9 +641,9 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : "kPa"));
       j.field("rows", cnt);
       j.field("mean_residual", mean / cnt);
-      j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.sigma, m));
+      j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
       j.field("max_abs_z", maxz);
-      j.field("chi2_share", d.x2_all > 0 ? gap::chi2(d.observed - d.base_mean, d.sigma, m) / d.x2_all : 0.0);
+      j.field("chi2_share", x2_marginal > 0 ? gap::chi2(d.observed - d.base_mean, marginal, m) / x2_marginal : 0.0);
       j.end_object();
     }
   }
@@ -656,9 +661,9 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
     j.field("observed", d.observed[i]);
-    j.field("sigma", d.sigma[i]);
+    j.field("sigma", d.noise[i]);
     j.field("baseline", d.base_mean[i]);
-    j.field("z", (d.observed[i] - d.base_mean[i]) / d.sigma[i]);
+    j.field("z", (d.observed[i] - d.base_mean[i]) / d.noise[i]);
     if (d.best >= 0) j.field("best", d.cands[d.best].prediction[i]);
     j.end_object();
   }
@@ -1127,10 +1132,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       const double p0 = obs.curve.load_kPa.front();
       const VectorXd e = gap::predict(d.features, cache.result(x.obs_id), p0) - gap::predict(d.features, cache.result(x.twin_id), p0);
       const std::vector<bool> all(d.features.size(), true);
-      r.effect_chi2 = gap::chi2(e, d.sigma, all);
+      r.effect_chi2 = gap::chi2(e, d.noise, all);
       // chi2 over every row, or one row far out: the hold row of drag 0.88 (trial 7) alone was z 5.2,
       // while chi2 over all 35 rows gave p = 0.04
-      r.effect_p = gap::noise_p_value(e, d.sigma);
+      r.effect_p = gap::noise_p_value(e, d.noise);
       r.detectable = r.effect_p < 0.01;
     }
     std::set<std::string> ids = d.run_ids;

@@ -119,6 +119,33 @@ void censor_at(Eigen::VectorXd& y, const std::vector<Feature>& f, const RunResul
 Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs,
                             double ladder_step_kPa, double hold_resolution_s = 0);
 
+// The noise of the observable vector as a covariance. `sigma` is each row's marginal standard deviation,
+// `cov` the covariance (n x n; empty: the rows are independent, cov = diag(sigma^2)). Built from a
+// sigma vector, it is the independent model, so every statistic below takes either.
+struct Noise {
+  Eigen::VectorXd sigma;
+  Eigen::MatrixXd cov;
+  Noise() = default;
+  Noise(Eigen::VectorXd s) : sigma(std::move(s)) {}   // NOLINT(google-explicit-constructor): independent rows
+  Noise(Eigen::VectorXd s, Eigen::MatrixXd c) : sigma(std::move(s)), cov(std::move(c)) {}
+  Eigen::Index size() const { return sigma.size(); }
+  double operator[](Eigen::Index k) const { return sigma[k]; }
+};
+
+// The noise_sigma model with the settlement rows correlated as an accumulated settlement is (docs/gap.md,
+// Method step 3): a packing's settlement at a load is the sum of its settlement increments up to it,
+// and between packings those increments are nearly independent (over 12 packings of the reduced box,
+// the increments of 18 steps to 32 kPa correlate by 0.01 on average; the settlements themselves by up
+// to 0.99 between neighbouring loads). So half the seeds' variance of a settlement row is a random walk
+// in the load, V (the running sum of the seeds' variance of each increment, averaged over +-5 steps),
+// whose covariance between two rows is V at the lower load; the other half is noise_sigma's pooled
+// variance, independent between rows (a collapse is a jump, which a Gaussian walk makes a very
+// unlikely increment). A packing that settles less early on then counts about once, not at every load
+// after. The measurement sigma and the floor stay independent between rows, and hold-time and
+// failure-load rows independent of all others.
+Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
+                  double hold_resolution_s = 0);
+
 // The interquartile mean: the mean of the values between the 25th and 75th percentiles (the median of
 // 1-3 values). NaN for none.
 double interquartile_mean(std::vector<double> v);
@@ -152,15 +179,20 @@ const std::vector<std::string>& vocabulary();   // the above plus "none" and "un
 // ---------------------------------------------------------------------------------------------
 // Statistics
 
-// Weighted by 1/sigma^2 over the rows in `mask`.
-double chi2(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
-double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
+// r^T C_m^-1 r over the rows in `mask`, C_m the noise covariance restricted to them (1/sigma^2 weights when
+// the rows are independent).
+double chi2(const Eigen::VectorXd& r, const Noise& noise, const std::vector<bool>& mask);
+// The weight matrix of that chi2: C_m^-1 in the masked rows and columns, zero elsewhere; throws
+// std::invalid_argument when C_m is not positive definite.
+Eigen::MatrixXd weight_matrix(const Noise& noise, const std::vector<bool>& mask);
+// sqrt(chi2 / rows): the rms of the whitened residual.
+double rms_z(const Eigen::VectorXd& r, const Noise& noise, const std::vector<bool>& mask);
 // Upper tail of the chi-square distribution with k degrees of freedom.
 double chi2_sf(double x, int k);
-// The p-value of "r is noise of scale sigma" from two tests, Bonferroni-combined: chi2 over all rows
-// (a gap spread over many rows) and the largest |z| against its n rows (a gap in one or two rows, such
+// The p-value of "r is noise of this model" from two tests, Bonferroni-combined: chi2 over all rows
+// (a gap spread over many rows) and the largest marginal |z| = |r_k| / sigma_k against its n rows (a gap in one or two rows, such
 // as the hold time, that chi2 over 35 rows dilutes): min(1, 2 min(p_chi2, min(1, n P(|Z| > max|z|)))).
-double noise_p_value(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma);
+double noise_p_value(const Eigen::VectorXd& r, const Noise& noise);
 
 // The score test of one candidate (science.md 6.3) on the rows in `mask`: residual r, its sensitivity
 // s (per unit of magnitude), and the recalibration directions S_theta projected out first.
@@ -174,7 +206,7 @@ struct Score {
   bool projected = false;    // false when the fitted rows are too few to project the recalibration out
 };
 Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta,
-                 const Eigen::VectorXd& sigma, const std::vector<bool>& mask);
+                 const Noise& noise, const std::vector<bool>& mask);
 
 // The chi2 reduction the score's linear model reaches within a candidate's range [lo, hi] from its
 // baseline: lm when the one-step magnitude lies inside the range, lm t (2 - t) when the range cuts
@@ -192,7 +224,7 @@ double gain_within_range(const Score& s, double baseline, double lo, double hi);
 std::vector<int> lead_order(const std::vector<double>& gain, const std::vector<double>& screen_drop);
 
 // Weighted cosine between two signatures.
-double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma,
+double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Noise& noise,
                         const std::vector<bool>& mask);
 
 // A 1-D fit from evaluated magnitudes: y(eta) is interpolated linearly between the evaluated points
@@ -203,7 +235,7 @@ struct Profile {
   std::vector<double> grid, chi2;  // the profile, for the report
 };
 Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, const Eigen::VectorXd& observed,
-                    const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi);
+                    const Noise& noise, const std::vector<bool>& mask, double lo, double hi);
 Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
 // Whether `eta` is one of the evaluated magnitudes (to rounding: 1e-12 relative).
 bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& evaluated, double eta);
@@ -235,7 +267,7 @@ double confirmation_magnitude(double fitted, double baseline, double step, doubl
 // when that is an end of the picture and the range goes on, one Gauss-Newton step on the slope of the
 // end segment, at most as far again from `baseline` as that end (the range's own ends bound it).
 double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& picture, const Eigen::VectorXd& observed,
-                      const Eigen::VectorXd& sigma, const std::vector<bool>& mask, double lo, double hi, double baseline);
+                      const Noise& noise, const std::vector<bool>& mask, double lo, double hi, double baseline);
 
 // Which of several one-magnitude fits fit their rows about as well as the best one: the likelihood
 // ratio at p = 0.001, (chi2 - min chi2) / c <= 10.83, with c = max(1, min chi2 / dof) scaling for

@@ -382,8 +382,15 @@ void censor_at(Eigen::VectorXd& y, const std::vector<Feature>& f, const RunResul
     if (f[k].observable == "failure_load") y[static_cast<Eigen::Index>(k)] = std::min(y[static_cast<Eigen::Index>(k)], last);
 }
 
-Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
-                            double hold_resolution_s) {
+namespace {
+// The parts of each row's noise variance: the baseline seeds' (pooled) and the independent rest
+// (measurement and floor).
+struct NoiseParts {
+  Eigen::VectorXd seed, rest;
+};
+
+NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
+                       double hold_resolution_s) {
   const Eigen::Index n = static_cast<Eigen::Index>(f.size());
   Eigen::VectorXd var = Eigen::VectorXd::Zero(n);
   if (seed_runs.size() >= 2) {
@@ -397,22 +404,81 @@ Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eig
   // estimate of the spread near it: a settlement row takes the largest seed variance of the settlement
   // rows within kPool load steps of it (rows are in load order).
   constexpr Eigen::Index kPool = 2;
-  Eigen::VectorXd pooled = var;
+  NoiseParts p{var, Eigen::VectorXd(n)};
   for (Eigen::Index k = 0; k < n; ++k) {
     if (f[static_cast<std::size_t>(k)].observable != "settlement") continue;
     for (Eigen::Index j = std::max<Eigen::Index>(0, k - kPool); j <= std::min<Eigen::Index>(n - 1, k + kPool); ++j)
-      if (f[static_cast<std::size_t>(j)].observable == "settlement") pooled[k] = std::max(pooled[k], var[j]);
+      if (f[static_cast<std::size_t>(j)].observable == "settlement") p.seed[k] = std::max(p.seed[k], var[j]);
   }
-  var = pooled;
-  Eigen::VectorXd s(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     const Feature& x = f[static_cast<std::size_t>(k)];
     const double floor = x.observable == "settlement"  ? 0.02 + 0.01 * std::fabs(x.observed)
                          : x.observable == "hold_time" ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
                                                        : 0.5 * ladder_step_kPa;
-    s[k] = std::sqrt(x.sigma_obs * x.sigma_obs + var[k] + floor * floor);
+    p.rest[k] = x.sigma_obs * x.sigma_obs + floor * floor;
   }
-  return s;
+  return p;
+}
+}  // namespace
+
+Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
+                            double hold_resolution_s) {
+  const NoiseParts p = noise_parts(f, seed_runs, ladder_step_kPa, hold_resolution_s);
+  return (p.seed + p.rest).cwiseSqrt();
+}
+
+Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
+                  double hold_resolution_s) {
+  NoiseParts p = noise_parts(f, seed_runs, ladder_step_kPa, hold_resolution_s);
+  const Eigen::Index n = static_cast<Eigen::Index>(f.size());
+  // the settlement rows in load order, and the seeds' variance of each increment along it (the first
+  // from the zero at the first observed load)
+  std::vector<Eigen::Index> chain;
+  for (Eigen::Index k = 0; k < n; ++k)
+    if (f[static_cast<std::size_t>(k)].observable == "settlement") chain.push_back(k);
+  std::stable_sort(chain.begin(), chain.end(),
+                   [&](Eigen::Index a, Eigen::Index b) { return f[static_cast<std::size_t>(a)].load_kPa < f[static_cast<std::size_t>(b)].load_kPa; });
+  const std::size_t m = chain.size();
+  std::vector<double> inc(m, 0.0);
+  if (seed_runs.size() >= 2) {
+    for (std::size_t i = 0; i < m; ++i) {
+      std::vector<double> d;
+      for (const auto& y : seed_runs) d.push_back(y[chain[i]] - (i ? y[chain[i - 1]] : 0.0));
+      double mean = 0, var = 0;
+      for (double x : d) mean += x;
+      mean /= static_cast<double>(d.size());
+      for (double x : d) var += (x - mean) * (x - mean);
+      inc[i] = var / static_cast<double>(d.size() - 1);
+    }
+  }
+  // Three seeds give each increment's variance 2 degrees of freedom, and a collapse comes at a random
+  // load, so each increment takes the mean variance over kPool steps either side (a mean, not
+  // noise_sigma's largest: their sum, the settlement's variance, stays unbiased); V is its running sum.
+  constexpr std::size_t kPool = 5;
+  std::vector<double> walk(m);
+  double v = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::size_t a = i >= kPool ? i - kPool : 0, b = std::min(m - 1, i + kPool);
+    double sum = 0;
+    for (std::size_t j = a; j <= b; ++j) sum += inc[j];
+    walk[i] = v += sum / static_cast<double>(b - a + 1);
+  }
+  // Half the seeds' variance is the walk, half stays independent between rows (noise_sigma's pooled
+  // variance): a collapse is a jump, far from Gaussian, and a walk alone makes every jump a large
+  // increment. Calibration over the 12 packings of the reduced box, 3 as the baseline and one more as
+  // the observation (1,980 cases), share rejected at the 5 % level by chi2 on the first 11 / 17 / 23
+  // settlement rows: independent 25 / 24 / 34 %, walk alone 13 / 7.5 / 21 %, half and half 8.1 / 2.1 /
+  // 15 % (a quarter walk 10 / 4.2 / 17 %, three quarters 9.0 / 1.4 / 15 %). docs/gap.md, Method step 3.
+  constexpr double kWalkShare = 0.5;
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index k = 0; k < n; ++k) cov(k, k) = p.seed[k] + p.rest[k];
+  for (std::size_t i = 0; i < m; ++i) {
+    const Eigen::Index k = chain[i];
+    cov(k, k) = (1 - kWalkShare) * p.seed[k] + kWalkShare * walk[i] + p.rest[k];
+    for (std::size_t j = 0; j < i; ++j) cov(k, chain[j]) = cov(chain[j], k) = kWalkShare * walk[j];   // the walk at the lower load
+  }
+  Eigen::VectorXd sigma = cov.diagonal().cwiseSqrt();
+  return {std::move(sigma), std::move(cov)};
 }
 
 }  // namespace demlab::gap

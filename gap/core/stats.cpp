@@ -12,21 +12,36 @@
 
 namespace demlab::gap {
 
-namespace {
-Eigen::VectorXd masked_weights(const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
-  Eigen::VectorXd w(sigma.size());
-  for (Eigen::Index k = 0; k < sigma.size(); ++k) w[k] = mask[static_cast<std::size_t>(k)] ? 1.0 / (sigma[k] * sigma[k]) : 0.0;
+Eigen::MatrixXd weight_matrix(const Noise& noise, const std::vector<bool>& mask) {
+  const Eigen::Index n = noise.size();
+  if (static_cast<Eigen::Index>(mask.size()) != n) throw std::invalid_argument("gap::weight_matrix: the mask and the noise differ in size");
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, n);
+  if (noise.cov.size() == 0) {
+    for (Eigen::Index k = 0; k < n; ++k)
+      if (mask[static_cast<std::size_t>(k)]) w(k, k) = 1.0 / (noise.sigma[k] * noise.sigma[k]);
+    return w;
+  }
+  std::vector<Eigen::Index> idx;
+  for (Eigen::Index k = 0; k < n; ++k)
+    if (mask[static_cast<std::size_t>(k)]) idx.push_back(k);
+  const auto m = static_cast<Eigen::Index>(idx.size());
+  if (m == 0) return w;
+  Eigen::MatrixXd c(m, m);
+  for (Eigen::Index a = 0; a < m; ++a)
+    for (Eigen::Index b = 0; b < m; ++b) c(a, b) = noise.cov(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]);
+  const Eigen::LLT<Eigen::MatrixXd> llt(c);
+  if (llt.info() != Eigen::Success) throw std::invalid_argument("gap::weight_matrix: the noise covariance is not positive definite");
+  const Eigen::MatrixXd inv = llt.solve(Eigen::MatrixXd::Identity(m, m));
+  for (Eigen::Index a = 0; a < m; ++a)
+    for (Eigen::Index b = 0; b < m; ++b) w(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(b)]) = inv(a, b);
   return w;
 }
-}  // namespace
 
-double chi2(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
-  return (r.cwiseAbs2().cwiseProduct(masked_weights(sigma, mask))).sum();
-}
+double chi2(const Eigen::VectorXd& r, const Noise& noise, const std::vector<bool>& mask) { return r.dot(weight_matrix(noise, mask) * r); }
 
-double rms_z(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
+double rms_z(const Eigen::VectorXd& r, const Noise& noise, const std::vector<bool>& mask) {
   const long n = std::count(mask.begin(), mask.end(), true);
-  return n ? std::sqrt(chi2(r, sigma, mask) / static_cast<double>(n)) : 0.0;
+  return n ? std::sqrt(chi2(r, noise, mask) / static_cast<double>(n)) : 0.0;
 }
 
 // Regularised upper incomplete gamma Q(a, x) (Numerical Recipes' series / continued fraction).
@@ -61,23 +76,20 @@ double chi2_sf(double x, int k) {
   return std::clamp(std::exp(-y + a * std::log(y) - lg) * h, 0.0, 1.0);
 }
 
-double noise_p_value(const Eigen::VectorXd& r, const Eigen::VectorXd& sigma) {
+double noise_p_value(const Eigen::VectorXd& r, const Noise& noise) {
   const Eigen::Index n = r.size();
   if (n == 0) return 1.0;
-  double x2 = 0, zmax = 0;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const double z = r[k] / sigma[k];
-    x2 += z * z;
-    zmax = std::max(zmax, std::fabs(z));
-  }
+  const double x2 = chi2(r, noise, std::vector<bool>(static_cast<std::size_t>(n), true));
+  double zmax = 0;
+  for (Eigen::Index k = 0; k < n; ++k) zmax = std::max(zmax, std::fabs(r[k] / noise.sigma[k]));
   const double p_chi2 = chi2_sf(x2, static_cast<int>(n));
   const double p_max = std::min(1.0, static_cast<double>(n) * std::erfc(zmax / std::sqrt(2.0)));
   return std::min(1.0, 2.0 * std::min(p_chi2, p_max));
 }
 
-Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta, const Eigen::VectorXd& sigma,
+Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen::MatrixXd& s_theta, const Noise& noise,
                  const std::vector<bool>& mask) {
-  const Eigen::VectorXd w = masked_weights(sigma, mask);
+  const Eigen::MatrixXd w = weight_matrix(noise, mask);
   Eigen::VectorXd st = s;
   // with no more fitted rows than recalibration directions, recalibrating would absorb every residual
   // and leave nothing to score (the paper's experiment has one fitted row, its failure load): then
@@ -85,17 +97,17 @@ Score score_test(const Eigen::VectorXd& r, const Eigen::VectorXd& s, const Eigen
   const bool project = s_theta.cols() > 0 && std::count(mask.begin(), mask.end(), true) > s_theta.cols();
   if (project) {
     // P_perp = I - S (S^T W S)^-1 S^T W: what recalibrating theta would absorb is removed
-    const Eigen::MatrixXd a = s_theta.transpose() * w.asDiagonal() * s_theta;
-    const Eigen::VectorXd b = s_theta.transpose() * w.asDiagonal() * s;
+    const Eigen::MatrixXd a = s_theta.transpose() * w * s_theta;
+    const Eigen::VectorXd b = s_theta.transpose() * w * s;
     const Eigen::VectorXd coef = a.completeOrthogonalDecomposition().solve(b);
     st = s - s_theta * coef;
   }
   Score out;
   out.projected = project;
   out.signature = st;
-  const double g = st.dot(w.asDiagonal() * r);
-  const double info = st.dot(w.asDiagonal() * st);
-  const double x2 = r.dot(w.asDiagonal() * r);
+  const double g = st.dot(w * r);
+  const double info = st.dot(w * st);
+  const double x2 = r.dot(w * r);
   if (info > 0) {
     out.lm = g * g / info;
     out.step = g / info;
@@ -126,9 +138,9 @@ std::vector<int> lead_order(const std::vector<double>& gain, const std::vector<d
   return order;
 }
 
-double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma, const std::vector<bool>& mask) {
-  const Eigen::VectorXd w = masked_weights(sigma, mask);
-  const double ab = a.dot(w.asDiagonal() * b), aa = a.dot(w.asDiagonal() * a), bb = b.dot(w.asDiagonal() * b);
+double signature_cosine(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Noise& noise, const std::vector<bool>& mask) {
+  const Eigen::MatrixXd w = weight_matrix(noise, mask);
+  const double ab = a.dot(w * b), aa = a.dot(w * a), bb = b.dot(w * b);
   return aa > 0 && bb > 0 ? ab / std::sqrt(aa * bb) : 0.0;
 }
 
@@ -145,9 +157,10 @@ Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>
   return e.back().second;
 }
 
-Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, const Eigen::VectorXd& observed, const Eigen::VectorXd& sigma,
+Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, const Eigen::VectorXd& observed, const Noise& noise,
                     const std::vector<bool>& mask, double lo, double hi) {
   Profile p;
+  const Eigen::MatrixXd w = weight_matrix(noise, mask);
   // only between evaluated magnitudes: the interpolation is not trusted outside them
   double emin = ev.front().first, emax = ev.front().first;
   for (const auto& x : ev) emin = std::min(emin, x.first), emax = std::max(emax, x.first);
@@ -156,7 +169,8 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, c
   p.chi2_min = std::numeric_limits<double>::infinity();
   for (int k = 0; k < n; ++k) {
     const double eta = b > a ? a + (b - a) * k / (n - 1) : a;
-    const double c = chi2(observed - interpolate(ev, eta), sigma, mask);
+    const Eigen::VectorXd r = observed - interpolate(ev, eta);
+    const double c = r.dot(w * r);
     p.grid.push_back(eta);
     p.chi2.push_back(c);
     if (c < p.chi2_min) p.chi2_min = c, p.best = eta;
@@ -204,9 +218,9 @@ double confirmation_magnitude(double fitted, double baseline, double step, doubl
   return usable ? one_step : screen;
 }
 
-double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& pic, const Eigen::VectorXd& observed, const Eigen::VectorXd& sigma,
+double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& pic, const Eigen::VectorXd& observed, const Noise& noise,
                       const std::vector<bool>& mask, double lo, double hi, double baseline) {
-  const Profile p = fit_profile(pic, observed, sigma, mask, lo, hi);
+  const Profile p = fit_profile(pic, observed, noise, mask, lo, hi);
   if (pic.size() < 2) return p.best;
   std::vector<std::pair<double, Eigen::VectorXd>> e = pic;
   std::sort(e.begin(), e.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
@@ -217,13 +231,8 @@ double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& pic
   const auto& end = at_top ? e.back() : e.front();
   const auto& next = at_top ? e[e.size() - 2] : e[1];
   const Eigen::VectorXd J = (end.second - next.second) / (end.first - next.first);
-  double jwj = 0, jwr = 0;
-  for (Eigen::Index k = 0; k < J.size(); ++k) {
-    if (!mask[static_cast<std::size_t>(k)]) continue;
-    const double w = 1.0 / (sigma[k] * sigma[k]);
-    jwj += w * J[k] * J[k];
-    jwr += w * J[k] * (observed[k] - end.second[k]);
-  }
+  const Eigen::MatrixXd w = weight_matrix(noise, mask);
+  const double jwj = J.dot(w * J), jwr = J.dot(w * (observed - end.second));
   if (!(jwj > 0)) return p.best;
   const double reach = std::max(std::fabs(end.first - baseline), 1e-12);
   const double eta = end.first + jwr / jwj;

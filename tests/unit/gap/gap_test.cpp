@@ -542,5 +542,85 @@ TEST(Stats, NoisePValueSeesAGapSpreadOutOrInOneRow) {
   EXPECT_GT(noise_p_value(r, sigma), 0.5);
 }
 
+// The noise of settlements that accumulate: when packings differ by independent settlement increments
+// (a random walk in the load, as 12 packings of the reduced box nearly do), noise_model's covariance
+// is half the walk's variance at the lower of two loads, its chi2 rejects no more often than its level
+// says (half the seed variance stays independent between rows, for the collapses, so on a pure walk it
+// is conservative), and a packing that settled less at the first step counts about once. The
+// independent model's chi2, on the same residuals, rejects far more often than its level says.
+TEST(Noise, AnAccumulatedSettlementIsARandomWalkInTheLoad) {
+  const Observations o = synthetic(21, 100);   // 20 settlement rows, loads 10..105, and the failure load
+  const auto f = make_features(o, Holdout{});
+  const Eigen::Index n = static_cast<Eigen::Index>(f.size()), ns = n - 1;
+  ASSERT_EQ(f[static_cast<std::size_t>(ns)].observable, "failure_load");
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const double step_sd = 0.05;   // mm per load step
+  const auto walk = [&] {
+    Eigen::VectorXd y = Eigen::VectorXd::Zero(n);
+    double s = 0;
+    for (Eigen::Index k = 0; k < ns; ++k) y[k] = (s += step_sd * g(rng));
+    y[ns] = 50.0 + 5.0 * g(rng);
+    return y;
+  };
+  std::vector<Eigen::VectorXd> seeds;
+  for (int k = 0; k < 400; ++k) seeds.push_back(walk());
+  const Noise noise = noise_model(f, seeds, 5.0);
+  const Noise independent(noise_sigma(f, seeds, 5.0));
+  ASSERT_EQ(noise.cov.rows(), n);
+  // the covariance of rows 4 and 15 is half the variance at row 4 (5 steps: 0.0125 mm^2); the failure
+  // load is independent of the settlements
+  EXPECT_NEAR(noise.cov(4, 15), 0.5 * 5 * step_sd * step_sd, 0.15 * 0.5 * 5 * step_sd * step_sd);   // half of it is the walk
+  EXPECT_DOUBLE_EQ(noise.cov(4, 15), noise.cov(15, 4));
+  EXPECT_LT(noise.cov(4, 15), noise.cov(15, 15));
+  EXPECT_DOUBLE_EQ(noise.cov(ns, 3), 0.0);
+  for (Eigen::Index k = 1; k < ns; ++k) EXPECT_GT(noise.cov(k, k), noise.cov(k - 1, k - 1)) << "the seed variance does not fall with the load";
+
+  // calibration on fresh packings measured with the floor's independent noise
+  std::vector<bool> all(static_cast<std::size_t>(n), true);
+  const Noise floor_only = noise_model(f, std::vector<Eigen::VectorXd>(2, Eigen::VectorXd::Zero(n)), 5.0);
+  int reject = 0, reject_independent = 0;
+  const int trials = 2000;
+  for (int t = 0; t < trials; ++t) {
+    Eigen::VectorXd r = walk();
+    r[ns] -= 50.0;
+    for (Eigen::Index k = 0; k < n; ++k) r[k] += floor_only.sigma[k] * g(rng);
+    reject += chi2_sf(chi2(r, noise, all), static_cast<int>(n)) < 0.05;
+    reject_independent += chi2_sf(chi2(r, independent, all), static_cast<int>(n)) < 0.05;
+  }
+  EXPECT_LE(reject / double(trials), 0.05);
+  EXPECT_GT(reject_independent / double(trials), 0.12);
+
+  // one early offset that persists: chi2 near that of the first row alone, not of all 20
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
+  r.head(ns).setConstant(-0.1);
+  const double first = 0.01 / noise.cov(0, 0);
+  EXPECT_LT(chi2(r, noise, all), 2 * first);
+  EXPECT_GT(chi2(r, independent, all), 2.5 * chi2(r, noise, all));   // 9.5 against 3.4 here
+}
+
+// The weight matrix is the inverse of the covariance of the masked rows, zero elsewhere; a covariance
+// that is not positive definite is refused.
+TEST(Noise, WeightMatrixInvertsTheMaskedCovariance) {
+  Eigen::MatrixXd c(3, 3);
+  c << 2, 1, 0.5, 1, 2, 1, 0.5, 1, 2;
+  const Noise noise(c.diagonal().cwiseSqrt(), c);
+  const Eigen::MatrixXd w = weight_matrix(noise, {true, false, true});
+  Eigen::Matrix2d sub;
+  sub << 2, 0.5, 0.5, 2;
+  const Eigen::Matrix2d inv = sub.inverse();
+  EXPECT_NEAR(w(0, 0), inv(0, 0), 1e-12);
+  EXPECT_NEAR(w(0, 2), inv(0, 1), 1e-12);
+  EXPECT_DOUBLE_EQ(w(1, 1), 0.0);
+  EXPECT_DOUBLE_EQ(w(0, 1), 0.0);
+  const Eigen::Vector3d r(1.0, 5.0, -1.0);
+  EXPECT_NEAR(chi2(r, noise, {true, false, true}), Eigen::Vector2d(1, -1).dot(inv * Eigen::Vector2d(1, -1)), 1e-12);
+  // a sigma vector is the independent model
+  EXPECT_NEAR(chi2(r, Noise(Eigen::Vector3d(1, 2, 4)), {true, true, true}), 1 + 6.25 + 1.0 / 16, 1e-12);
+  Eigen::MatrixXd bad = c;
+  bad(0, 1) = bad(1, 0) = 3;   // |correlation| > 1
+  EXPECT_THROW(weight_matrix(Noise(c.diagonal().cwiseSqrt(), bad), {true, true, true}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace demlab::gap

@@ -151,7 +151,6 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
         write_atomic(out / "cases" / id / "attempts", std::to_string(s.attempts) + "\n");
         s.status = "running";
         s.started = utc_now();
-        const int threads = threads_for_start(cfg.threads, cfg.jobs - static_cast<int>(running.size()), queue.size() - next + 1);
         const pid_t parent = getpid();
         const pid_t pid = fork();
         if (pid == 0) {
@@ -165,13 +164,11 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
           signal(SIGINT, SIG_IGN);
           prctl(PR_SET_PDEATHSIG, SIGTERM);
           if (getppid() != parent) forward_to_group(SIGTERM);   // the parent died before prctl
-          _exit(run_case_dir(out / "cases" / id, threads, cfg.self, cfg.figures));
+          _exit(run_case_dir(out / "cases" / id, cfg.threads, cfg.self, cfg.figures));
         }
         setpgid(pid, pid);
         running[pid] = id;
-        if (cfg.verbose)
-          std::printf("demlab %s: started %s (attempt %d, %d thread%s)\n", cfg.job_name.c_str(), id.c_str(), s.attempts, threads,
-                      threads == 1 ? "" : "s");
+        if (cfg.verbose) std::printf("demlab %s: started %s (attempt %d)\n", cfg.job_name.c_str(), id.c_str(), s.attempts);
         std::fflush(stdout);
         on_change();
       }

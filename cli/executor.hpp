@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <functional>
 #include <map>
-#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -32,17 +31,6 @@ struct ExecConfig {
   bool figures = true;             // let `demlab run` draw its figures and report
   bool verbose = true;             // a line per started / finished case
 };
-
-// The threads a case starts with in the local pool: `threads` times the pool's slots that would
-// otherwise idle. With `free_slots` free and `left` cases still to start (this one included), each gets
-// threads * max(1, free_slots / left): a batch of fewer cases than slots (a refit round of one run)
-// then uses the cores. 0 (each run's own default) stays 0. A run's results do not depend on its thread
-// count (bitwise, README "Verification"), so neither does the cache.
-inline int threads_for_start(int threads, int free_slots, std::size_t left) {
-  if (threads <= 0 || left == 0 || free_slots <= 0) return threads;
-  const int share = static_cast<int>(static_cast<std::size_t>(free_slots) / left);
-  return threads * (share > 1 ? share : 1);
-}
 
 // Runs one case folder with `demlab run` (resuming it if it was interrupted); writes DONE when complete.
 int run_case_dir(const std::filesystem::path& dir, int threads, const std::string& self, bool figures = true);

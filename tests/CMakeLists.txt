@@ -57,9 +57,6 @@ demlab_add_test(unit_controller SOURCES unit/controller/failure_test.cpp LIBS ct
 demlab_add_test(unit_analyzer SOURCES unit/analyzer/chains_test.cpp LIBS ana_core LABELS unit)
 demlab_add_test(unit_bus SOURCES unit/bus/protocol_test.cpp unit/bus/curve_test.cpp LIBS demlab_bus LABELS unit)
 demlab_add_test(unit_util SOURCES unit/util/files_test.cpp LIBS demlab_util LABELS unit)
-# the executors' pure helpers (cli/executor.hpp, inline)
-demlab_add_test(unit_cli SOURCES unit/cli/executor_test.cpp LIBS demlab_util LABELS unit)
-target_include_directories(unit_cli PRIVATE ${CMAKE_SOURCE_DIR})
 
 # Fuzzing: the seed-corpus writer is built always; the libFuzzer target only with clang and
 # -DDEMLAB_FUZZ=ON (scripts/fuzz.sh, run by scripts/test.sh).

@@ -632,7 +632,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         const auto i = static_cast<Eigen::Index>(k);
         ++cnt;
         mean += d.observed[i] - d.base_mean[i];
-        maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.noise[i]));
+        maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.noise.sigma[i]));
       }
       if (!cnt) continue;
       j.begin_object();
@@ -661,9 +661,9 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
     j.field("observed", d.observed[i]);
-    j.field("sigma", d.noise[i]);
+    j.field("sigma", d.noise.sigma[i]);
     j.field("baseline", d.base_mean[i]);
-    j.field("z", (d.observed[i] - d.base_mean[i]) / d.noise[i]);
+    j.field("z", (d.observed[i] - d.base_mean[i]) / d.noise.sigma[i]);
     if (d.best >= 0) j.field("best", d.cands[d.best].prediction[i]);
     j.end_object();
   }

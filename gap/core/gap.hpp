@@ -129,7 +129,6 @@ struct Noise {
   Noise(Eigen::VectorXd s) : sigma(std::move(s)) {}   // NOLINT(google-explicit-constructor): independent rows
   Noise(Eigen::VectorXd s, Eigen::MatrixXd c) : sigma(std::move(s)), cov(std::move(c)) {}
   Eigen::Index size() const { return sigma.size(); }
-  double operator[](Eigen::Index k) const { return sigma[k]; }
 };
 
 // The noise_sigma model with the settlement rows correlated as an accumulated settlement is (docs/gap.md,
@@ -190,8 +189,9 @@ double rms_z(const Eigen::VectorXd& r, const Noise& noise, const std::vector<boo
 // Upper tail of the chi-square distribution with k degrees of freedom.
 double chi2_sf(double x, int k);
 // The p-value of "r is noise of this model" from two tests, Bonferroni-combined: chi2 over all rows
-// (a gap spread over many rows) and the largest marginal |z| = |r_k| / sigma_k against its n rows (a gap in one or two rows, such
-// as the hold time, that chi2 over 35 rows dilutes): min(1, 2 min(p_chi2, min(1, n P(|Z| > max|z|)))).
+// (a gap spread over many rows) and the largest marginal |z| = |r_k| / sigma_k against its n rows (a
+// gap in one or two rows, such as the hold time, that chi2 over 35 rows dilutes):
+// min(1, 2 min(p_chi2, min(1, n P(|Z| > max|z|)))).
 double noise_p_value(const Eigen::VectorXd& r, const Noise& noise);
 
 // The score test of one candidate (science.md 6.3) on the rows in `mask`: residual r, its sensitivity

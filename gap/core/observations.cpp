@@ -389,17 +389,21 @@ struct NoiseParts {
   Eigen::VectorXd seed, rest;
 };
 
+// The sample variance over the seeds of each element (n elements); zero for fewer than 2 seeds.
+Eigen::VectorXd seed_variance(const std::vector<Eigen::VectorXd>& seeds, Eigen::Index n) {
+  Eigen::VectorXd var = Eigen::VectorXd::Zero(n);
+  if (seeds.size() < 2) return var;
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(n);
+  for (const auto& y : seeds) mean += y;
+  mean /= static_cast<double>(seeds.size());
+  for (const auto& y : seeds) var += (y - mean).cwiseAbs2();
+  return var / static_cast<double>(seeds.size() - 1);
+}
+
 NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
                        double hold_resolution_s) {
   const Eigen::Index n = static_cast<Eigen::Index>(f.size());
-  Eigen::VectorXd var = Eigen::VectorXd::Zero(n);
-  if (seed_runs.size() >= 2) {
-    Eigen::VectorXd mean = Eigen::VectorXd::Zero(n);
-    for (const auto& y : seed_runs) mean += y;
-    mean /= static_cast<double>(seed_runs.size());
-    for (const auto& y : seed_runs) var += (y - mean).cwiseAbs2();
-    var /= static_cast<double>(seed_runs.size() - 1);
-  }
+  const Eigen::VectorXd var = seed_variance(seed_runs, n);
   // A DEM curve has local collapses at random loads, so the seeds' spread at one load is a noisy
   // estimate of the spread near it: a settlement row takes the largest seed variance of the settlement
   // rows within kPool load steps of it (rows are in load order).
@@ -439,18 +443,13 @@ Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::Vector
   std::stable_sort(chain.begin(), chain.end(),
                    [&](Eigen::Index a, Eigen::Index b) { return f[static_cast<std::size_t>(a)].load_kPa < f[static_cast<std::size_t>(b)].load_kPa; });
   const std::size_t m = chain.size();
-  std::vector<double> inc(m, 0.0);
-  if (seed_runs.size() >= 2) {
-    for (std::size_t i = 0; i < m; ++i) {
-      std::vector<double> d;
-      for (const auto& y : seed_runs) d.push_back(y[chain[i]] - (i ? y[chain[i - 1]] : 0.0));
-      double mean = 0, var = 0;
-      for (double x : d) mean += x;
-      mean /= static_cast<double>(d.size());
-      for (double x : d) var += (x - mean) * (x - mean);
-      inc[i] = var / static_cast<double>(d.size() - 1);
-    }
+  std::vector<Eigen::VectorXd> steps;   // each seed's increments along the chain
+  for (const auto& y : seed_runs) {
+    Eigen::VectorXd d(static_cast<Eigen::Index>(m));
+    for (std::size_t i = 0; i < m; ++i) d[static_cast<Eigen::Index>(i)] = y[chain[i]] - (i ? y[chain[i - 1]] : 0.0);
+    steps.push_back(std::move(d));
   }
+  const Eigen::VectorXd inc = seed_variance(steps, static_cast<Eigen::Index>(m));
   // Three seeds give each increment's variance 2 degrees of freedom, and a collapse comes at a random
   // load, so each increment takes the mean variance over kPool steps either side (a mean, not
   // noise_sigma's largest: their sum, the settlement's variance, stays unbiased); V is its running sum.
@@ -460,7 +459,7 @@ Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::Vector
   for (std::size_t i = 0; i < m; ++i) {
     const std::size_t a = i >= kPool ? i - kPool : 0, b = std::min(m - 1, i + kPool);
     double sum = 0;
-    for (std::size_t j = a; j <= b; ++j) sum += inc[j];
+    for (std::size_t j = a; j <= b; ++j) sum += inc[static_cast<Eigen::Index>(j)];
     walk[i] = v += sum / static_cast<double>(b - a + 1);
   }
   // Half the seeds' variance is the walk, half stays independent between rows (noise_sigma's pooled

@@ -27,34 +27,60 @@ int default_threads() { return omp_get_max_threads(); }
 }  // namespace demlab::cli
 
 namespace {
+// one entry per command: its synopsis and what it does (`demlab CMD --help` prints its own)
+struct CommandHelp {
+  const char* name;       // what the user types after `demlab`
+  const char* synopsis;
+  const char* summary;
+};
+constexpr CommandHelp kCommands[] = {
+    {"run", "run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--no-figures] [--quiet]",
+     "the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure"},
+    {"sweep", "sweep SWEEP.toml [-j N] [--out DIR] [--executor local|slurm] [--retries R] [--threads T] [--dry-run]",
+     "one demlab run per parameter set; resumable; manifest.json and aggregate.csv"},
+    {"gap",
+     "gap --observed OBS --scenario BASE.toml [--effects LIST] [--holdout SPEC] [--seeds K] [--leaders L] [--confirm C] "
+     "[--mean-steps M] [--max-kPa P|auto|none] [-j N] [--threads T] [--executor local|slurm] [--partition P] [--retries R] --out DIR",
+     "sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)"},
+    {"gap selftest",
+     "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--max-kPa P|none] [--cache DIR] "
+     "[the diagnosis options of `gap`] [-j N] --out DIR",
+     "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json"},
+    {"plot", "plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]",
+     "figures (PNG) from a results or sweep folder"},
+    {"report", "report DIR [--out FILE]", "a self-contained HTML report: scenario, figures, tables, the paper's findings beside demlab's"},
+    {"check", "check FILE...", "validate scenario and sweep files without running anything"},
+    {"keygen", "keygen KEYFILE", "write a CURVE key pair (public + secret, Z85) for --curve-keys"},
+    {"monitor", "monitor ENDPOINT [--chains EP] [--count N] [--timeout-s S]",
+     "live view of a running dem-solver's data socket (any number of monitors, late joiners welcome)"},
+    {"pack", "pack SCENARIO.toml [--out DIR] [--threads T]", "build the scenario's packing (pour + settle, surcharge, foundation) and report it"},
+    {"bench", "bench [--grains N] [--threads T] [--steps S] [--repeat R] [--liggghts] [--json]",
+     "engine throughput on the settled paper bed (particle-steps/s, bytes per grain)"},
+    {"bench-cosim", "bench-cosim [--grains N] [--threads T] [--repeat R] [--json]",
+     "co-simulation costs: snapshot encode/decode, analyzer time per snapshot, solver overhead"},
+    {"version", "version", "the version and the commit it was built from"},
+};
+
 void usage() {
-  std::printf(
-      "usage: demlab COMMAND [ARGS]\n"
-      "  run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--no-figures] [--quiet]\n"
-      "        the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure\n"
-      "  sweep SWEEP.toml [-j N] [--out DIR] [--executor local|slurm] [--retries R] [--threads T] [--dry-run]\n"
-      "        one demlab run per parameter set; resumable; manifest.json and aggregate.csv\n"
-      "  gap --observed OBS --scenario BASE.toml [--effects LIST] [--holdout SPEC] [--seeds K] [-j N] [--executor local|slurm] --out DIR\n"
-      "        sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)\n"
-      "  gap selftest --scenario BASE.toml [--trials N] [--seed S] [--noise-mm E] [-j N] --out DIR\n"
-      "        blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json\n"
-      "  plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]\n"
-      "        figures (PNG) from a results or sweep folder\n"
-      "  report DIR [--out FILE]\n"
-      "        a self-contained HTML report: scenario, figures, tables, the paper's findings beside demlab's\n"
-      "  check FILE...\n"
-      "        validate scenario and sweep files without running anything\n"
-      "  keygen KEYFILE\n"
-      "        write a CURVE key pair (public + secret, Z85) for --curve-keys\n"
-      "  monitor ENDPOINT [--chains EP] [--count N] [--timeout-s S]\n"
-      "        live view of a running dem-solver's data socket (any number of monitors, late joiners welcome)\n"
-      "  pack SCENARIO.toml [--out DIR] [--threads T]\n"
-      "        build the scenario's packing (pour + settle, surcharge, foundation) and report it\n"
-      "  bench [--grains N] [--threads T] [--steps S] [--repeat R] [--liggghts] [--json]\n"
-      "        engine throughput on the settled paper bed (particle-steps/s, bytes per grain)\n"
-      "  bench-cosim [--grains N] [--threads T] [--repeat R] [--json]\n"
-      "        co-simulation costs: snapshot encode/decode, analyzer time per snapshot, solver overhead\n"
-      "  version\n");
+  std::printf("usage: demlab COMMAND [ARGS]   (demlab COMMAND --help: one command)\n");
+  for (const CommandHelp& c : kCommands) std::printf("  %s\n        %s\n", c.synopsis, c.summary);
+}
+
+// `demlab CMD --help` (or -h) anywhere after the command prints that command's synopsis and runs nothing;
+// an unknown command gets the whole list
+bool command_help(int argc, char** argv) {
+  bool asked = false;
+  for (int k = 2; k < argc; ++k) asked = asked || std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h";
+  if (!asked) return false;
+  std::string name = argv[1];
+  if (name == "gap" && argc > 2 && std::string(argv[2]) == "selftest") name = "gap selftest";
+  for (const CommandHelp& c : kCommands) {
+    if (name != c.name) continue;
+    std::printf("usage: demlab %s\n  %s\n", c.synopsis, c.summary);
+    return true;
+  }
+  usage();
+  return true;
 }
 }  // namespace
 
@@ -65,6 +91,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string cmd = argv[1];
+  if (command_help(argc, argv)) return 0;
   try {
     if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet", "--curve", "--no-figures"}));
     if (cmd == "plot") return cmd_plot(Args("demlab " + cmd, argc - 2, argv + 2));

@@ -108,3 +108,20 @@ TEST_F(CliPack, BenchJsonHasTheDocumentedFields) {
 }
 
 }  // namespace
+
+// `demlab CMD --help` prints that command's synopsis and runs nothing (it used to read --help as an
+// option missing its value and exit 2); an unknown command's help lists every command
+TEST_F(CliPack, HelpAfterACommandPrintsItsSynopsisAndRunsNothing) {
+  for (const char* cmd : {"run", "pack", "sweep", "gap", "bench"}) {
+    const Result r = run(std::string(cmd) + " --out " + (dir / "never").string() + " --help");
+    EXPECT_EQ(r.status, 0) << cmd << ": " << r.output;
+    EXPECT_EQ(r.output.rfind("usage: demlab " + std::string(cmd) + " ", 0), 0u) << cmd << ": " << r.output;
+  }
+  const Result st = run("gap selftest -h");
+  EXPECT_EQ(st.status, 0) << st.output;
+  EXPECT_EQ(st.output.rfind("usage: demlab gap selftest ", 0), 0u) << st.output;
+  EXPECT_FALSE(fs::exists(dir / "never"));
+  const Result all = run("nonsense --help");
+  EXPECT_EQ(all.status, 0) << all.output;
+  EXPECT_NE(all.output.find("  sweep SWEEP.toml"), std::string::npos) << all.output;
+}

@@ -78,7 +78,20 @@ class RunCache {
     std::set<std::string> seen;
     for (const auto& id : ids) {
       if (!seen.insert(id).second) continue;
-      state_[id] = case_status(root_ / "cases" / id);
+      const fs::path d = root_ / "cases" / id;
+      state_[id] = case_status(d);
+      if (state_[id].status == "done") {
+        // written by an older demlab whose results lack a column the diagnosis reads: redo it
+        const std::string missing = gap::missing_run_columns((d / "run").string());
+        if (!missing.empty()) {
+          std::fprintf(stderr, "demlab gap: %s: its load_settlement.csv lacks %s (an older demlab); running it again\n", id.c_str(), missing.c_str());
+          fs::remove(d / "DONE");
+          fs::remove(d / "attempts");
+          fs::remove_all(d / "run");
+          results_.erase(id);
+          state_[id] = case_status(d);
+        }
+      }
       if (state_[id].status != "done") todo.push_back(id);
     }
     const std::size_t total = seen.size();
@@ -178,6 +191,7 @@ struct Diagnosis {
   gap::Noise noise;   // of the rows: sigma and covariance
   std::vector<VectorXd> base_seeds;
   double x2_all = 0, p_all = 1, x2_train = 0, x2_test = 0, gap_before = 0;
+  double p_noise = 1;   // gap::noise_p_value of the baseline's residual: the within-noise test
   std::vector<CandidateResult> cands;
   std::string effect = "none", kind = "none";
   double confidence = 0;
@@ -255,6 +269,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   std::vector<bool> all(n, true);
   d.x2_all = gap::chi2(r, d.noise, all);
   d.p_all = gap::chi2_sf(d.x2_all, static_cast<int>(n));
+  d.p_noise = gap::noise_p_value(r, d.noise);
   d.x2_train = gap::chi2(r, d.noise, d.train);
   d.x2_test = gap::chi2(r, d.noise, d.test);
   d.gap_before = gap::rms_z(r, d.noise, d.test);
@@ -549,7 +564,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   const auto weight = [&](double chi2_test) { return std::exp(-0.5 * (chi2_test - ref)); };
   double wsum = weight(d.x2_test);
   for (int c : ok) wsum += weight(d.cands[c].chi2_test);
-  const bool within_noise = d.p_all > 0.01;
+  // within noise by the omnibus test of gap::noise_p_value (chi2 over all rows and the largest single
+  // |z|, Bonferroni-combined), the test the selftest uses to call a hidden effect detectable: chi2 over
+  // 35 rows once called a hold-time row at z 5.2 noise (trial 7, drag 0.88 Pa s hidden)
+  const bool within_noise = d.p_noise > 0.01;
   if (within_noise || best < 0) {
     d.effect = "none";
     d.kind = "none";
@@ -615,14 +633,15 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.field("chi2", d.x2_all);
   j.field("n_rows", static_cast<int>(d.features.size()));
   j.field("p_value", d.p_all);
-  j.field("within_noise", d.p_all > 0.01);
+  j.field("omnibus_p_value", d.p_noise);
+  j.field("within_noise", d.p_noise > 0.01);
   j.key("by_stage").begin_array();
   // the shares are of the rows' marginal z^2 (independent rows), which add up to 1 over the groups;
   // chi2 with the covariance does not split by rows
   const gap::Noise marginal(d.noise.sigma);
   const double x2_marginal = gap::chi2(d.observed - d.base_mean, marginal, std::vector<bool>(d.features.size(), true));
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "hold_time", "failure_load"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load"}) {
       std::vector<bool> m(d.features.size());
       int cnt = 0;
       double mean = 0, maxz = 0;
@@ -638,7 +657,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : "kPa"));
       j.field("rows", cnt);
       j.field("mean_residual", mean / cnt);
       j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
@@ -657,7 +676,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.begin_object();
     j.field("observable", f.observable);
     j.field("load_kPa", f.load_kPa);
-    if (f.observable == "hold_time") j.field("load_from_kPa", f.load_from_kPa);
+    if (f.observable == "hold_time" || f.observable == "early_share") j.field("load_from_kPa", f.load_from_kPa);
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
     j.field("observed", d.observed[i]);
@@ -855,8 +874,8 @@ ExecConfig exec_config(const Args& a, const std::string& self) {
 }
 
 void print_diagnosis(const Diagnosis& d, const fs::path& out) {
-  std::printf("demlab gap: baseline chi2 %.1f on %zu rows (p = %.3g); held-out gap %.2f (rms z)\n", d.x2_all, d.features.size(), d.p_all,
-              d.gap_before);
+  std::printf("demlab gap: baseline chi2 %.1f on %zu rows (p = %.3g; with the largest |z|, p = %.3g); held-out gap %.2f (rms z)\n", d.x2_all,
+              d.features.size(), d.p_all, d.p_noise, d.gap_before);
   std::printf("  %-20s %9s %9s %12s %10s %10s %12s %9s\n", "candidate", "LM", "p", "fitted", "fit chi2", "out chi2", "held-out z", "shrink");
   for (const auto& x : d.cands) {
     if (!x.refit) continue;
@@ -885,10 +904,17 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
   std::ostringstream csv;
   const auto& c = run.curve;
   const bool hold = c.hold_s.size() == c.load_kPa.size(), rest = c.at_rest.size() == c.load_kPa.size();
-  csv << "load_kPa,settlement_mm,sigma_mm" << (hold ? ",hold_s" : "") << (rest ? ",converged" : "") << "\n";
+  const bool early = c.first_chunk_mm.size() == c.load_kPa.size() && c.first_chunk_s > 0;
+  csv << "load_kPa,settlement_mm,sigma_mm" << (hold ? ",hold_s" : "") << (rest ? ",converged" : "")
+      << (early ? ",first_chunk_mm,first_chunk_s" : "") << "\n";
+  // each reading of the footing gets its own error: the settlement at every step (the zero is exact),
+  // and the reading after a step's first hold chunk, whose drop is taken from the step's start (the
+  // previous step's reading, with its error)
+  std::vector<double> e(c.load_kPa.size(), 0.0);
+  for (std::size_t k = 1; k < e.size(); ++k) e[k] = nd(rng);
   for (std::size_t k = 0; k < c.load_kPa.size(); ++k) {
     char b[128];
-    std::snprintf(b, sizeof b, "%.4f,%.5f,%.4f", c.load_kPa[k], c.settlement_mm[k] - c.settlement_mm[0] + (k ? nd(rng) : 0.0), noise_mm);
+    std::snprintf(b, sizeof b, "%.4f,%.5f,%.4f", c.load_kPa[k], c.settlement_mm[k] - c.settlement_mm[0] + e[k], noise_mm);
     csv << b;
     // the hold times as the run's clock gives them (a clock has no measurement noise worth adding)
     if (hold) {
@@ -896,6 +922,10 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
       csv << b;
     }
     if (rest) csv << (c.at_rest[k] ? ",1" : ",0");   // the collapse the run stopped on is marked 0
+    if (early) {
+      std::snprintf(b, sizeof b, ",%.5f,%.6g", c.first_chunk_mm[k] + (k ? nd(rng) - e[k - 1] : 0.0), c.first_chunk_s);
+      csv << b;
+    }
     csv << "\n";
   }
   write_atomic(dir / "load_settlement.csv", csv.str());

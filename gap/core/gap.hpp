@@ -33,6 +33,12 @@ struct Curve {
   // Whether each step's hold came to rest (column converged, 0/1, of a demlab results folder); empty
   // when not given (every step counts as at rest).
   std::vector<char> at_rest;
+  // How far the footing went down in the first `first_chunk_s` seconds of each step's hold [mm] (column
+  // first_chunk_mm; the first entry, the zero's, is unused), and that window [s]: column first_chunk_s
+  // of an observation, or for a demlab results folder its hold chunk (hold_resolution_s). Empty / 0
+  // when not given.
+  std::vector<double> first_chunk_mm;
+  double first_chunk_s = 0;
 };
 
 struct FailureInterval {
@@ -63,14 +69,20 @@ struct RunResult {
   double wall_time_s = 0;
 };
 RunResult read_run(const std::string& dir);
+// The columns of a results folder's load_settlement.csv that the diagnosis reads (load_kPa, settlement_mm,
+// converged, chunks, sim_time_s, first_chunk_mm) and that the one in `dir` lacks, comma-separated; ""
+// when it has them all. A run written by an older demlab lacks some: the run cache redoes it.
+std::string missing_run_columns(const std::string& dir);
 
 // ---------------------------------------------------------------------------------------------
 // The observable vector
 
 struct Feature {
-  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "failure_load" [kPa]
-  double load_kPa = 0;      // settlement: the load; hold_time: the group's last load; failure_load: the interval's midpoint
-  double load_from_kPa = 0; // hold_time: the group's first load
+  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "failure_load" [kPa]
+  double load_kPa = 0;      // settlement: the load; hold_time, early_share: the group's last load; failure_load: the interval's midpoint
+  double load_from_kPa = 0; // hold_time, early_share: the group's first load
+  std::vector<double> step_loads_kPa;   // early_share: the loads of the steps it is taken over
+  double window_s = 0;                  // early_share: the observations' first window [s]
   std::string stage;        // "elastic" | "approach" | "failure"
   bool held_out = false;
   double observed = 0;
@@ -82,11 +94,15 @@ struct Feature {
 // fired, and the failure load row carries it); when the observations give
 // hold times, one hold-time row for the fitted and one for the held-out steps up to the observed failure
 // (each of at least 3 steps), the interquartile mean of their holds, which a single collapse does not
-// move; and the failure load when an interval is known.
+// move; when the observations give each hold's first-window drop (first_chunk_mm), one early-share row
+// for the fitted and one for the held-out steps up to the observed failure (each of at least 3 steps):
+// the interquartile mean over their steps of the share of a step's settlement that came in that first
+// window, over the steps whose settlement increment is at least 0.02 mm and twice its measurement
+// sigma (below that the share is noise); and the failure load when an interval is known.
 //
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
-// an observable name (settlement, hold_time, failure_load), or none.
+// an observable name (settlement, hold_time, early_share, failure_load), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused
@@ -101,8 +117,11 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // from the run's settlement at the first observed load; beyond the run's last load its last settlement
 // (the run stopped at failure); failure load = the midpoint of its interval, or its last load when it
 // did not fail (censored); hold time = the interquartile mean of the run's holds at the row's loads,
-// its failing step left out (its last 3 holds when it failed before them). InputError when the observations have hold times
-// and the run has none.
+// its failing step left out (its last 3 holds when it failed before them); early share = the
+// interquartile mean of the run's shares at the row's step loads (the steps whose increment is
+// positive and whose hold came to rest; its last 3 such steps when it failed before them). InputError
+// when the observations have hold times or first-window drops and the run has none, or when the
+// observations' window is not the run's hold chunk (to 2 %).
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
 // The failure-load rows of `y` (predicted from `run`) as a run capped at `cap_kPa` would report them: a
 // failure beyond the last ladder load at or below the cap is not seen, and the run counts as failing
@@ -115,7 +134,8 @@ void censor_at(Eigen::VectorXd& y, const std::vector<Feature>& f, const RunResul
 // baseline over packing seeds (for a settlement, the largest over the settlement rows within 2 load
 // steps: collapses come at random loads) and the floor 0.02 mm + 1 % of the observed settlement, or
 // half a ladder step for the failure load, or for a hold time half the model's hold chunk and 5 % of
-// the observed hold.
+// the observed hold, or 0.02 for an early share (sigma_obs of an early-share row is the standard
+// error of the observation's interquartile mean of its steps' shares).
 Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs,
                             double ladder_step_kPa, double hold_resolution_s = 0);
 

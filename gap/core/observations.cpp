@@ -44,7 +44,7 @@ Curve read_curve(const fs::path& path, bool observed) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(path.string() + ": empty file");
   const auto head = split_csv(line);
-  int c_load = -1, c_s = -1, c_sig = -1, c_hold = -1, c_time = -1, c_chunks = -1, c_conv = -1;
+  int c_load = -1, c_s = -1, c_sig = -1, c_hold = -1, c_time = -1, c_chunks = -1, c_conv = -1, c_first = -1, c_window = -1;
   for (std::size_t i = 0; i < head.size(); ++i) {
     if (head[i] == "load_kPa") c_load = static_cast<int>(i);
     if (head[i] == "settlement_mm") c_s = static_cast<int>(i);
@@ -53,6 +53,8 @@ Curve read_curve(const fs::path& path, bool observed) {
     if (head[i] == "sim_time_s") c_time = static_cast<int>(i);   // a demlab results folder
     if (head[i] == "chunks") c_chunks = static_cast<int>(i);
     if (head[i] == "converged") c_conv = static_cast<int>(i);   // a demlab results folder: the hold came to rest
+    if (head[i] == "first_chunk_mm") c_first = static_cast<int>(i);
+    if (head[i] == "first_chunk_s") c_window = static_cast<int>(i);
   }
   if (c_hold >= 0) c_time = -1;   // hold times as given win over the clock
   if (c_load < 0 || c_s < 0)
@@ -65,7 +67,7 @@ Curve read_curve(const fs::path& path, bool observed) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cells = split_csv(line);
     const std::string where = path.string() + ":" + std::to_string(lineno);
-    const int need = std::max({c_load, c_s, c_sig, c_hold, c_time, c_chunks, c_conv});
+    const int need = std::max({c_load, c_s, c_sig, c_hold, c_time, c_chunks, c_conv, c_first, c_window});
     if (static_cast<int>(cells.size()) <= need)
       throw InputError(where + ": " + std::to_string(cells.size()) + " columns, the header has " + std::to_string(head.size()));
     const double p = cell_number(cells[c_load], where + " load_kPa");
@@ -83,6 +85,14 @@ Curve read_curve(const fs::path& path, bool observed) {
       const std::string& v = cells[c_conv];
       if (v != "0" && v != "1") throw InputError(where + ": converged = '" + v + "' must be 0 or 1");
       c.at_rest.push_back(v == "1");
+    }
+    if (c_first >= 0) c.first_chunk_mm.push_back(cell_number(cells[c_first], where + " first_chunk_mm"));
+    if (c_window >= 0) {
+      const double w = cell_number(cells[c_window], where + " first_chunk_s");
+      if (!(w > 0)) throw InputError(where + ": first_chunk_s = " + cells[c_window] + " must be > 0");
+      if (c.first_chunk_s > 0 && std::fabs(w - c.first_chunk_s) > 1e-9 * c.first_chunk_s)
+        throw InputError(where + ": first_chunk_s = " + cells[c_window] + " differs from the rows above (one window for every step)");
+      c.first_chunk_s = w;
     }
     if (c_hold >= 0) {
       const double h = cell_number(cells[c_hold], where + " hold_s");
@@ -108,6 +118,11 @@ Curve read_curve(const fs::path& path, bool observed) {
     c.hold_s.assign(time_s.size(), 0.0);
     c.hold_s[0] = time_s[0];
     for (std::size_t k = 1; k < time_s.size(); ++k) c.hold_s[k] = time_s[k] - time_s[k - 1];
+  }
+  // a demlab results folder's first_chunk_mm is over its hold chunk; any other needs its window
+  if (c_first >= 0 && c_window < 0) {
+    if (c.hold_resolution_s > 0) c.first_chunk_s = c.hold_resolution_s;
+    else throw InputError(path.string() + ":1: column first_chunk_mm needs first_chunk_s (the window it was taken over, s) or a run's sim_time_s and chunks");
   }
   if (c.load_kPa.size() < (observed ? 2u : 1u))
     throw InputError(path.string() + ": " + std::to_string(c.load_kPa.size()) + " load steps; at least " + (observed ? "2" : "1") + " are needed");
@@ -170,6 +185,17 @@ RunResult read_run(const std::string& dir) {
   return r;
 }
 
+std::string missing_run_columns(const std::string& dir) {
+  std::ifstream in(fs::path(dir) / "load_settlement.csv");
+  std::string line;
+  if (!in || !std::getline(in, line)) return "load_settlement.csv";
+  const auto head = split_csv(line);
+  std::string missing;
+  for (const char* c : {"load_kPa", "settlement_mm", "converged", "chunks", "sim_time_s", "first_chunk_mm"})
+    if (std::find(head.begin(), head.end(), c) == head.end()) missing += (missing.empty() ? "" : ",") + std::string(c);
+  return missing;
+}
+
 Holdout parse_holdout(const std::string& spec) {
   Holdout h;
   if (spec.empty()) return h;
@@ -192,10 +218,10 @@ Holdout parse_holdout(const std::string& spec) {
     } else if (item.rfind("above=", 0) == 0) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
-    } else if (item == "settlement" || item == "hold_time" || item == "failure_load") {
+    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, failure_load or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load or none");
     }
   }
   return h;
@@ -261,6 +287,39 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       x.observed = interquartile_mean(v);
       // the observation's own sampling error: holds scatter from step to step (a liquid-filled bed's
       // from 7 to 30 chunks within one run), so the mean of a few of them is known only so well
+      x.sigma_obs = interquartile_mean_se(v);
+      f.push_back(x);
+    }
+  }
+  // early shares: like the hold times, one row for the fitted and one for the held-out steps up to the
+  // observed failure, over the steps whose increment stands out of the measurement noise
+  if (c.first_chunk_mm.size() == n) {
+    constexpr std::size_t kMinGroup = 3;
+    constexpr double kMinIncrement_mm = 0.02;   // the settlement rows' noise floor
+    for (const bool out : {false, true}) {
+      std::vector<double> v, loads;
+      int elastic = 0;
+      for (std::size_t i = 0; i < m; ++i) {
+        const Feature& s = f[i];
+        if ((held_by_place(i) || held("early_share")) != out || s.stage == "failure") continue;
+        const std::size_t k = steps[i];
+        const double inc = c.settlement_mm[k] - c.settlement_mm[k - 1];
+        const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
+        if (!(inc >= std::max(kMinIncrement_mm, 2.0 * sig))) continue;
+        v.push_back(c.first_chunk_mm[k] / inc);
+        loads.push_back(c.load_kPa[k]);
+        elastic += s.stage == "elastic";
+      }
+      if (v.size() < kMinGroup) continue;
+      Feature x;
+      x.observable = "early_share";
+      x.load_from_kPa = loads.front();
+      x.load_kPa = loads.back();
+      x.step_loads_kPa = loads;
+      x.window_s = c.first_chunk_s;
+      x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";
+      x.held_out = out;
+      x.observed = interquartile_mean(v);
       x.sigma_obs = interquartile_mean_se(v);
       f.push_back(x);
     }
@@ -341,6 +400,39 @@ double interquartile_mean_se(std::vector<double> v) {
   return sd(v) / (kept * root_n);
 }
 
+namespace {
+// The run's early share at the row's step loads: each step's first-chunk drop over its increment, for
+// the steps that came to rest with a positive increment; its last 3 such steps when it failed before
+// the row's loads; 0 when it has none (it never came to rest after settling).
+double early_share(const Feature& row, const RunResult& run) {
+  const Curve& c = run.curve;
+  const std::string who = run.dir.empty() ? std::string("compared") : run.dir;
+  if (c.first_chunk_mm.size() != c.load_kPa.size() || c.load_kPa.size() < 2)
+    throw InputError("the observations give first-window drops (first_chunk_mm) but the run " + who + " has none");
+  // the window must be the run's hold chunk: only that drop is in a run's load_settlement.csv
+  if (row.window_s > 0 && !(std::fabs(c.first_chunk_s - row.window_s) <= 0.02 * row.window_s))
+    throw InputError("the observations' first-window drops are over " + std::to_string(row.window_s) + " s, the run " + who +
+                     "'s over its hold chunk of " + std::to_string(c.first_chunk_s) + " s; give first_chunk_mm over the model's chunk ([hold] chunk_steps x [time] step)");
+  const auto share = [&](std::size_t s) {
+    const double inc = c.settlement_mm[s] - c.settlement_mm[s - 1];
+    const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
+    return rest && inc > 0 ? c.first_chunk_mm[s] / inc : std::nan("");
+  };
+  std::vector<double> v;
+  for (double p : row.step_loads_kPa) {
+    const double tol = 1e-6 * std::max(1.0, p);
+    const auto it = std::lower_bound(c.load_kPa.begin(), c.load_kPa.end(), p - tol);
+    if (it == c.load_kPa.end() || *it > p + tol || it == c.load_kPa.begin()) continue;
+    const double x = share(static_cast<std::size_t>(it - c.load_kPa.begin()));
+    if (std::isfinite(x)) v.push_back(x);
+  }
+  if (v.empty())   // failed before the row's loads: its last 3 steps with a share
+    for (std::size_t t = c.load_kPa.size() - 1; t >= 1 && v.size() < 3; --t)
+      if (std::isfinite(share(t))) v.push_back(share(t));
+  return v.empty() ? 0.0 : interquartile_mean(v);
+}
+}  // namespace
+
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
   Eigen::VectorXd y(static_cast<Eigen::Index>(f.size()));
   const Curve rest = at_rest_curve(run.curve);
@@ -362,6 +454,8 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       if (h.empty())   // the run failed (or stopped) before these loads: its last 3 holds
         for (std::size_t s = end > 4 ? end - 3 : 1; s < end; ++s) h.push_back(c.hold_s[s]);
       y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
+    } else if (f[k].observable == "early_share") {
+      y[static_cast<Eigen::Index>(k)] = early_share(f[k], run);
     } else {
       y[static_cast<Eigen::Index>(k)] =
           run.failure.detected ? 0.5 * (run.failure.min_kPa + run.failure.max_kPa) : run.last_load_kPa;
@@ -416,9 +510,10 @@ NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::V
   }
   for (Eigen::Index k = 0; k < n; ++k) {
     const Feature& x = f[static_cast<std::size_t>(k)];
-    const double floor = x.observable == "settlement"  ? 0.02 + 0.01 * std::fabs(x.observed)
-                         : x.observable == "hold_time" ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
-                                                       : 0.5 * ladder_step_kPa;
+    const double floor = x.observable == "settlement"    ? 0.02 + 0.01 * std::fabs(x.observed)
+                         : x.observable == "hold_time"   ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
+                         : x.observable == "early_share" ? 0.02
+                                                         : 0.5 * ladder_step_kPa;
     p.rest[k] = x.sigma_obs * x.sigma_obs + floor * floor;
   }
   return p;

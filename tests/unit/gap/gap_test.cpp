@@ -244,6 +244,84 @@ TEST(HoldTimes, ReadFromTheRunClockOrGivenOneRowFittedOneHeldOut) {
   EXPECT_DOUBLE_EQ(noise_sigma(f, same, 5.0, 0.0)[h0], 0.0005);
 }
 
+// Early shares: the share of each step's settlement that came in the first hold chunk (first_chunk_mm
+// over the step's increment), which viscous drag lowers and creep raises. A demlab results folder's
+// window is its hold chunk; an observation folder states it (first_chunk_s). One robust mean over the
+// fitted and one over the held-out steps, up to the observed failure, over the steps whose increment
+// stands out of the measurement noise.
+TEST(EarlyShare, OneRowFittedOneHeldOutOverTheStepsAboveTheNoise) {
+  const fs::path d = temp_dir("early");
+  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,chunks,sim_time_s,first_chunk_mm\n0,5,0,20,1.0,0.3\n1,10,0.1,5,1.5,0.05\n");
+  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": false}, \"last_load_kPa\": 10}");
+  const RunResult r = read_run(d.string());
+  EXPECT_NEAR(r.curve.first_chunk_s, 0.1, 1e-12) << "a run's window is its hold chunk";
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm,first_chunk_mm\n5,0,0\n10,0.1,0.05\n");
+  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("first_chunk_mm needs first_chunk_s"), std::string::npos);
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm,first_chunk_mm,first_chunk_s\n5,0,0,0.003\n10,0.1,0.05,0.004\n");
+  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("first_chunk_s = 0.004 differs"), std::string::npos);
+
+  // 13 steps, loads 5..65, failure 60-65; the last third (50-65 kPa) held out. Increments 0.1 mm with
+  // sigma 0.02 mm per reading (the increment's 0.028 mm: threshold 0.057 mm), except step 4 (0.04 mm)
+  Observations o = synthetic(13, 60);
+  o.curve.sigma_mm.assign(13, 0.02);
+  for (int k = 4; k < 13; ++k) o.curve.settlement_mm[static_cast<std::size_t>(k)] -= 0.06;
+  o.curve.first_chunk_mm.assign(13, 0.05);   // share 0.5
+  o.curve.first_chunk_mm[4] = 0.04;          // share 1 on a 0.04 mm increment: below the noise, left out
+  o.curve.first_chunk_mm[2] = 0.09;          // one outlier among the fitted steps (share 0.9)
+  o.curve.first_chunk_s = 0.003;
+  const auto f = make_features(o, Holdout{});
+  std::vector<Feature> e;
+  for (const auto& x : f)
+    if (x.observable == "early_share") e.push_back(x);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_FALSE(e[0].held_out);
+  EXPECT_EQ(e[0].step_loads_kPa, (std::vector<double>{10, 15, 20, 30, 35, 40, 45})) << "25 kPa: its 0.04 mm is noise";
+  EXPECT_DOUBLE_EQ(e[0].observed, 0.5) << "the interquartile mean ignores the one outlier";
+  EXPECT_TRUE(e[1].held_out);
+  EXPECT_EQ(e[1].step_loads_kPa, (std::vector<double>{50, 55, 60})) << "the step after the observed failure is left out";
+  EXPECT_DOUBLE_EQ(e[1].window_s, 0.003);
+  const auto all_out = make_features(o, parse_holdout("last=0.333,early_share"));
+  ASSERT_EQ(all_out[12].observable, "early_share") << "one group: every step is held out";
+  EXPECT_TRUE(all_out[12].held_out);
+  EXPECT_EQ(all_out[13].observable, "failure_load");
+
+  // the model: its shares at the row's step loads; a run that failed before them gives its last 3
+  RunResult run;
+  for (int k = 0; k < 9; ++k) {
+    run.curve.load_kPa.push_back(5.0 + 5.0 * k);
+    run.curve.settlement_mm.push_back(0.2 * k);
+    run.curve.first_chunk_mm.push_back(k < 5 ? 0.06 : 0.12);   // shares 0.3, then 0.6
+  }
+  run.curve.first_chunk_s = 0.003;
+  run.curve.at_rest.assign(9, 1);
+  run.curve.at_rest[8] = 0;   // the collapse at 45 kPa: no share
+  run.failure = {true, true, 40, 45};
+  run.last_load_kPa = 45;
+  const std::size_t e0 = 12;   // after the 12 settlement rows (no hold times)
+  const Eigen::VectorXd y = predict(f, run, 5.0);
+  EXPECT_DOUBLE_EQ(y[e0], 0.45) << "the row's 7 loads: 45 kPa did not come to rest, of the other 6 (0.3 x 3, 0.6 x 3) the middle 4";
+  EXPECT_DOUBLE_EQ(y[e0 + 1], 0.6) << "failed before 50 kPa: its last 3 steps at rest";
+  run.curve.first_chunk_s = 0.004;
+  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold chunk"), std::string::npos);
+  run.curve.first_chunk_mm.clear();
+  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("first_chunk_mm"), std::string::npos);
+
+  // the noise: the observation's own sampling error, the seeds' spread and a floor of 0.02
+  const std::vector<Eigen::VectorXd> same(2, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.size())));
+  EXPECT_NEAR(noise_sigma(f, same, 5.0, 0.003)[e0], std::hypot(0.02, e[0].sigma_obs), 1e-15);
+  EXPECT_GT(e[0].sigma_obs, 0.0) << "the outlier is winsorized, not gone";
+}
+
+// A cached run from an older demlab lacks columns the diagnosis now reads; the cache redoes such runs.
+TEST(EarlyShare, ARunWithoutTheColumnsTheDiagnosisReadsIsNamed) {
+  const fs::path d = temp_dir("columns");
+  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,converged,chunks,force_ratio,sim_time_s\n0,5,0,1,20,1,0.3\n");
+  EXPECT_EQ(missing_run_columns(d.string()), "first_chunk_mm");
+  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,converged,chunks,sim_time_s,first_chunk_mm\n0,5,0,1,20,0.3,0.1\n");
+  EXPECT_EQ(missing_run_columns(d.string()), "");
+  EXPECT_EQ(missing_run_columns((d / "nothing").string()), "load_settlement.csv");
+}
+
 // A demlab results folder as observations: the step it stopped on (converged = 0, the collapse) is not
 // a settlement at rest, so it is no settlement row; the failure load row carries it.
 TEST(Features, TheCollapseATestStoppedOnIsNoSettlementRow) {

@@ -136,9 +136,9 @@ struct Trio {
   fs::path dir;
   Proc solver, analyzer, controller;
   std::string control, data, chains;
-  void start_solver(const std::vector<std::string>& extra = {}) {
+  void start_solver(const std::vector<std::string>& extra = {}, const std::string& controller_timeout_ms = "2000") {
     std::vector<std::string> a{DEMLAB_SOLVER_BIN, "--endpoints-file", (dir / "solver.ep").string(), "--lost-checkpoint",
-                               (dir / "out" / "checkpoints" / "lost.ckpt").string(), "--controller-timeout-ms", "2000"};
+                               (dir / "out" / "checkpoints" / "lost.ckpt").string(), "--controller-timeout-ms", controller_timeout_ms};
     a.insert(a.end(), extra.begin(), extra.end());
     solver = spawn(a, dir / "solver.log");
     control = endpoint(dir / "solver.ep", "control");
@@ -150,8 +150,8 @@ struct Trio {
     a.insert(a.end(), extra.begin(), extra.end());
     analyzer = spawn(a, dir / "analyzer.log");
   }
-  void start_controller(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> a{DEMLAB_CONTROLLER_BIN, kTiny, "--connect-control", control, "--connect-data", data,
+  void start_controller(const std::vector<std::string>& extra = {}, const std::string& scenario = kTiny) {
+    std::vector<std::string> a{DEMLAB_CONTROLLER_BIN, scenario, "--connect-control", control, "--connect-data", data,
                                "--connect-chains", chains, "--out", (dir / "out").string()};
     a.insert(a.end(), extra.begin(), extra.end());
     controller = spawn(a, dir / "controller.log");
@@ -265,6 +265,27 @@ TEST(CoSimulation, ControllerKilledSolverCheckpointsAndResumeGivesTheSameTable) 
   const long long rows = h5.table_rows("/load_steps");
   EXPECT_EQ(static_cast<std::size_t>(rows), h5.members("/snapshots").size());
   EXPECT_EQ(h5.table_rows("/hold_course"), total_chunks(reference));   // rebuilt from the replayed steps, none twice
+}
+
+// A settling chunk far longer than the solver's controller timeout: the controller's heartbeats wait
+// unread on the control socket meanwhile, which is not silence (every prepare of the reduced box on a
+// busy machine once logged the controller lost and back every 5 s)
+TEST(CoSimulation, ALongChunkIsNoSilenceOfTheController) {
+  Trio t;
+  t.dir = fresh_dir("longchunk");
+  std::string sc = read(kTiny);
+  const std::string chunk = "\nchunk_steps = 2000\nmax_chunks = 30";
+  ASSERT_NE(sc.find(chunk), std::string::npos);
+  sc.replace(sc.find(chunk), chunk.size(), "\nchunk_steps = 40000\nmax_chunks = 2");   // 1,100 grains: about 6 s per chunk
+  std::ofstream(t.dir / "long.toml") << sc;
+  t.start_solver({"--heartbeat-ms", "100"}, "2500");   // the controller beats every second
+  t.start_analyzer();
+  t.start_controller({}, (t.dir / "long.toml").string());
+  ASSERT_TRUE(wait_for([&] { return completed_steps(t.dir / "out") >= 1; }, 120s)) << read(t.dir / "controller.log");
+  const std::string log = read(t.dir / "solver.log");
+  EXPECT_NE(log.find("prepared"), std::string::npos) << log;
+  EXPECT_EQ(log.find("silent"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(t.dir / "out" / "checkpoints" / "lost.ckpt"));
 }
 
 TEST(CoSimulation, SolverKilledControllerNamesTheStepInFlightAndResumeWorks) {

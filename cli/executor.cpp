@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <set>
 #include <sstream>
 
 #include <cerrno>
@@ -86,6 +87,26 @@ CaseStatus case_status(const fs::path& dir) {
 
 void execute_cases(const fs::path& out, const std::vector<std::string>& todo, std::map<std::string, CaseStatus>& state,
                    const ExecConfig& cfg, const std::function<void()>& on_change) {
+  execute_cases(out, todo, state, cfg, on_change, nullptr);
+}
+
+void execute_cases(const fs::path& out, const std::vector<std::string>& todo_in, std::map<std::string, CaseStatus>& state,
+                   const ExecConfig& cfg, const std::function<void()>& on_change, const MoreCases& more) {
+  if (cfg.executor == "slurm" && more) {
+    // one job array per link of the chains: the next array holds what the ended cases asked for
+    std::vector<std::string> batch = todo_in;
+    while (!batch.empty()) {
+      execute_cases(out, batch, state, cfg, on_change, nullptr);
+      std::vector<std::string> next;
+      std::set<std::string> seen;
+      for (const auto& id : batch)
+        for (const auto& n : more(id))
+          if (seen.insert(n).second) next.push_back(n);
+      batch = next;
+    }
+    return;
+  }
+  const std::vector<std::string>& todo = todo_in;
   if (cfg.executor == "slurm") {
     // a job array over the cases still to run; each task runs one case folder
     fs::create_directories(out / "slurm");
@@ -138,12 +159,24 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
     std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
     std::size_t next = 0;
     std::vector<std::string> queue = todo;
+    std::set<std::string> in_flight(todo.begin(), todo.end());   // queued or running
+    // a case has ended for good: what it asks for next joins the queue
+    const auto ended = [&](const std::string& id) {
+      in_flight.erase(id);
+      if (!more || g_stop) return;
+      for (const auto& n : more(id))
+        if (in_flight.insert(n).second) {
+          queue.push_back(n);
+          state[n].status = "pending";
+        }
+    };
     while (next < queue.size() || !running.empty()) {
       while (!g_stop && running.size() < static_cast<std::size_t>(cfg.jobs) && next < queue.size()) {
         const std::string id = queue[next++];
         CaseStatus& s = state[id];
         if (tries[id] > cfg.retries) {
           s.status = "failed";
+          ended(id);
           continue;
         }
         tries[id] += 1;
@@ -202,6 +235,7 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
       if (g_stop && s.status == "pending") s.status = "failed";   // no retry after a stop
       if (cfg.verbose) std::printf("demlab %s: %s %s (exit %d)\n", cfg.job_name.c_str(), id.c_str(), s.status.c_str(), s.exit_code);
       std::fflush(stdout);
+      if (s.status != "pending") ended(id);
       on_change();
     }
     sigaction(SIGINT, &old_int, nullptr);

@@ -43,4 +43,16 @@ CaseStatus case_status(const std::filesystem::path& dir);
 void execute_cases(const std::filesystem::path& root, const std::vector<std::string>& todo,
                    std::map<std::string, CaseStatus>& state, const ExecConfig& cfg, const std::function<void()>& on_change);
 
+// The cases to run once case `id` has ended (done, or failed with its retries spent): a chain of runs
+// where each depends on the one before (a 1-D search). Ids already queued or running are not queued
+// twice; `more` is called once per case that ends.
+using MoreCases = std::function<std::vector<std::string>(const std::string& id)>;
+
+// As above, and as each case ends, the cases `more` returns are run too: the local pool starts them as
+// soon as a slot is free, so independent chains keep every slot busy; Slurm runs them as the next job
+// array once the current one has ended. Returns when nothing is left to run.
+void execute_cases(const std::filesystem::path& root, const std::vector<std::string>& todo,
+                   std::map<std::string, CaseStatus>& state, const ExecConfig& cfg, const std::function<void()>& on_change,
+                   const MoreCases& more);
+
 }  // namespace demlab::cli

@@ -73,30 +73,38 @@ class RunCache {
   }
 
   // Runs every listed id that is not done yet, with a progress bar.
-  void run(const std::vector<std::string>& ids, const std::string& phase) {
+  void run(const std::vector<std::string>& ids, const std::string& phase) { run_chains(ids, phase, nullptr); }
+
+  // Runs `ids` and, as each run is done (now or from the cache), the runs `next(id)` asks for, until none
+  // are asked for: chains of dependent runs (1-D searches) that keep every slot busy instead of waiting
+  // for each other round by round. `next` is called as each run ends, and again for a run asked for
+  // once more after it ended: it answers for what is newly waiting on that run.
+  void run_chains(const std::vector<std::string>& ids, const std::string& phase,
+                  const std::function<std::vector<std::string>(const std::string&)>& next) {
     std::vector<std::string> todo;
     std::set<std::string> seen;
-    for (const auto& id : ids) {
-      if (!seen.insert(id).second) continue;
-      const fs::path d = root_ / "cases" / id;
-      state_[id] = case_status(d);
-      if (state_[id].status == "done") {
-        // written by an older demlab whose results lack a column the diagnosis reads: redo it
-        const std::string missing = gap::missing_run_columns((d / "run").string());
-        if (!missing.empty()) {
-          std::fprintf(stderr, "demlab gap: %s: its load_settlement.csv lacks %s (an older demlab); running it again\n", id.c_str(), missing.c_str());
-          fs::remove(d / "DONE");
-          fs::remove(d / "attempts");
-          fs::remove_all(d / "run");
-          results_.erase(id);
-          state_[id] = case_status(d);
+    // the runs of `want` still to make, following the chains through those already done
+    const std::function<std::vector<std::string>(const std::vector<std::string>&)> expand = [&](const std::vector<std::string>& want) {
+      std::vector<std::string> out;
+      for (const auto& id : want) {
+        if (!seen.insert(id).second) {
+          // asked for again once it has ended (a confirmation's seed-0 run that a search already made)
+          if (next && state_[id].status == "done")
+            for (const auto& n : expand(next(id))) out.push_back(n);
+          continue;
+        }
+        if (refresh(id) != "done") {
+          out.push_back(id);
+        } else if (next) {
+          for (const auto& n : expand(next(id))) out.push_back(n);
         }
       }
-      if (state_[id].status != "done") todo.push_back(id);
-    }
-    const std::size_t total = seen.size();
+      return out;
+    };
+    todo = expand(ids);
     auto bar = [&] {
       std::size_t done = 0, running = 0, failed = 0;
+      const std::size_t total = seen.size();   // grows as chains ask for more runs
       for (const auto& id : seen) {
         const std::string& st = state_[id].status;
         done += st == "done";
@@ -114,12 +122,41 @@ class RunCache {
     bar();
     ExecConfig c = cfg_;
     c.verbose = false;
-    execute_cases(root_, todo, state_, c, bar);
+    std::string failed;
+    const MoreCases more = [&](const std::string& id) -> std::vector<std::string> {
+      if (state_[id].status != "done") {
+        if (failed.empty()) failed = id;
+        return {};
+      }
+      return next ? expand(next(id)) : std::vector<std::string>{};
+    };
+    execute_cases(root_, todo, state_, c, bar, more);
     if (isatty(2)) std::fprintf(stderr, "\n");
-    for (const auto& id : ids)
-      if (state_[id].status != "done")
-        throw std::runtime_error("demlab gap: run " + id + " failed (exit " + std::to_string(state_[id].exit_code) + "); see " +
-                                 (root_ / "cases" / id / "run.log").string() + ". Finished runs are kept: run the command again to retry.");
+    if (failed.empty())
+      for (const auto& id : seen)
+        if (state_[id].status != "done") failed = id;
+    if (!failed.empty())
+      throw std::runtime_error("demlab gap: run " + failed + " failed (exit " + std::to_string(state_[failed].exit_code) + "); see " +
+                               (root_ / "cases" / failed / "run.log").string() + ". Finished runs are kept: run the command again to retry.");
+  }
+
+  // A case's status from its folder. A finished run written by an older demlab, whose results lack a
+  // column the diagnosis reads, is made pending again (its folder emptied) and said so.
+  const std::string& refresh(const std::string& id) {
+    const fs::path d = root_ / "cases" / id;
+    state_[id] = case_status(d);
+    if (state_[id].status == "done") {
+      const std::string missing = gap::missing_run_columns((d / "run").string());
+      if (!missing.empty()) {
+        std::fprintf(stderr, "demlab gap: %s: its load_settlement.csv lacks %s (an older demlab); running it again\n", id.c_str(), missing.c_str());
+        fs::remove(d / "DONE");
+        fs::remove(d / "attempts");
+        fs::remove_all(d / "run");
+        results_.erase(id);
+        state_[id] = case_status(d);
+      }
+    }
+    return state_[id].status;
   }
 
   // A finished run's result, read from its folder once (diagnosis, selftest scoring and costing all ask).
@@ -334,48 +371,37 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::fflush(stdout);
   }
   const VectorXd crn = d.base_mean - b0;   // seed 0 -> seed mean, from the baseline
-  for (int it = 0; it < st.max_search; ++it) {
-    std::vector<std::pair<int, double>> next;
-    for (int q = 0; q < n_lead; ++q) {
-      CandidateResult& x = d.cands[order[q]];
-      const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
-      double want;
-      if (it == 0) {
-        want = std::clamp(x.cand.baseline + x.score.step, x.cand.lo, x.cand.hi);
-      } else {
-        x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.noise, d.train, x.cand.lo, x.cand.hi);
-        double emin = x.evaluated.front().first, emax = emin;
-        for (const auto& e : x.evaluated) emin = std::min(emin, e.first), emax = std::max(emax, e.first);
-        want = x.profile.best;
-        // at the edge of what was evaluated: step outwards (doubling the distance from the baseline)
-        if (std::fabs(want - emax) < 1e-12 && emax < x.cand.hi) want = std::min(x.cand.hi, emax + std::max(emax - x.cand.baseline, tol));
-        else if (std::fabs(want - emin) < 1e-12 && emin > x.cand.lo) want = std::max(x.cand.lo, emin - std::max(x.cand.baseline - emin, tol));
-      }
-      bool near = false;
-      for (const auto& e : x.evaluated) near = near || std::fabs(e.first - want) < tol;
-      if (near && it > 0) {
-        // the profile's minimum sits on a run: the interpolation between runs cannot say more, so
-        // narrow the bracket around the lowest run instead (wall friction once stopped at 0.200 with
-        // fitted-row chi2 112, next to a true 0.183, because the profile's minimum was that run)
-        std::vector<std::pair<double, double>> at;
-        for (const auto& e : x.evaluated) at.push_back({e.first, gap::chi2(d.observed - crn - e.second, d.noise, d.train)});
-        want = gap::refine_step(at, tol);
-        near = !std::isfinite(want);
-      }
-      if (!near) next.push_back({order[q], want});
+  // The next seed-0 magnitude of a leader's search in round `it` (NaN: no run this round). Each leader's
+  // search depends on its own runs only, so the leaders' searches run as independent chains.
+  const auto search_step = [&](CandidateResult& x, int it) {
+    const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
+    double want;
+    if (it == 0) {
+      want = std::clamp(x.cand.baseline + x.score.step, x.cand.lo, x.cand.hi);
+    } else {
+      x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.noise, d.train, x.cand.lo, x.cand.hi);
+      double emin = x.evaluated.front().first, emax = emin;
+      for (const auto& e : x.evaluated) emin = std::min(emin, e.first), emax = std::max(emax, e.first);
+      want = x.profile.best;
+      // at the edge of what was evaluated: step outwards (doubling the distance from the baseline)
+      if (std::fabs(want - emax) < 1e-12 && emax < x.cand.hi) want = std::min(x.cand.hi, emax + std::max(emax - x.cand.baseline, tol));
+      else if (std::fabs(want - emin) < 1e-12 && emin > x.cand.lo) want = std::max(x.cand.lo, emin - std::max(x.cand.baseline - emin, tol));
     }
-    if (next.empty()) break;
-    std::vector<std::string> batch;
-    for (const auto& [c, eta] : next) batch.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(eta), 0), st.scenario_path));
-    cache.run(batch, "refits, round " + std::to_string(it + 1));
-    for (std::size_t k = 0; k < next.size(); ++k) {
-      CandidateResult& x = d.cands[next[k].first];
-      x.evaluated.push_back({next[k].second, gap::predict(d.features, cache.result(batch[k]), p0)});
-      x.runs.push_back(batch[k]);
+    bool near = false;
+    for (const auto& e : x.evaluated) near = near || std::fabs(e.first - want) < tol;
+    if (near && it > 0) {
+      // the profile's minimum sits on a run: the interpolation between runs cannot say more, so
+      // narrow the bracket around the lowest run instead (wall friction once stopped at 0.200 with
+      // fitted-row chi2 112, next to a true 0.183, because the profile's minimum was that run)
+      std::vector<std::pair<double, double>> at;
+      for (const auto& e : x.evaluated) at.push_back({e.first, gap::chi2(d.observed - crn - e.second, d.noise, d.train)});
+      want = gap::refine_step(at, tol);
+      near = !std::isfinite(want);
     }
-  }
-  for (int q = 0; q < n_lead; ++q) {
-    CandidateResult& x = d.cands[order[q]];
+    return near ? std::nan("") : want;
+  };
+  // a leader's search is over: its fitted magnitude and seed-0 prediction
+  const auto finish_search = [&](CandidateResult& x) {
     x.refit = true;
     x.profile = gap::fit_profile(x.evaluated, d.observed - crn, d.noise, d.train, x.cand.lo, x.cand.hi);
     // the best evaluated magnitude nearest the profile's minimum (a run exists there)
@@ -388,11 +414,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     x.prediction = gap::interpolate(x.evaluated, x.fitted) + crn;
     x.chi2_train = gap::chi2(d.observed - x.prediction, d.noise, d.train);
     x.chi2_test = gap::chi2(d.observed - x.prediction, d.noise, d.test);
-  }
+  };
 
-  // phase 3: confirm the best refits on every seed at the fitted magnitude
-  std::vector<int> lead(order.begin(), order.begin() + n_lead);
-  // ranked by held-out chi2 among the candidates that fit their fitted rows (see `admissible`)
+  // phase 3's choice: ranked by held-out chi2 among the candidates that fit their fitted rows (see `admissible`)
   const long dof_train = std::max<long>(1, n_train - 1);
   const auto admissible = [&](const std::vector<int>& set) {
     // a candidate that fits its fitted rows much worse than the best one explains nothing, however its
@@ -416,7 +440,6 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     });
     return set;
   };
-  lead = by_verdict(lead, admissible(lead));
   const int n_conf = std::min<int>(st.confirm, n_lead);
   // A leader is confirmed at its fitted magnitude. One whose seed-0 search came back to its baseline is
   // confirmed at its screen's one-step magnitude instead (or the screening magnitude when that step
@@ -424,23 +447,77 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // hidden), drag at 0.26 and 0.5 Pa s settled seed 0 by 0.4 mm more at 20.6 kPa than seed 0 without
   // (z +2), the hidden drag's own packing by 0.1 mm; its search returned to 0 and the trial was named
   // none. The seed mean at that magnitude, rather than seed 0, then decides (the seed-mean step below).
-  std::vector<std::string> batch;
-  std::vector<std::pair<int, int>> where;   // (candidate, seed)
   std::map<int, double> conf_at;
-  for (int q = 0; q < n_conf; ++q) {
-    const int c = lead[q];
+  std::map<int, std::vector<VectorXd>> conf;   // per candidate, by seed
+  std::map<std::string, std::vector<std::pair<int, int>>> waiting;   // run -> (candidate, seed; -1: its search's next run)
+  std::map<int, int> round_of;                 // the round of a leader's search run in flight
+  // the confirmation runs of candidate c
+  const auto confirm = [&](int c) {
     const CandidateResult& x = d.cands[c];
     conf_at[c] = gap::confirmation_magnitude(x.fitted, x.cand.baseline, x.score.step, x.cand.lo, x.cand.hi, x.cand.screen);
+    conf[c].assign(static_cast<std::size_t>(st.seeds), VectorXd());
+    std::vector<std::string> ids;
     for (int k = 0; k < st.seeds; ++k) {
-      batch.push_back(cache.add(seeded(st, x.cand.overrides(conf_at[c]), k), st.scenario_path));
-      where.push_back({c, k});
+      ids.push_back(cache.add(seeded(st, x.cand.overrides(conf_at[c]), k), st.scenario_path));
+      waiting[ids.back()].push_back({c, k});
+      d.cands[c].runs.push_back(ids.back());
     }
-  }
-  cache.run(batch, "confirmation on every seed");
-  std::map<int, std::vector<VectorXd>> conf;
-  for (std::size_t k = 0; k < batch.size(); ++k) {
-    conf[where[k].first].push_back(gap::predict(d.features, cache.result(batch[k]), p0));
-    d.cands[where[k].first].runs.push_back(batch[k]);
+    return ids;
+  };
+  // With every leader confirmed (the default), a leader's confirmation follows its own search at once;
+  // with fewer, the choice waits for every search.
+  const bool chain_confirm = n_conf == n_lead;
+  // the next run of leader c's chain from round `it` on: its search's, or, once that is over, its
+  // confirmation's (or nothing)
+  const auto advance = [&](int c, int it) {
+    CandidateResult& x = d.cands[c];
+    for (; it < st.max_search; ++it) {
+      const double want = search_step(x, it);
+      if (std::isfinite(want)) {
+        const std::string id = cache.add(seeded(st, x.cand.overrides(want), 0), st.scenario_path);
+        waiting[id].push_back({c, -1});
+        round_of[c] = it;
+        x.evaluated.push_back({want, VectorXd()});   // filled when the run is done
+        x.runs.push_back(id);
+        return std::vector<std::string>{id};
+      }
+      if (it > 0) break;   // nothing left to refine: the same state gives the same answer every round
+    }
+    finish_search(x);
+    return chain_confirm ? confirm(c) : std::vector<std::string>{};
+  };
+  const auto on_done = [&](const std::string& id) {
+    std::vector<std::string> more;
+    const auto w = waiting.find(id);
+    if (w == waiting.end()) return more;
+    const auto who = w->second;
+    waiting.erase(w);
+    for (const auto& [c, k] : who) {
+      CandidateResult& x = d.cands[c];
+      const VectorXd y = gap::predict(d.features, cache.result(id), p0);
+      if (k < 0) {
+        x.evaluated.back().second = y;
+        for (const auto& n : advance(c, round_of[c] + 1)) more.push_back(n);
+      } else {
+        conf[c][static_cast<std::size_t>(k)] = y;
+      }
+    }
+    return more;
+  };
+  // phase 2 (and 3): refit the leaders on seed 0, a 1-D search on the fitted rows: the screen's one step,
+  // the profile's minimum, a refinement
+  std::vector<int> lead(order.begin(), order.begin() + n_lead);
+  std::vector<std::string> first;
+  for (int c : lead)
+    for (const auto& n : advance(c, 0)) first.push_back(n);
+  cache.run_chains(first, chain_confirm ? "refits and confirmations" : "refits", on_done);
+  if (!chain_confirm) {
+    // phase 3: confirm the best refits on every seed, chosen on their seed-0 predictions
+    lead = by_verdict(lead, admissible(lead));
+    std::vector<std::string> batch;
+    for (int q = 0; q < n_conf; ++q)
+      for (const auto& n : confirm(lead[q])) batch.push_back(n);
+    cache.run_chains(batch, "confirmation on every seed", on_done);
   }
   // the magnitudes run on every seed, per candidate: (magnitude, seed mean), and the seed-0 runs
   std::map<int, std::vector<std::pair<double, VectorXd>>> means;

@@ -621,10 +621,26 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   for (auto& [c, m] : means) {
     CandidateResult& x = d.cands[c];
     for (const auto& e : m) x.all_seeds.push_back(e.first);
-    if (m.size() < 3) continue;   // no step taken: the seed-0 interval stands
-    x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.noise, d.train, x.cand.lo, x.cand.hi);
-    x.profile.lo = std::min(x.profile.lo, x.fitted);
-    x.profile.hi = std::max(x.profile.hi, x.fitted);
+    if (m.size() >= 3) {   // a step taken: the picture's interval, else the seed-0 search's
+      x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.noise, d.train, x.cand.lo, x.cand.hi);
+      x.profile.lo = std::min(x.profile.lo, x.fitted);
+      x.profile.hi = std::max(x.profile.hi, x.fitted);
+    }
+    // at least the linear model's interval: the seed means' sensitivity between the fitted magnitude
+    // and the magnitude run on every seed nearest it (a profile through single runs can be far narrower
+    // than the noise allows)
+    const std::pair<double, VectorXd>* at = nullptr;
+    const std::pair<double, VectorXd>* other = nullptr;
+    for (const auto& e : m)
+      if (std::fabs(e.first - x.fitted) < 1e-12 * std::max(1.0, std::fabs(x.fitted))) at = &e;
+    for (const auto& e : m)
+      if (&e != at && (!other || std::fabs(e.first - x.fitted) < std::fabs(other->first - x.fitted))) other = &e;
+    if (at && other) {
+      const VectorXd sens = (at->second - other->second) / (at->first - other->first);
+      const double half = gap::linear_half_width(sens, d.noise, d.train, x.chi2_train, dof_train);
+      x.profile.lo = std::max(x.cand.lo, std::min(x.profile.lo, x.fitted - half));
+      x.profile.hi = std::min(x.cand.hi, std::max(x.profile.hi, x.fitted + half));
+    }
   }
 
   // the verdict

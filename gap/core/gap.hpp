@@ -289,6 +289,14 @@ double confirmation_magnitude(double fitted, double baseline, double step, doubl
 double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& picture, const Eigen::VectorXd& observed,
                       const Noise& noise, const std::vector<bool>& mask, double lo, double hi, double baseline);
 
+// The half-width of a one-magnitude interval from the linear model: 1 / sqrt(s^T W s) on the rows in
+// `mask` (W the noise's weight matrix there, s the sensitivity per unit of magnitude), scaled by
+// sqrt(max(1, chi2_min / dof)) as the profile's threshold is. Infinite when s carries no information.
+// The profile of fit_profile interpolates between single runs, whose chaotic run-to-run scatter makes
+// it jagged: its interval can be far narrower than the noise allows (friction 0.404-0.405 against a true
+// 0.341 in selftest trial 0, where this half-width is about 0.02-0.03).
+double linear_half_width(const Eigen::VectorXd& s, const Noise& noise, const std::vector<bool>& mask, double chi2_min, long dof);
+
 // Which of several one-magnitude fits fit their rows about as well as the best one: the likelihood
 // ratio at p = 0.001, (chi2 - min chi2) / c <= 10.83, with c = max(1, min chi2 / dof) scaling for
 // scatter the sigmas underrate (quasi-likelihood). `dof` is the rows fitted minus one.

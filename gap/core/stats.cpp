@@ -187,6 +187,13 @@ bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, do
   return std::any_of(ev.begin(), ev.end(), [&](const auto& e) { return std::fabs(e.first - eta) <= 1e-12 * std::max(1.0, std::fabs(eta)); });
 }
 
+double linear_half_width(const Eigen::VectorXd& s, const Noise& noise, const std::vector<bool>& mask, double chi2_min, long dof) {
+  const double info = s.dot(weight_matrix(noise, mask) * s);
+  if (!(info > 0)) return std::numeric_limits<double>::infinity();
+  const double scale = dof > 0 ? std::max(1.0, chi2_min / static_cast<double>(dof)) : 1.0;
+  return std::sqrt(scale / info);
+}
+
 double excess_rms_z(double chi2, long n) { return n > 0 ? std::sqrt(std::max(0.0, chi2 / static_cast<double>(n) - 1.0)) : 0.0; }
 
 double excess_shrink(double chi2_before, double chi2_after, long n) {

@@ -700,5 +700,19 @@ TEST(Noise, WeightMatrixInvertsTheMaskedCovariance) {
   EXPECT_THROW(weight_matrix(Noise(c.diagonal().cwiseSqrt(), bad), {true, true, true}), std::invalid_argument);
 }
 
+// The linear model's interval for one magnitude: 1 / sqrt(s^T C^-1 s), widened as the profile's
+// threshold is when the fit's chi2 per degree of freedom exceeds 1.
+TEST(Statistics, TheLinearHalfWidthIsTheFisherInformationsInverseRoot) {
+  const std::vector<bool> all{true, true};
+  const Eigen::Vector2d s(1.0, 2.0);
+  EXPECT_NEAR(linear_half_width(s, Noise(Eigen::Vector2d(1.0, 1.0)), all, 0.5, 1), 1.0 / std::sqrt(5.0), 1e-12);
+  EXPECT_NEAR(linear_half_width(s, Noise(Eigen::Vector2d(1.0, 1.0)), all, 4.0, 1), 2.0 / std::sqrt(5.0), 1e-12);
+  EXPECT_NEAR(linear_half_width(s, Noise(Eigen::Vector2d(1.0, 1.0)), {true, false}, 0.5, 1), 1.0, 1e-12) << "the masked row carries nothing";
+  Eigen::Matrix2d c;
+  c << 1.0, 0.5, 0.5, 1.0;   // two rows that share half their noise tell less than two independent ones
+  EXPECT_NEAR(linear_half_width(Eigen::Vector2d(1.0, 1.0), Noise(Eigen::Vector2d(1.0, 1.0), c), all, 0.5, 1), std::sqrt(0.75), 1e-12);
+  EXPECT_TRUE(std::isinf(linear_half_width(Eigen::Vector2d::Zero(), Noise(Eigen::Vector2d(1.0, 1.0)), all, 0.5, 1)));
+}
+
 }  // namespace
 }  // namespace demlab::gap

@@ -482,25 +482,30 @@ def gap_figures(gap_dir):
     fig.tight_layout()
     fig.savefig(os.path.join(gap_dir, "residuals.png"), dpi=110)
     plt.close(fig)
-    hold = [r for r in g["where"]["rows"] if r["observable"] == "hold_time"]
-    if hold:
-        # the fitted and the held-out steps: observed, baseline (+/- sigma) and the best candidate, in ms
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        x = np.arange(len(hold))
-        ms = lambda key: np.array([1e3 * r[key] for r in hold])
-        ax.errorbar(x - 0.1, ms("baseline"), yerr=ms("sigma"), fmt="s", color="0.3", label="baseline +/- 1 sigma")
-        if best and "best" in hold[0]:
-            ax.plot(x + 0.1, ms("best"), "D", color="tab:red", label="with %s" % best)
-        for i, r in enumerate(hold):
-            ax.plot(i, 1e3 * r["observed"], "o", color="tab:orange" if r["held_out"] else "tab:blue", ms=7,
-                    mfc="none" if r["held_out"] else None, label=None)
-        ax.plot([], [], "o", color="tab:blue", label="observed, fitted")
-        ax.plot([], [], "o", color="tab:orange", mfc="none", label="observed, held out")
-        ax.set_xticks(x)
-        ax.set_xticklabels(["%.0f-%.0f kPa\n%s" % (r.get("load_from_kPa", r["load_kPa"]), r["load_kPa"], r["stage"]) for r in hold], fontsize=7)
-        ax.set_ylabel("hold time [ms]")
-        ax.set_title("time each load step took to come to rest (interquartile mean of the steps)")
-        ax.legend(fontsize=7)
+    # the time-course rows: hold times and early shares, the fitted and the held-out steps: observed,
+    # baseline (+/- sigma) and the best candidate
+    kinds = [("hold_time", 1e3, "hold time [ms]", "time each load step took to come to rest (interquartile mean of the steps)"),
+             ("early_share", 1.0, "share in the first chunk", "share of each step's settlement in its first hold chunk (interquartile mean)")]
+    panels = [(k, [r for r in g["where"]["rows"] if r["observable"] == k[0]]) for k in kinds]
+    panels = [(k, rows_k) for k, rows_k in panels if rows_k]
+    if panels:
+        fig, axes = plt.subplots(len(panels), 1, figsize=(7, 3.2 * len(panels)), squeeze=False)
+        for ax, ((name, scale, ylabel, title), rows_k) in zip(axes[:, 0], panels):
+            x = np.arange(len(rows_k))
+            val = lambda key: np.array([scale * r[key] for r in rows_k])
+            ax.errorbar(x - 0.1, val("baseline"), yerr=val("sigma"), fmt="s", color="0.3", label="baseline +/- 1 sigma")
+            if best and "best" in rows_k[0]:
+                ax.plot(x + 0.1, val("best"), "D", color="tab:red", label="with %s" % best)
+            for i, r in enumerate(rows_k):
+                ax.plot(i, scale * r["observed"], "o", color="tab:orange" if r["held_out"] else "tab:blue", ms=7,
+                        mfc="none" if r["held_out"] else None, label=None)
+            ax.plot([], [], "o", color="tab:blue", label="observed, fitted")
+            ax.plot([], [], "o", color="tab:orange", mfc="none", label="observed, held out")
+            ax.set_xticks(x)
+            ax.set_xticklabels(["%.0f-%.0f kPa\n%s" % (r.get("load_from_kPa", r["load_kPa"]), r["load_kPa"], r["stage"]) for r in rows_k], fontsize=7)
+            ax.set_ylabel(ylabel)
+            ax.set_title(title, fontsize=9)
+            ax.legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(os.path.join(gap_dir, "holds.png"), dpi=110)
         plt.close(fig)
@@ -530,11 +535,12 @@ def gap_report(gap_dir, out):
         g["gap_before"]["heldout_rms_z"], ("%.2f with %s (shrink %.0f %%)" % (ga["heldout_rms_z"], e(ga["effect"]), 100 * ga["shrink"])) if ga else "-"))
     html.append(img_tag(os.path.join(gap_dir, "overlay.png"), "observed and simulated settlement"))
     html.append(img_tag(os.path.join(gap_dir, "residuals.png"), "residual z-scores by load"))
-    if any(r["observable"] == "hold_time" for r in g["where"]["rows"]):
-        html.append(img_tag(os.path.join(gap_dir, "holds.png"), "hold times of the fitted and the held-out load steps"))
-    html.append("<h2>Where</h2><p>Baseline chi2 %.1f on %d rows, p = %.3g (%s).</p><table><tr><th>stage</th><th>observable</th>"
+    if any(r["observable"] in ("hold_time", "early_share") for r in g["where"]["rows"]):
+        html.append(img_tag(os.path.join(gap_dir, "holds.png"), "hold times and early shares of the fitted and the held-out load steps"))
+    html.append("<h2>Where</h2><p>Baseline chi2 %.1f on %d rows, p = %.3g; with the largest single |z|, p = %.3g (%s).</p>"
+                "<table><tr><th>stage</th><th>observable</th>"
                 "<th>rows</th><th>mean residual</th><th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>" % (
-                    g["where"]["chi2"], g["where"]["n_rows"], g["where"]["p_value"],
+                    g["where"]["chi2"], g["where"]["n_rows"], g["where"]["p_value"], g["where"].get("omnibus_p_value", g["where"]["p_value"]),
                     "within noise" if g["where"]["within_noise"] else "a significant gap"))
     for w in g["where"]["by_stage"]:
         html.append("<tr><td>%s</td><td>%s</td><td>%d</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (

@@ -60,7 +60,7 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
       << read(dir_ / "obs.log");
 
   const std::string cmd = "gap --observed " + (dir_ / "obs").string() + " --scenario " + kTiny +
-                          " --effects buoyancy,friction --seeds 2 --leaders 2 --confirm 1 -j 2 --threads 1 --out " + (dir_ / "gap").string();
+                          " --effects buoyancy,friction --seeds 2 --leaders 2 -j 2 --threads 1 --out " + (dir_ / "gap").string();
   ASSERT_EQ(demlab(cmd, dir_ / "gap.log"), 0) << read(dir_ / "gap.log");
   const demlab::JsonValue g = demlab::read_json_file((dir_ / "gap" / "gap.json").string());
   EXPECT_EQ(g.string_or("schema", ""), "demlab.gap/1");
@@ -102,6 +102,14 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   for (const auto& r : g.find("ranking")->items) {
     EXPECT_TRUE(kVocabulary.count(r.string_or("effect", "?"))) << r.string_or("effect", "?");
     EXPECT_TRUE(r.find("interval") && r.find("explained_share") && r.find("heldout_error"));
+    // every leader is confirmed by default, each right after its own search (the chains): on both
+    // seeds, at a magnitude that is not its baseline, with its runs listed (search, then confirmation)
+    EXPECT_TRUE(r.bool_or("confirmed", false)) << r.string_or("effect", "?");
+    const demlab::JsonValue* all = r.find("evaluated_all_seeds");
+    ASSERT_TRUE(all && all->items.size() >= 2u) << r.string_or("effect", "?");
+    EXPECT_NE(all->items[1].number, r.number_or("baseline", -1));
+    ASSERT_TRUE(r.find("runs"));
+    EXPECT_GE(r.find("runs")->items.size(), 3u);   // screening, at least the seed-1 confirmation, one search run or more
   }
   const std::string effect = g.string_or("diagnosis.effect", "?");
   EXPECT_TRUE(kVocabulary.count(effect)) << effect;

@@ -121,7 +121,8 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // interquartile mean of the run's shares at the row's step loads (the steps whose increment is
 // positive and whose hold came to rest; its last 3 such steps when it failed before them). InputError
 // when the observations have hold times or first-window drops and the run has none, or when the
-// observations' window is not the run's hold chunk (to 2 %).
+// run's hold chunk is not within a factor of 2 of the observations' window (the run's own chunk is
+// used: a stiffer candidate's shorter time step shortens it).
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);
 // The failure-load rows of `y` (predicted from `run`) as a run capped at `cap_kPa` would report them: a
 // failure beyond the last ladder load at or below the cap is not seen, and the run counts as failing

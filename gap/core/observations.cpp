@@ -409,8 +409,12 @@ double early_share(const Feature& row, const RunResult& run) {
   const std::string who = run.dir.empty() ? std::string("compared") : run.dir;
   if (c.first_chunk_mm.size() != c.load_kPa.size() || c.load_kPa.size() < 2)
     throw InputError("the observations give first-window drops (first_chunk_mm) but the run " + who + " has none");
-  // the window must be the run's hold chunk: only that drop is in a run's load_settlement.csv
-  if (row.window_s > 0 && !(std::fabs(c.first_chunk_s - row.window_s) <= 0.02 * row.window_s))
+  // The run's drop is over its own hold chunk, the only one in its load_settlement.csv. A candidate that
+  // shortens the time step (stiffness above the base) shortens the chunk too: its share is then over
+  // a shorter window than the observation's, which lowers it where the settlement is still under way
+  // (an approximation, accepted down to half the window: 3 E gives 0.58 of it). Beyond a factor of
+  // 2 either way the two are not the same observable.
+  if (row.window_s > 0 && !(c.first_chunk_s >= 0.5 * row.window_s && c.first_chunk_s <= 2.0 * row.window_s))
     throw InputError("the observations' first-window drops are over " + std::to_string(row.window_s) + " s, the run " + who +
                      "'s over its hold chunk of " + std::to_string(c.first_chunk_s) + " s; give first_chunk_mm over the model's chunk ([hold] chunk_steps x [time] step)");
   const auto share = [&](std::size_t s) {

@@ -301,7 +301,9 @@ TEST(EarlyShare, OneRowFittedOneHeldOutOverTheStepsAboveTheNoise) {
   const Eigen::VectorXd y = predict(f, run, 5.0);
   EXPECT_DOUBLE_EQ(y[e0], 0.45) << "the row's 7 loads: 45 kPa did not come to rest, of the other 6 (0.3 x 3, 0.6 x 3) the middle 4";
   EXPECT_DOUBLE_EQ(y[e0 + 1], 0.6) << "failed before 50 kPa: its last 3 steps at rest";
-  run.curve.first_chunk_s = 0.004;
+  run.curve.first_chunk_s = 0.002841;   // a stiffer candidate's shorter step: its own chunk is compared
+  EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[e0], 0.45);
+  run.curve.first_chunk_s = 0.0061;     // beyond a factor of 2: not the same observable
   EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold chunk"), std::string::npos);
   run.curve.first_chunk_mm.clear();
   EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("first_chunk_mm"), std::string::npos);

@@ -67,7 +67,7 @@ void usage() {
 }
 
 // `demlab CMD --help` (or -h) anywhere after the command prints that command's synopsis and runs nothing;
-// an unknown command gets the whole list
+// false for an unknown command, which is reported as such
 bool command_help(int argc, char** argv) {
   bool asked = false;
   for (int k = 2; k < argc; ++k) asked = asked || std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h";
@@ -79,8 +79,7 @@ bool command_help(int argc, char** argv) {
     std::printf("usage: demlab %s\n  %s\n", c.synopsis, c.summary);
     return true;
   }
-  usage();
-  return true;
+  return false;
 }
 }  // namespace
 

@@ -90,11 +90,11 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
   execute_cases(out, todo, state, cfg, on_change, nullptr);
 }
 
-void execute_cases(const fs::path& out, const std::vector<std::string>& todo_in, std::map<std::string, CaseStatus>& state,
+void execute_cases(const fs::path& out, const std::vector<std::string>& todo, std::map<std::string, CaseStatus>& state,
                    const ExecConfig& cfg, const std::function<void()>& on_change, const MoreCases& more) {
   if (cfg.executor == "slurm" && more) {
     // one job array per link of the chains: the next array holds what the ended cases asked for
-    std::vector<std::string> batch = todo_in;
+    std::vector<std::string> batch = todo;
     while (!batch.empty()) {
       execute_cases(out, batch, state, cfg, on_change, nullptr);
       std::vector<std::string> next;
@@ -106,7 +106,6 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo_in,
     }
     return;
   }
-  const std::vector<std::string>& todo = todo_in;
   if (cfg.executor == "slurm") {
     // a job array over the cases still to run; each task runs one case folder
     fs::create_directories(out / "slurm");

@@ -87,17 +87,15 @@ class RunCache {
     const std::function<std::vector<std::string>(const std::vector<std::string>&)> expand = [&](const std::vector<std::string>& want) {
       std::vector<std::string> out;
       for (const auto& id : want) {
-        if (!seen.insert(id).second) {
-          // asked for again once it has ended (a confirmation's seed-0 run that a search already made)
-          if (next && state_[id].status == "done")
-            for (const auto& n : expand(next(id))) out.push_back(n);
+        // new and not done yet: to run. Done, whether new or asked for again once it ended (a
+        // confirmation's seed-0 run that a search already made): follow its chain. Queued or running:
+        // its chain goes on when it ends.
+        if (seen.insert(id).second && refresh(id) != "done") {
+          out.push_back(id);
           continue;
         }
-        if (refresh(id) != "done") {
-          out.push_back(id);
-        } else if (next) {
+        if (next && state_[id].status == "done")
           for (const auto& n : expand(next(id))) out.push_back(n);
-        }
       }
       return out;
     };
@@ -492,9 +490,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     if (w == waiting.end()) return more;
     const auto who = w->second;
     waiting.erase(w);
+    const VectorXd y = gap::predict(d.features, cache.result(id), p0);
     for (const auto& [c, k] : who) {
       CandidateResult& x = d.cands[c];
-      const VectorXd y = gap::predict(d.features, cache.result(id), p0);
       if (k < 0) {
         x.evaluated.back().second = y;
         for (const auto& n : advance(c, round_of[c] + 1)) more.push_back(n);

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -261,68 +262,48 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
     x.sigma_obs = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[0]);
     f.push_back(x);
   }
-  // hold times: one row for the fitted steps and one for the held-out steps, each over the steps up to
-  // the observed failure (a hold after it is a collapse, ended by the stop rule, not by rest)
-  if (!c.hold_s.empty()) {
+  // A per-step observable as rows: one for the fitted steps and one for the held-out steps, each over
+  // the steps up to the observed failure where `value` is finite (at least 3): their interquartile mean,
+  // with its standard error as the observation's own sampling error (holds scatter from step to step, a
+  // liquid-filled bed's from 7 to 30 chunks within one run, so the mean of a few is known only so well)
+  const auto step_group_rows = [&](const std::string& name, double window_s, const std::function<double(std::size_t)>& value) {
     constexpr std::size_t kMinGroup = 3;
-    for (const bool out : {false, true}) {
-      std::vector<double> v;
-      double from = 0, to = 0;
-      int elastic = 0;
-      for (std::size_t i = 0; i < m; ++i) {
-        const Feature& s = f[i];   // the settlement row of steps[i]
-        if ((held_by_place(i) || held("hold_time")) != out || s.stage == "failure") continue;
-        if (v.empty()) from = s.load_kPa;
-        to = s.load_kPa;
-        v.push_back(c.hold_s[steps[i]]);
-        elastic += s.stage == "elastic";
-      }
-      if (v.size() < kMinGroup) continue;   // too few holds for a robust mean
-      Feature x;
-      x.observable = "hold_time";
-      x.load_from_kPa = from;
-      x.load_kPa = to;
-      x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";   // where most of its steps are
-      x.held_out = out;
-      x.observed = interquartile_mean(v);
-      // the observation's own sampling error: holds scatter from step to step (a liquid-filled bed's
-      // from 7 to 30 chunks within one run), so the mean of a few of them is known only so well
-      x.sigma_obs = interquartile_mean_se(v);
-      f.push_back(x);
-    }
-  }
-  // early shares: like the hold times, one row for the fitted and one for the held-out steps up to the
-  // observed failure, over the steps whose increment stands out of the measurement noise
-  if (c.first_chunk_mm.size() == n) {
-    constexpr std::size_t kMinGroup = 3;
-    constexpr double kMinIncrement_mm = 0.02;   // the settlement rows' noise floor
     for (const bool out : {false, true}) {
       std::vector<double> v, loads;
       int elastic = 0;
       for (std::size_t i = 0; i < m; ++i) {
-        const Feature& s = f[i];
-        if ((held_by_place(i) || held("early_share")) != out || s.stage == "failure") continue;
-        const std::size_t k = steps[i];
-        const double inc = c.settlement_mm[k] - c.settlement_mm[k - 1];
-        const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
-        if (!(inc >= std::max(kMinIncrement_mm, 2.0 * sig))) continue;
-        v.push_back(c.first_chunk_mm[k] / inc);
-        loads.push_back(c.load_kPa[k]);
+        const Feature& s = f[i];   // the settlement row of steps[i]
+        if ((held_by_place(i) || held(name)) != out || s.stage == "failure") continue;
+        const double y = value(steps[i]);
+        if (!std::isfinite(y)) continue;
+        v.push_back(y);
+        loads.push_back(s.load_kPa);
         elastic += s.stage == "elastic";
       }
-      if (v.size() < kMinGroup) continue;
+      if (v.size() < kMinGroup) continue;   // too few steps for a robust mean
       Feature x;
-      x.observable = "early_share";
+      x.observable = name;
       x.load_from_kPa = loads.front();
       x.load_kPa = loads.back();
       x.step_loads_kPa = loads;
-      x.window_s = c.first_chunk_s;
-      x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";
+      x.window_s = window_s;
+      x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";   // where most of its steps are
       x.held_out = out;
       x.observed = interquartile_mean(v);
       x.sigma_obs = interquartile_mean_se(v);
       f.push_back(x);
     }
+  };
+  // hold times (a hold after the observed failure is a collapse, ended by the stop rule, not by rest)
+  if (!c.hold_s.empty()) step_group_rows("hold_time", 0.0, [&](std::size_t k) { return c.hold_s[k]; });
+  // early shares, over the steps whose increment stands out of the measurement noise
+  if (c.first_chunk_mm.size() == n) {
+    constexpr double kMinIncrement_mm = 0.02;   // the settlement rows' noise floor
+    step_group_rows("early_share", c.first_chunk_s, [&](std::size_t k) {
+      const double inc = c.settlement_mm[k] - c.settlement_mm[k - 1];
+      const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
+      return inc >= std::max(kMinIncrement_mm, 2.0 * sig) ? c.first_chunk_mm[k] / inc : std::nan("");
+    });
   }
   if (obs.failure.known) {
     Feature x;
@@ -432,7 +413,7 @@ double early_share(const Feature& row, const RunResult& run) {
   }
   if (v.empty())   // failed before the row's loads: its last 3 steps with a share
     for (std::size_t t = c.load_kPa.size() - 1; t >= 1 && v.size() < 3; --t)
-      if (std::isfinite(share(t))) v.push_back(share(t));
+      if (const double x = share(t); std::isfinite(x)) v.push_back(x);
   return v.empty() ? 0.0 : interquartile_mean(v);
 }
 }  // namespace

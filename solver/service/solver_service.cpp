@@ -464,14 +464,15 @@ class Service {
       e.mutable_heartbeat()->set_uptime_ms(static_cast<std::uint64_t>(now - started_ms_));
       publish("heartbeat", e);
     }
-    // a message waiting on the control socket is the controller's (its heartbeats during a long command,
-    // read only between chunks): it is not silent, only unread. Without this look every prepare of the
-    // reduced box, whose 2,000-step settling chunks take over 5 s on a busy machine, logged the
-    // controller lost and back again every 5 s.
-    if (!controller_.empty() && !controller_lost_ && now - controller_seen_ms_ > opt_.controller_timeout_ms &&
-        bus::poll_in({&control_}, std::chrono::milliseconds(0))[0])
-      controller_seen_ms_ = now;
     if (!controller_.empty() && !controller_lost_ && now - controller_seen_ms_ > opt_.controller_timeout_ms) {
+      // a message waiting on the control socket is the controller's (its heartbeats during a long
+      // command, read only between chunks): it is not silent, only unread. Without this look every
+      // prepare of the reduced box, whose 2,000-step settling chunks take over 5 s on a busy machine,
+      // logged the controller lost and back again every 5 s.
+      if (bus::poll_in({&control_}, std::chrono::milliseconds(0))[0]) {
+        controller_seen_ms_ = now;
+        return;
+      }
       controller_lost_ = true;
       bus::log_warn("the load-controller has been silent for " + std::to_string((now - controller_seen_ms_) / 1000) + " s");
       publish_event("warning", "load-controller lost");

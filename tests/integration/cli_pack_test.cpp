@@ -110,7 +110,7 @@ TEST_F(CliPack, BenchJsonHasTheDocumentedFields) {
 }  // namespace
 
 // `demlab CMD --help` prints that command's synopsis and runs nothing (it used to read --help as an
-// option missing its value and exit 2); an unknown command's help lists every command
+// option missing its value and exit 2); an unknown command is named, with the list of commands
 TEST_F(CliPack, HelpAfterACommandPrintsItsSynopsisAndRunsNothing) {
   for (const char* cmd : {"run", "pack", "sweep", "gap", "bench"}) {
     const Result r = run(std::string(cmd) + " --out " + (dir / "never").string() + " --help");
@@ -122,6 +122,7 @@ TEST_F(CliPack, HelpAfterACommandPrintsItsSynopsisAndRunsNothing) {
   EXPECT_EQ(st.output.rfind("usage: demlab gap selftest ", 0), 0u) << st.output;
   EXPECT_FALSE(fs::exists(dir / "never"));
   const Result all = run("nonsense --help");
-  EXPECT_EQ(all.status, 0) << all.output;
+  EXPECT_EQ(all.status, 2) << all.output;
+  EXPECT_NE(all.output.find("unknown command 'nonsense'"), std::string::npos) << all.output;
   EXPECT_NE(all.output.find("  sweep SWEEP.toml"), std::string::npos) << all.output;
 }

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -187,6 +188,7 @@ struct Settings {
   int confirm = 3;   // --confirm, default --leaders
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   int mean_steps = 1;   // --mean-steps: rounds of the seed-mean step after the confirmation (0: none)
+  std::vector<std::pair<std::string, double>> hypotheses;   // --evaluate NAME=VALUE,...: run on every seed, judged, not fitted
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
   double cap_kPa = 0;   // the resolved --max-kPa (0: none); the candidates' runs stop there, the baseline's do not
@@ -232,6 +234,13 @@ struct Diagnosis {
   double confidence = 0;
   int best = -1;
   std::vector<std::string> indistinguishable;
+  // --evaluate: a named magnitude's seed mean judged on the same rows, after the diagnosis (it changes nothing)
+  struct Hypothesis {
+    std::string name;
+    double magnitude = 0, chi2_train = 0, chi2_test = 0, gap_after = 0;
+    std::vector<std::string> runs;
+  };
+  std::vector<Hypothesis> hypotheses;
   double wall_s = 0;
   std::set<std::string> run_ids;   // every run the diagnosis used
   double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
@@ -561,16 +570,23 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // every seed where the picture promises a fitted-row chi2 at least 1 lower and the candidate would
   // then be admissible (a step cannot change the verdict otherwise), and kept when its seed mean fits
   // the fitted rows better. The interval is then the picture's.
+  // The picture is judged with the packings' spread in their response to the candidate added to the
+  // noise (gap::with_response_spread, from the confirmation's seeds against the baseline's): away from
+  // the magnitudes run on every seed it is seed 0's response, which departs from the mean's by that much.
+  std::map<int, gap::Noise> pic_noise;
+  for (const auto& [c, ys] : conf) pic_noise[c] = gap::with_response_spread(d.noise, d.features, base_raw, ys);
   for (int round = 0; round < st.mean_steps; ++round) {
     std::vector<int> conf_ids;
-    std::vector<double> eta_of, promised_of;
+    std::vector<double> eta_of, promised_of, gain_of;
     for (const auto& [c, m] : means) {
       CandidateResult& x = d.cands[c];
       const auto pic = gap::seed_mean_picture(x.evaluated, m);
-      const double eta = gap::seed_mean_step(pic, d.observed, d.noise, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
+      const gap::Noise& pn = pic_noise.at(c);
+      const double eta = gap::seed_mean_step(pic, d.observed, pn, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
       conf_ids.push_back(c);
       eta_of.push_back(eta);
       promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.noise, d.train));
+      gain_of.push_back(gap::chi2(d.observed - x.prediction, pn, d.train) - gap::chi2(d.observed - gap::interpolate(pic, eta), pn, d.train));
     }
     // admissible with the promised fits (each candidate at the better of now and its promise)
     std::vector<double> optimistic;
@@ -583,7 +599,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const double tol = 0.02 * (x.cand.hi - x.cand.lo);
       bool near = false;
       for (const auto& e : means[c]) near = near || std::fabs(e.first - eta_of[q]) < tol;
-      const bool go = could[q] && !near && x.chi2_train - promised_of[q] >= 1.0;
+      const bool go = could[q] && !near && gain_of[q] >= 1.0;
       x.mean_steps.push_back({eta_of[q], promised_of[q], std::nan(""), go, false});
       if (go) step.push_back({c, eta_of[q]});
     }
@@ -620,7 +636,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     CandidateResult& x = d.cands[c];
     for (const auto& e : m) x.all_seeds.push_back(e.first);
     if (m.size() >= 3) {   // a step taken: the picture's interval, else the seed-0 search's
-      x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, d.noise, d.train, x.cand.lo, x.cand.hi);
+      x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, pic_noise.at(c), d.train, x.cand.lo, x.cand.hi);
       x.profile.lo = std::min(x.profile.lo, x.fitted);
       x.profile.hi = std::max(x.profile.hi, x.fitted);
     }
@@ -691,6 +707,26 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
                          x.chi2_test - b.chi2_test < std::max(2.0, 0.1 * b.chi2_test);
       const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.noise, d.train)) > 0.9;
       if (close || same) d.indistinguishable.push_back(x.cand.name);
+    }
+  }
+  if (!st.hypotheses.empty()) {
+    std::vector<std::string> hyp_ids;
+    for (const auto& [name, value] : st.hypotheses) {
+      const auto c = std::find_if(d.cands.begin(), d.cands.end(), [&](const CandidateResult& x) { return x.cand.name == name; });
+      Diagnosis::Hypothesis h{name, value, 0, 0, 0, {}};
+      for (int k = 0; k < st.seeds; ++k) h.runs.push_back(cache.add(seeded(st, c->cand.overrides(value), k), st.scenario_path));
+      hyp_ids.insert(hyp_ids.end(), h.runs.begin(), h.runs.end());
+      d.hypotheses.push_back(std::move(h));
+    }
+    cache.run(hyp_ids, "--evaluate on every seed");
+    for (auto& h : d.hypotheses) {
+      std::vector<VectorXd> ys;
+      for (const auto& id : h.runs) ys.push_back(gap::predict(d.features, cache.result(id), p0));
+      const VectorXd rr = d.observed - mean_of(ys);
+      h.chi2_train = gap::chi2(rr, d.noise, d.train);
+      h.chi2_test = gap::chi2(rr, d.noise, d.test);
+      h.gap_after = gap::rms_z(rr, d.noise, d.test);
+      d.run_ids.insert(h.runs.begin(), h.runs.end());
     }
   }
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -868,6 +904,18 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.end_object();
   const int n_out = static_cast<int>(std::count(d.test.begin(), d.test.end(), true));
   j.key("gap_before").begin_object().field("heldout_rms_z", d.gap_before).field("heldout_chi2", d.x2_test).field("rows", n_out).field("excess_rms_z", gap::excess_rms_z(d.x2_test, n_out)).end_object();
+  if (!d.hypotheses.empty()) {
+    j.key("hypotheses").begin_array();
+    for (const auto& h : d.hypotheses) {
+      j.begin_object().field("effect", h.name).field("magnitude", h.magnitude).field("fit_chi2", h.chi2_train);
+      j.field("heldout_chi2", h.chi2_test).field("heldout_rms_z", h.gap_after);
+      j.field("shrink", d.gap_before > 0 ? 1.0 - h.gap_after / d.gap_before : 0.0);
+      j.key("runs").begin_array();
+      for (const auto& id : h.runs) j.value(id);
+      j.end_array().end_object();
+    }
+    j.end_array();
+  }
   j.key("gap_after").begin_object();
   if (d.best >= 0) {
     const auto& b = d.cands[d.best];
@@ -926,6 +974,29 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
       s.effects.push_back(item);
     }
   }
+  const std::string hyp = a.option("--evaluate", "");
+  if (!hyp.empty()) {
+    std::stringstream ss(hyp);
+    std::string item;
+    const auto cat = gap::catalogue(s.base);
+    while (std::getline(ss, item, ',')) {
+      const auto eq = item.find('=');
+      const std::string name = item.substr(0, eq);
+      const auto c = std::find_if(cat.begin(), cat.end(), [&](const gap::Candidate& x) { return x.name == name; });
+      if (eq == std::string::npos || c == cat.end())
+        throw InputError("demlab gap: --evaluate '" + item + "': give NAME=VALUE with NAME a candidate this scenario allows (demlab gap --help)");
+      char* end = nullptr;
+      const std::string v = item.substr(eq + 1);
+      const double value = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(value))
+        throw InputError("demlab gap: --evaluate '" + item + "': '" + v + "' is not a number");
+      if (value < c->lo || value > c->hi)
+        throw InputError("demlab gap: --evaluate '" + item + "': outside " + name + "'s range " + std::to_string(c->lo) + " to " + std::to_string(c->hi) + " " + c->unit);
+      if (!s.effects.empty() && std::find(s.effects.begin(), s.effects.end(), name) == s.effects.end())
+        throw InputError("demlab gap: --evaluate '" + item + "': " + name + " is not among --effects");
+      s.hypotheses.push_back({name, value});
+    }
+  }
   s.holdout_spec = a.option("--holdout", "");
   s.holdout = gap::parse_holdout(s.holdout_spec);
   if (s.holdout_spec.empty()) s.holdout_spec = gap::kDefaultHoldoutSpec;   // parsed as Holdout{}, reported by name
@@ -974,6 +1045,9 @@ void print_diagnosis(const Diagnosis& d, const fs::path& out) {
                 x.chi2_train, x.chi2_test, x.gap_after,
                 100.0 * (d.gap_before > 0 ? 1 - x.gap_after / d.gap_before : 0), x.confirmed ? "" : "  (seed 0 only)");
   }
+  for (const auto& h : d.hypotheses)
+    std::printf("  %-20s %9s %9s %12.4g %10.1f %10.1f %12.2f %8.0f%%  (--evaluate)\n", h.name.c_str(), "", "", h.magnitude, h.chi2_train,
+                h.chi2_test, h.gap_after, 100.0 * (d.gap_before > 0 ? 1 - h.gap_after / d.gap_before : 0));
   std::printf("demlab gap: diagnosis: %s (%s), confidence %.2f; %s/gap.json, report.html\n", d.effect.c_str(), d.kind.c_str(), d.confidence,
               out.string().c_str());
 }

@@ -166,6 +166,16 @@ struct Noise {
 Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
                   double hold_resolution_s = 0);
 
+// The noise of a seed-mean picture (seed_mean_picture): `noise` with, added to its diagonal, the spread
+// between the packings of their response to a candidate, the sample variance over the seeds of
+// moved_k - baseline_k (the same seed's run with and without the candidate), pooled over the settlement
+// rows as the seeds' own variance is. Away from the magnitudes run on every seed the picture is seed 0's
+// response, and seed 0's response departs from the mean's by about that much: a packing settles under
+// a fluid by an amount of its own that hardly depends on the viscosity, so seed 0's settlement rows
+// once outweighed the hold times and fitted 0.254 Pa s against a true 0.88 (selftest trial 7).
+Noise with_response_spread(const Noise& noise, const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& baseline,
+                           const std::vector<Eigen::VectorXd>& moved);
+
 // The interquartile mean: the mean of the values between the 25th and 75th percentiles (the median of
 // 1-3 values). NaN for none.
 double interquartile_mean(std::vector<double> v);

@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/gap.hpp"
 #include "util/errors.hpp"
@@ -479,20 +480,25 @@ Eigen::VectorXd seed_variance(const std::vector<Eigen::VectorXd>& seeds, Eigen::
   return var / static_cast<double>(seeds.size() - 1);
 }
 
-NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
-                       double hold_resolution_s) {
-  const Eigen::Index n = static_cast<Eigen::Index>(f.size());
-  const Eigen::VectorXd var = seed_variance(seed_runs, n);
-  // A DEM curve has local collapses at random loads, so the seeds' spread at one load is a noisy
-  // estimate of the spread near it: a settlement row takes the largest seed variance of the settlement
-  // rows within kPool load steps of it (rows are in load order).
+// A DEM curve has local collapses at random loads, so the seeds' spread at one load is a noisy estimate
+// of the spread near it: a settlement row takes the largest variance of the settlement rows within kPool
+// load steps of it (rows are in load order); the other rows keep their own.
+Eigen::VectorXd pooled_variance(const std::vector<Feature>& f, const Eigen::VectorXd& var) {
   constexpr Eigen::Index kPool = 2;
-  NoiseParts p{var, Eigen::VectorXd(n)};
+  const Eigen::Index n = var.size();
+  Eigen::VectorXd out = var;
   for (Eigen::Index k = 0; k < n; ++k) {
     if (f[static_cast<std::size_t>(k)].observable != "settlement") continue;
     for (Eigen::Index j = std::max<Eigen::Index>(0, k - kPool); j <= std::min<Eigen::Index>(n - 1, k + kPool); ++j)
-      if (f[static_cast<std::size_t>(j)].observable == "settlement") p.seed[k] = std::max(p.seed[k], var[j]);
+      if (f[static_cast<std::size_t>(j)].observable == "settlement") out[k] = std::max(out[k], var[j]);
   }
+  return out;
+}
+
+NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
+                       double hold_resolution_s) {
+  const Eigen::Index n = static_cast<Eigen::Index>(f.size());
+  NoiseParts p{pooled_variance(f, seed_variance(seed_runs, n)), Eigen::VectorXd(n)};
   for (Eigen::Index k = 0; k < n; ++k) {
     const Feature& x = f[static_cast<std::size_t>(k)];
     const double floor = x.observable == "settlement"    ? 0.02 + 0.01 * std::fabs(x.observed)
@@ -556,6 +562,20 @@ Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::Vector
     cov(k, k) = (1 - kWalkShare) * p.seed[k] + kWalkShare * walk[i] + p.rest[k];
     for (std::size_t j = 0; j < i; ++j) cov(k, chain[j]) = cov(chain[j], k) = kWalkShare * walk[j];   // the walk at the lower load
   }
+  Eigen::VectorXd sigma = cov.diagonal().cwiseSqrt();
+  return {std::move(sigma), std::move(cov)};
+}
+
+Noise with_response_spread(const Noise& noise, const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& baseline,
+                           const std::vector<Eigen::VectorXd>& moved) {
+  const Eigen::Index n = static_cast<Eigen::Index>(f.size());
+  if (baseline.size() != moved.size() || noise.size() != n)
+    throw std::invalid_argument("with_response_spread: the baseline and the moved runs must pair seed by seed, over the noise's rows");
+  std::vector<Eigen::VectorXd> response;
+  for (std::size_t k = 0; k < moved.size(); ++k) response.push_back(moved[k] - baseline[k]);
+  const Eigen::VectorXd add = pooled_variance(f, seed_variance(response, n));
+  Eigen::MatrixXd cov = noise.cov.size() ? noise.cov : Eigen::MatrixXd(noise.sigma.cwiseAbs2().asDiagonal());
+  cov.diagonal() += add;
   Eigen::VectorXd sigma = cov.diagonal().cwiseSqrt();
   return {std::move(sigma), std::move(cov)};
 }

@@ -14,10 +14,11 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <sys/wait.h>
 #include <unistd.h>
-#include <vector>
 
 #include "util/json_read.hpp"
 
@@ -142,6 +143,21 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_EQ(g2.number_or("runs", -1), static_cast<double>(cases)) << "this diagnosis used every cached run";
   EXPECT_GT(g.number_or("run_seconds", 0), 0.0);
   EXPECT_EQ(g2.number_or("run_seconds", -1), g.number_or("run_seconds", -2));
+
+  // --evaluate: the hidden magnitude run on both seeds and judged on the same rows, the verdict unchanged
+  ASSERT_EQ(demlab(cmd + " --evaluate buoyancy=700", dir_ / "gap3.log"), 0) << read(dir_ / "gap3.log");
+  const demlab::JsonValue g3 = demlab::read_json_file((dir_ / "gap" / "gap.json").string());
+  EXPECT_EQ(g3.string_or("diagnosis.effect", "?"), effect);
+  const demlab::JsonValue* hyp = g3.find("hypotheses");
+  ASSERT_TRUE(hyp && hyp->items.size() == 1u);
+  const demlab::JsonValue& h = hyp->items.front();
+  EXPECT_EQ(h.string_or("effect", "?"), "buoyancy");
+  EXPECT_EQ(h.number_or("magnitude", 0), 700.0);
+  ASSERT_TRUE(h.find("runs"));
+  EXPECT_EQ(h.find("runs")->items.size(), 2u);
+  EXPECT_LT(h.number_or("heldout_chi2", 1e300), g3.number_or("gap_before.heldout_chi2", 0)) << "the truth predicts the held-out rows better than the baseline";
+  EXPECT_NE(read(dir_ / "gap3.log").find("(--evaluate)"), std::string::npos) << read(dir_ / "gap3.log");
+  EXPECT_FALSE(g2.find("hypotheses")) << "no --evaluate, no hypotheses";
 }
 
 TEST_F(Gap, SelftestWritesItsTrials) {
@@ -216,6 +232,12 @@ TEST_F(Gap, BadInputIsNamed) {
   EXPECT_NE(read(dir_ / "e4.log").find("last=F"), std::string::npos) << read(dir_ / "e4.log");
   EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --mean-steps 9 --out " + (dir_ / "x").string(), dir_ / "e5.log"), 2);
   EXPECT_NE(read(dir_ / "e5.log").find("--mean-steps 9"), std::string::npos) << read(dir_ / "e5.log");
+  for (const auto& [arg, says] : std::vector<std::pair<std::string, std::string>>{
+           {"buoyancy", "give NAME=VALUE"}, {"gravity=1", "give NAME=VALUE"}, {"buoyancy=heavy", "'heavy' is not a number"},
+           {"buoyancy=1e9", "outside buoyancy's range"}}) {
+    EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --evaluate " + arg + " --out " + (dir_ / "x").string(), dir_ / "e7.log"), 2) << arg;
+    EXPECT_NE(read(dir_ / "e7.log").find(says), std::string::npos) << read(dir_ / "e7.log");
+  }
   EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
   // a selftest trial that was not drawn is named, and nothing runs (--cache is an option of the selftest too)
   EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --only 1,2 --max-kPa 50 --cache " + (dir_ / "stc").string() +

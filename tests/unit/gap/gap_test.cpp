@@ -507,6 +507,41 @@ TEST(Stats, SeedMeanStepCorrectsASeedWhoseResponseIsNotTheMeans) {
   EXPECT_THROW(seed_mean_picture(seed0, {{0.45, mean_at(0.45)}}), std::invalid_argument);
 }
 
+// The packings' spread in their response to a candidate joins a seed-mean picture's noise: a row where
+// seed 0's response is its own (a packing that settles under a fluid by an amount of its own) no longer
+// outweighs the rows where every packing responds alike.
+TEST(Stats, ARowThePackingsRespondToEachInTheirOwnWayWeighsLessInThePicture) {
+  std::vector<Feature> f(3);
+  for (auto& x : f) x.observable = "hold_time";
+  const gap::Noise noise(Eigen::VectorXd::Constant(3, 0.05));
+  // row 0: each packing jumps by its own amount at any magnitude (+1.0, -0.2, -0.2; mean +0.2), and
+  // seed 0's run at 0.5 comes out at +0.4 instead; rows 1-2: every packing's response is the magnitude
+  const auto seed_at = [](int k, double eta) {
+    Eigen::VectorXd y(3);
+    const double jump = eta == 0 ? 0.0 : k == 0 ? (eta == 0.5 ? 0.4 : 1.0) : -0.2;
+    y << jump, eta, 2 * eta;
+    return y;
+  };
+  std::vector<Eigen::VectorXd> base, moved;
+  for (int k = 0; k < 3; ++k) base.push_back(seed_at(k, 0)), moved.push_back(seed_at(k, 0.25));
+  const gap::Noise pn = with_response_spread(noise, f, base, moved);
+  EXPECT_NEAR(pn.cov(0, 0), 0.0025 + 0.48, 1e-12);   // + the sample variance of {1.0, -0.2, -0.2}
+  EXPECT_NEAR(pn.cov(1, 1), 0.0025, 1e-12);          // responses alike: nothing added
+  EXPECT_NEAR(pn.sigma[2], 0.05, 1e-12);
+  Eigen::VectorXd mean_base = Eigen::VectorXd::Zero(3), mean_moved = Eigen::VectorXd::Zero(3);
+  for (int k = 0; k < 3; ++k) mean_base += base[k] / 3.0, mean_moved += moved[k] / 3.0;
+  const auto pic = seed_mean_picture({{0.0, seed_at(0, 0)}, {0.25, seed_at(0, 0.25)}, {0.5, seed_at(0, 0.5)}},
+                                     {{0.0, mean_base}, {0.25, mean_moved}});
+  Eigen::VectorXd observed(3);
+  observed << 0.2, 0.7, 1.4;   // the mean response at 0.7
+  const std::vector<bool> all(3, true);
+  // with the baseline's noise seed 0's row 0 at 0.5 (0.6 off) holds the picture inside its runs (0.46)
+  EXPECT_LT(seed_mean_step(pic, observed, noise, all, 0.0, 2.0, 0.0), 0.5);
+  // with the response spread the rows that respond alike decide: the end, and one step beyond it
+  EXPECT_NEAR(seed_mean_step(pic, observed, pn, all, 0.0, 2.0, 0.0), 0.7, 0.05);
+  EXPECT_THROW(with_response_spread(noise, f, base, {moved[0]}), std::invalid_argument);
+}
+
 TEST(Stats, AFitMuchWorseThanTheBestIsNotAdmissible) {
   // trial 2 of the selftest: drag 19.1, creep 134.5 on 18 fitted rows; the best fits well, so c = 1
   EXPECT_EQ(fits_about_as_well({19.1, 134.5}, 17), (std::vector<bool>{true, false}));

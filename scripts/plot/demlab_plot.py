@@ -560,7 +560,16 @@ def gap_report(gap_dir, out):
             fit = iv = ho = ex = aic = "-"
         html.append("<tr><td>%s</td><td>%s</td><td>%.2f</td><td>%.2g</td><td>%.4g</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>" % (
             e(r["effect"]), e(r["kind"]), sc["lm"], sc["p_value"], sc["one_step_magnitude"], fit, iv, ho, ex, aic, "yes" if r["confirmed"] else "no"))
-    html.append("</table><p>Score test: the candidate's sensitivity from its screening run against the baseline on the same packing "
+    html.append("</table>")
+    if g.get("hypotheses"):
+        html.append("<h2>Evaluated magnitudes (--evaluate)</h2><p>Run on every seed after the diagnosis, judged on the same rows; "
+                    "they change nothing above.</p><table><tr><th>candidate</th><th>magnitude</th><th>fitted-row chi2</th>"
+                    "<th>held-out chi2</th><th>held-out rms z</th><th>shrink</th></tr>")
+        for h in g["hypotheses"]:
+            html.append("<tr><td>%s</td><td>%.4g</td><td>%.1f</td><td>%.1f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (
+                e(h["effect"]), h["magnitude"], h["fit_chi2"], h["heldout_chi2"], h["heldout_rms_z"], 100 * h["shrink"]))
+        html.append("</table>")
+    html.append("<p>Score test: the candidate's sensitivity from its screening run against the baseline on the same packing "
                 "seed, with what recalibrating friction and stiffness absorbs projected out (science.md 6.3), on the fitted rows. "
                 "Leaders are refitted in 1-D on the fitted rows and confirmed on every seed; the held-out error is on rows the fit never saw. "
                 "Schema and method: docs/gap.md.</p></body></html>")

@@ -158,6 +158,7 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_LT(h.number_or("heldout_chi2", 1e300), g3.number_or("gap_before.heldout_chi2", 0)) << "the truth predicts the held-out rows better than the baseline";
   EXPECT_NE(read(dir_ / "gap3.log").find("(--evaluate)"), std::string::npos) << read(dir_ / "gap3.log");
   EXPECT_FALSE(g2.find("hypotheses")) << "no --evaluate, no hypotheses";
+  EXPECT_NE(read(dir_ / "gap" / "report.html").find("Evaluated magnitudes"), std::string::npos) << "the report lists them";
 }
 
 TEST_F(Gap, SelftestWritesItsTrials) {

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <iomanip>
 #include <map>
 #include <random>
 #include <set>
@@ -241,6 +242,14 @@ struct Diagnosis {
     std::vector<std::string> runs;
   };
   std::vector<Hypothesis> hypotheses;
+  // every run the diagnosis made, by cache id: what it was and its values of the rows (uncensored)
+  struct RunTag {
+    std::string candidate;   // "baseline" or a candidate's name
+    double magnitude = 0;
+    int seed = 0;            // the packing seed's index (0 = the scenario's seed)
+    VectorXd rows;
+  };
+  std::map<std::string, RunTag> tags;
   double wall_s = 0;
   std::set<std::string> run_ids;   // every run the diagnosis used
   double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
@@ -265,6 +274,12 @@ VectorXd mean_of(const std::vector<VectorXd>& v) {
 Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& cache) {
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis d;
+  // a run of candidate `who` (nullptr: the baseline) at `eta` on seed `k`, added to the cache and tagged
+  const auto add_run = [&](const gap::Candidate* who, double eta, int k, bool capped = true) {
+    const std::string id = cache.add(seeded(st, who ? who->overrides(eta) : std::vector<std::pair<std::string, std::string>>{}, k, capped), st.scenario_path);
+    d.tags.emplace(id, Diagnosis::RunTag{who ? who->name : "baseline", who ? eta : 0.0, k, VectorXd()});
+    return id;
+  };
   d.features = gap::make_features(obs, st.holdout);
   const std::size_t n = d.features.size();
   d.observed.resize(static_cast<Eigen::Index>(n));
@@ -292,11 +307,11 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // the baseline runs to its own failure, uncapped: a cap would censor its failure loads and hide their
   // spread between seeds (on the reduced box they fail between 44 and 74 kPa; capped at 45 kPa, the
   // failure load's sigma fell from about 12 to 1.1 kPa and that one row steered every fit)
-  for (int k = 0; k < st.seeds; ++k) base_ids.push_back(cache.add(seeded(st, {}, k, !st.cap_binds), st.scenario_path));
+  for (int k = 0; k < st.seeds; ++k) base_ids.push_back(add_run(nullptr, 0.0, k, !st.cap_binds));
   ids = base_ids;
   std::vector<std::string> screen_ids;
   for (auto& c : d.cands) {
-    screen_ids.push_back(cache.add(seeded(st, c.cand.overrides(c.cand.screen), 0), st.scenario_path));
+    screen_ids.push_back(add_run(&c.cand, c.cand.screen, 0));
     ids.push_back(screen_ids.back());
   }
   cache.run(ids, "baseline x" + std::to_string(st.seeds) + " + screening");
@@ -465,7 +480,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     conf[c].assign(static_cast<std::size_t>(st.seeds), VectorXd());
     std::vector<std::string> ids;
     for (int k = 0; k < st.seeds; ++k) {
-      ids.push_back(cache.add(seeded(st, x.cand.overrides(conf_at[c]), k), st.scenario_path));
+      ids.push_back(add_run(&x.cand, conf_at[c], k));
       waiting[ids.back()].push_back({c, k});
       d.cands[c].runs.push_back(ids.back());
     }
@@ -481,7 +496,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     for (; it < st.max_search; ++it) {
       const double want = search_step(x, it);
       if (std::isfinite(want)) {
-        const std::string id = cache.add(seeded(st, x.cand.overrides(want), 0), st.scenario_path);
+        const std::string id = add_run(&x.cand, want, 0);
         waiting[id].push_back({c, -1});
         round_of[c] = it;
         x.evaluated.push_back({want, VectorXd()});   // filled when the run is done
@@ -609,7 +624,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::fflush(stdout);
     std::vector<std::string> ids2;
     for (const auto& [c, eta] : step)
-      for (int k = 0; k < st.seeds; ++k) ids2.push_back(cache.add(seeded(st, d.cands[c].cand.overrides(eta), k), st.scenario_path));
+      for (int k = 0; k < st.seeds; ++k) ids2.push_back(add_run(&d.cands[c].cand, eta, k));
     cache.run(ids2, "seed-mean step, round " + std::to_string(round + 1));
     for (std::size_t q = 0; q < step.size(); ++q) {
       const auto [c, eta] = step[q];
@@ -714,7 +729,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     for (const auto& [name, value] : st.hypotheses) {
       const auto c = std::find_if(d.cands.begin(), d.cands.end(), [&](const CandidateResult& x) { return x.cand.name == name; });
       Diagnosis::Hypothesis h{name, value, 0, 0, 0, {}};
-      for (int k = 0; k < st.seeds; ++k) h.runs.push_back(cache.add(seeded(st, c->cand.overrides(value), k), st.scenario_path));
+      for (int k = 0; k < st.seeds; ++k) h.runs.push_back(add_run(&c->cand, value, k));
       hyp_ids.insert(hyp_ids.end(), h.runs.begin(), h.runs.end());
       d.hypotheses.push_back(std::move(h));
     }
@@ -729,6 +744,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       d.run_ids.insert(h.runs.begin(), h.runs.end());
     }
   }
+  for (auto& [id, tag] : d.tags) tag.rows = gap::predict(d.features, cache.result(id), p0);
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   d.run_ids.insert(base_ids.begin(), base_ids.end());
   for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
@@ -738,6 +754,45 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
 
 // ------------------------------------------------------------------------------------------------
 // gap.json (schema: docs/gap.md)
+
+// predictions.csv: one line per run, its values of the rows (the observations first, then the baseline's
+// seeds, then the candidates' runs in name and magnitude order)
+// predictions.csv: one line per run, its values of the rows (the observations first, then the baseline's
+// seeds, then the candidates' runs in name, magnitude and seed order); noise.csv: the rows' noise
+// covariance (step 3), under the same row names
+void write_predictions_csv(const fs::path& out, const Diagnosis& d) {
+  std::string names;
+  for (const auto& f : d.features) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%s%s%s@%.4g", names.empty() ? "" : ",", f.observable.c_str(), f.held_out ? "(held out)" : "", f.load_kPa);
+    names += b;
+  }
+  std::ostringstream o;
+  o << "run,candidate,magnitude,seed," << names << "\n";
+  const auto line = [&](const std::string& id, const std::string& who, double eta, const std::string& seed, const VectorXd& y) {
+    o << id << "," << who << "," << std::setprecision(10) << eta << "," << seed;
+    for (Eigen::Index k = 0; k < y.size(); ++k) o << "," << std::setprecision(8) << y[k];
+    o << "\n";
+  };
+  line("observed", "observed", 0, "", d.observed);
+  std::vector<std::pair<std::string, const Diagnosis::RunTag*>> runs;
+  for (const auto& [id, tag] : d.tags) runs.push_back({id, &tag});
+  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) {
+    const bool ab = a.second->candidate == "baseline", bb = b.second->candidate == "baseline";
+    if (ab != bb) return ab;
+    if (a.second->candidate != b.second->candidate) return a.second->candidate < b.second->candidate;
+    if (a.second->magnitude != b.second->magnitude) return a.second->magnitude < b.second->magnitude;
+    return a.second->seed < b.second->seed;
+  });
+  for (const auto& [id, tag] : runs) line(id, tag->candidate, tag->magnitude, std::to_string(tag->seed), tag->rows);
+  write_atomic(out / "predictions.csv", o.str());
+  std::ostringstream c;
+  c << names << "\n";
+  const Eigen::MatrixXd cov = d.noise.cov.size() ? d.noise.cov : Eigen::MatrixXd(d.noise.sigma.cwiseAbs2().asDiagonal());
+  for (Eigen::Index i = 0; i < cov.rows(); ++i)
+    for (Eigen::Index j = 0; j < cov.cols(); ++j) c << std::setprecision(8) << cov(i, j) << (j + 1 < cov.cols() ? "," : "\n");
+  write_atomic(out / "noise.csv", c.str());
+}
 
 void write_gap_json(const fs::path& out, const Settings& st, const gap::Observations& obs, const Diagnosis& d) {
   JsonWriter j;
@@ -1310,6 +1365,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     std::fflush(stdout);
     const Diagnosis d = diagnose(st, obs, cache);
     write_gap_json(x.dir, st, obs, d);
+    write_predictions_csv(x.dir, d);
     Record r{t, x.hidden, x.kind, d.effect, d.kind, d.effect == x.hidden, x.magnitude, x.baseline, std::nan(""), std::nan(""),
              d.confidence, d.gap_before, std::nan(""), std::nan(""), d.wall_s, x.dir / "gap.json"};
     if (d.best >= 0) {
@@ -1372,6 +1428,7 @@ int cmd_gap(const Args& a) {
   RunCache cache(cache_dir, ec);
   const Diagnosis d = diagnose(st, obs, cache);
   write_gap_json(out, st, obs, d);
+  write_predictions_csv(out, d);
   print_diagnosis(d, out);
   gap_report(out);
   return 0;

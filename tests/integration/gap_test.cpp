@@ -127,6 +127,36 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_GE(conf, 0.0);
   EXPECT_LE(conf, 1.0);
   EXPECT_TRUE(fs::exists(dir_ / "gap" / "report.html"));
+  {
+    // predictions.csv: the observations, then one line per run with a value for every row; noise.csv:
+    // a square covariance under the same row names, with the rows' sigma^2 on its diagonal
+    std::ifstream csv(dir_ / "gap" / "predictions.csv");
+    std::string head, line;
+    std::getline(csv, head);
+    const std::size_t rows = g.at("where.rows")->items.size();
+    EXPECT_EQ(static_cast<std::size_t>(std::count(head.begin(), head.end(), ',')), 3 + rows) << head;
+    std::size_t lines = 0, baselines = 0;
+    while (std::getline(csv, line)) {
+      ++lines;
+      EXPECT_EQ(static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')), 3 + rows) << line;
+      baselines += line.find(",baseline,") != std::string::npos;
+    }
+    EXPECT_EQ(lines, 1 + static_cast<std::size_t>(g.number_or("runs", 0))) << "the observations and every run";
+    EXPECT_EQ(baselines, 2u);
+    std::ifstream nz(dir_ / "gap" / "noise.csv");
+    std::getline(nz, line);
+    EXPECT_EQ(head.substr(head.find(',', head.find(',', head.find(',', head.find(',') + 1) + 1) + 1) + 1), line);
+    std::size_t n = 0;
+    for (; std::getline(nz, line); ++n) {
+      std::vector<double> v;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
+      ASSERT_EQ(v.size(), rows);
+      const double sigma = g.at("where.rows")->items[n].number_or("sigma", -1);
+      EXPECT_NEAR(v[n], sigma * sigma, 1e-6 * sigma * sigma + 1e-12) << "row " << n;
+    }
+    EXPECT_EQ(n, rows);
+  }
 
   // again: every run comes from the cache, and the verdict is the same
   std::size_t cases = 0;

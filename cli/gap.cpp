@@ -216,6 +216,7 @@ struct CandidateResult {
   struct MeanStep {
     double magnitude = 0, promised_fit_chi2 = 0, fit_chi2 = std::nan("");
     bool run = false, kept = false;
+    std::string rule;   // "picture" (the first round) or "line" (gap::line_search_step)
   };
   std::vector<MeanStep> mean_steps;
   std::vector<double> all_seeds;   // the magnitudes run on every seed (the baseline's included)
@@ -595,30 +596,49 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::vector<double> eta_of, promised_of, gain_of;
     for (const auto& [c, m] : means) {
       CandidateResult& x = d.cands[c];
-      const auto pic = gap::seed_mean_picture(x.evaluated, m);
-      const gap::Noise& pn = pic_noise.at(c);
-      const double eta = gap::seed_mean_step(pic, d.observed, pn, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
       conf_ids.push_back(c);
-      eta_of.push_back(eta);
-      promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.noise, d.train));
-      gain_of.push_back(gap::chi2(d.observed - x.prediction, pn, d.train) - gap::chi2(d.observed - gap::interpolate(pic, eta), pn, d.train));
+      if (round == 0) {
+        const auto pic = gap::seed_mean_picture(x.evaluated, m);
+        const gap::Noise& pn = pic_noise.at(c);
+        const double eta = gap::seed_mean_step(pic, d.observed, pn, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
+        eta_of.push_back(eta);
+        promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.noise, d.train));
+        gain_of.push_back(gap::chi2(d.observed - x.prediction, pn, d.train) - gap::chi2(d.observed - gap::interpolate(pic, eta), pn, d.train));
+      } else {
+        // later rounds: a line search on the seed means alone (gap::line_search_step)
+        std::vector<std::pair<double, double>> at;
+        for (const auto& [eta, y] : m) at.push_back({eta, gap::chi2(d.observed - y, d.noise, d.train)});
+        const gap::LineStep ls = gap::line_search_step(at, x.cand.lo, x.cand.hi, 0.02 * (x.cand.hi - x.cand.lo));
+        eta_of.push_back(ls.eta);
+        promised_of.push_back(ls.promise);
+        gain_of.push_back(std::isfinite(ls.eta) ? x.chi2_train - ls.promise : 0.0);
+      }
     }
     // admissible with the promised fits (each candidate at the better of now and its promise)
     std::vector<double> optimistic;
     for (std::size_t q = 0; q < conf_ids.size(); ++q) optimistic.push_back(std::min(d.cands[conf_ids[q]].chi2_train, promised_of[q]));
-    const std::vector<bool> could = gap::fits_about_as_well(optimistic, dof_train);
+    // (in the line search's rounds, each candidate's promise against the others' current fits: the
+    // line's promises are rough, and one candidate's floor of 0 would otherwise bar every other)
+    std::vector<bool> could = gap::fits_about_as_well(optimistic, dof_train);
+    if (round > 0)
+      for (std::size_t q = 0; q < conf_ids.size(); ++q) {
+        std::vector<double> fits;
+        for (std::size_t u = 0; u < conf_ids.size(); ++u) fits.push_back(u == q ? optimistic[q] : d.cands[conf_ids[u]].chi2_train);
+        could[q] = gap::fits_about_as_well(fits, dof_train)[q];
+      }
     std::vector<std::pair<int, double>> step;
     for (std::size_t q = 0; q < conf_ids.size(); ++q) {
       const int c = conf_ids[q];
       CandidateResult& x = d.cands[c];
       const double tol = 0.02 * (x.cand.hi - x.cand.lo);
-      bool near = false;
+      bool near = !std::isfinite(eta_of[q]);
       for (const auto& e : means[c]) near = near || std::fabs(e.first - eta_of[q]) < tol;
       const bool go = could[q] && !near && gain_of[q] >= 1.0;
-      x.mean_steps.push_back({eta_of[q], promised_of[q], std::nan(""), go, false});
+      x.mean_steps.push_back({eta_of[q], promised_of[q], std::nan(""), go, false, round == 0 ? "picture" : "line"});
       if (go) step.push_back({c, eta_of[q]});
     }
-    if (step.empty()) break;
+    if (step.empty() && round > 0) break;   // the first round's picture may see nothing the line search would
+    if (step.empty()) continue;
     for (const auto& [c, eta] : step)
       std::printf("demlab gap: seed-mean step: %s %.4g -> %.4g\n", d.cands[c].cand.name.c_str(), d.cands[c].fitted, eta);
     std::fflush(stdout);
@@ -922,7 +942,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       if (x.confirmed && std::isfinite(x.confirmed_at)) j.field("confirmed_at", x.confirmed_at);
       j.key("seed_mean_steps").begin_array();
       for (const auto& m : x.mean_steps) {
-        j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("run", m.run);
+        j.begin_object().field("rule", m.rule).field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("run", m.run);
         if (m.run) j.field("fit_chi2", m.fit_chi2).field("kept", m.kept);
         j.end_object();
       }

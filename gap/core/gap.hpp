@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -322,5 +323,18 @@ std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long d
 // on seed 0 with the held-out chi2 12 -> 474, against a true 0.341) or its bracket is narrower than
 // 2 tol: there is nothing left to refine inside the bracket.
 double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol);
+
+// A line search on magnitudes run on every seed, from their fitted-row chi2 (magnitude, chi2): when the
+// lowest is bracketed, refine_step's vertex, promising the parabola's value there (at most the lowest);
+// when it is an end, a step outwards as far again as its neighbour (clamped to [lo, hi]), promising
+// half the drop that the line through those two would give. NaN (and no promise) when the step would
+// land within `tol` of a magnitude already run. Used by the seed-mean steps after the first
+// (--mean-steps >= 2), where the picture's seed-0 runs no longer reach: on the README's example friction
+// 0.410 and 0.59 fit with chi2 32.7 and 72.5, and the true 0.341, never run on seed 0, with 8.9.
+struct LineStep {
+  double eta = std::numeric_limits<double>::quiet_NaN();
+  double promise = std::numeric_limits<double>::quiet_NaN();
+};
+LineStep line_search_step(std::vector<std::pair<double, double>> chi2_at, double lo, double hi, double tol);
 
 }  // namespace demlab::gap

@@ -281,4 +281,34 @@ double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol) {
   return far_from_runs(m) ? m : none;
 }
 
+LineStep line_search_step(std::vector<std::pair<double, double>> chi2_at, double lo, double hi, double tol) {
+  LineStep out;
+  std::sort(chi2_at.begin(), chi2_at.end());
+  if (chi2_at.size() < 2) return out;
+  std::size_t i = 0;
+  for (std::size_t k = 1; k < chi2_at.size(); ++k)
+    if (chi2_at[k].second < chi2_at[i].second) i = k;
+  const auto [b, fb] = chi2_at[i];
+  if (i > 0 && i + 1 < chi2_at.size()) {
+    // bracketed: the parabola's vertex (refine_step), promising the parabola's value there
+    out.eta = refine_step(chi2_at, tol);
+    if (!std::isfinite(out.eta)) return out;
+    const auto [a, fa] = chi2_at[i - 1];
+    const auto [c, fc] = chi2_at[i + 1];
+    const double x = out.eta;
+    const double f = fa * (x - b) * (x - c) / ((a - b) * (a - c)) + fb * (x - a) * (x - c) / ((b - a) * (b - c)) + fc * (x - a) * (x - b) / ((c - a) * (c - b));
+    out.promise = std::clamp(f, 0.0, fb);
+    return out;
+  }
+  // the lowest is an end: step outwards, as far again as its neighbour, promising half the drop the
+  // last two points' line would give there (the line overshoots where the chi2 curve flattens)
+  const auto [n, fn] = chi2_at[i == 0 ? 1 : i - 1];
+  const double dir = b < n ? -1.0 : 1.0;
+  const double next = std::clamp(b + dir * std::fabs(b - n), lo, hi);
+  if (std::fabs(next - b) < tol) return out;
+  out.eta = next;
+  out.promise = std::max(0.0, fb - 0.5 * (fn - fb) * std::fabs(next - b) / std::fabs(b - n));
+  return out;
+}
+
 }  // namespace demlab::gap

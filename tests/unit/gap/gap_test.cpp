@@ -582,6 +582,28 @@ TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
   EXPECT_FALSE(std::isfinite(refine_step({{0.49, 2.0}, {0.5, 1.0}, {0.51, 2.0}}, 0.01)));
 }
 
+// The later seed-mean steps: a line search on the seed means' chi2. From an end it steps outwards as
+// far again (friction on the README's example: 0.59 and 0.41 fit with 72.5 and 32.7), within the range;
+// once bracketed, the parabola's vertex.
+TEST(Stats, LineSearchStepsOutwardsFromAnEndThenToTheVertex) {
+  const double tol = 0.02;
+  LineStep s = line_search_step({{0.59, 72.5}, {0.41, 32.7}}, 0.0, 1.0, tol);
+  EXPECT_NEAR(s.eta, 0.23, 1e-12);
+  EXPECT_NEAR(s.promise, 32.7 - 0.5 * 39.8, 1e-9);
+  // upwards too, and the range's end bounds it
+  s = line_search_step({{0.0, 41.9}, {0.254, 22.7}, {0.53, 15.5}}, 0.0, 0.7, tol);
+  EXPECT_NEAR(s.eta, 0.7, 1e-12);
+  EXPECT_NEAR(s.promise, 15.5 - 0.5 * 7.2 * 0.17 / 0.276, 1e-9);
+  // bracketed by a parabola chi2 = 5 + 100 (eta - 0.34)^2: its vertex, promising its minimum
+  const auto f = [](double e) { return 5 + 100 * (e - 0.34) * (e - 0.34); };
+  s = line_search_step({{0.23, f(0.23)}, {0.41, f(0.41)}, {0.59, f(0.59)}}, 0.0, 1.0, tol);
+  EXPECT_NEAR(s.eta, 0.34, 1e-9);
+  EXPECT_NEAR(s.promise, 5.0, 1e-9);
+  // at the range's end already, or with one point, nothing
+  EXPECT_FALSE(std::isfinite(line_search_step({{0.0, 40.0}, {0.5, 10.0}}, 0.0, 0.5, tol).eta));
+  EXPECT_FALSE(std::isfinite(line_search_step({{0.5, 10.0}}, 0.0, 1.0, tol).eta));
+}
+
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
   // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
   // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)

@@ -231,6 +231,7 @@ struct Diagnosis {
   std::vector<VectorXd> base_seeds;
   double x2_all = 0, p_all = 1, x2_train = 0, x2_test = 0, gap_before = 0;
   double p_noise = 1;   // gap::noise_p_value of the baseline's residual: the within-noise test
+  bool lr_evidence = false;   // the best candidate's likelihood ratio overrules a within-noise baseline
   std::vector<CandidateResult> cands;
   std::string effect = "none", kind = "none";
   double confidence = 0;
@@ -709,7 +710,18 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // within noise by the omnibus test of gap::noise_p_value (chi2 over all rows and the largest single
   // |z|, Bonferroni-combined), the test the selftest uses to call a hidden effect detectable: chi2 over
   // 35 rows once called a hold-time row at z 5.2 noise (trial 7, drag 0.88 Pa s hidden)
-  const bool within_noise = d.p_noise > 0.01;
+  // ... unless the best candidate's own evidence says otherwise: its fitted-row chi2 below the baseline's
+  // by more than the likelihood ratio of one magnitude at p = 0.001 (10.83, chi2 scaled as in
+  // `admissible`; with the screen's ~11 candidates about 1 % under no effect), and its held-out chi2
+  // lower by at least 4. The omnibus test looks at the baseline alone: selftest trial 8 (creep 0.235
+  // hidden) had p = 0.69 over 51 rows, while creep at 0.19 took the fitted rows' chi2 from 33.0 to 8.2
+  // on 33 rows and the held-out rows' from 13.7 to 9.2 (the null trials' best drops: 6.2 and 0)
+  d.lr_evidence = false;
+  if (best >= 0 && ok.count(best)) {
+    const CandidateResult& b = d.cands[best];
+    d.lr_evidence = gap::own_evidence(d.x2_train, b.chi2_train, dof_train, d.x2_test, b.chi2_test);
+  }
+  const bool within_noise = d.p_noise > 0.01 && !d.lr_evidence;
   if (within_noise || best < 0) {
     d.effect = "none";
     d.kind = "none";
@@ -972,6 +984,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   }
   j.end_object();
   j.field("confidence", d.confidence);
+  j.field("likelihood_ratio_evidence", d.lr_evidence);
   j.key("indistinguishable_from").begin_array();
   for (const auto& s : d.indistinguishable) j.value(s);
   j.end_array();

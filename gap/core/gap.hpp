@@ -324,6 +324,11 @@ std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long d
 // 2 tol: there is nothing left to refine inside the bracket.
 double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol);
 
+// A candidate's own evidence against the baseline: its fitted-row chi2 below the baseline's by more than
+// 10.83 (the likelihood ratio of one magnitude at p = 0.001), scaled by max(1, its chi2 / dof) as
+// fits_about_as_well scales, and its held-out chi2 lower by at least 4.
+bool own_evidence(double fit_base, double fit, long dof, double heldout_base, double heldout);
+
 // A line search on magnitudes run on every seed, from their fitted-row chi2 (magnitude, chi2): when the
 // lowest is bracketed, refine_step's vertex, promising the parabola's value there (at most the lowest);
 // when it is an end, a step outwards as far again as its neighbour (clamped to [lo, hi]), promising

@@ -281,6 +281,11 @@ double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol) {
   return far_from_runs(m) ? m : none;
 }
 
+bool own_evidence(double fit_base, double fit, long dof, double heldout_base, double heldout) {
+  const double scale = std::max(1.0, fit / static_cast<double>(std::max<long>(1, dof)));
+  return (fit_base - fit) / scale > 10.83 && heldout_base - heldout >= 4.0;
+}
+
 LineStep line_search_step(std::vector<std::pair<double, double>> chi2_at, double lo, double hi, double tol) {
   LineStep out;
   std::sort(chi2_at.begin(), chi2_at.end());

@@ -604,6 +604,16 @@ TEST(Stats, LineSearchStepsOutwardsFromAnEndThenToTheVertex) {
   EXPECT_FALSE(std::isfinite(line_search_step({{0.5, 10.0}}, 0.0, 1.0, tol).eta));
 }
 
+// Trial 8 of the selftest (creep 0.235 hidden): the baseline within noise by the omnibus test, but creep
+// at 0.19 took the fitted rows from 33.0 to 8.2 on 33 rows and the held-out rows from 13.7 to 9.2.
+TEST(Stats, ACandidatesOwnEvidenceNeedsALikelihoodRatioAndTheHeldOutRows) {
+  EXPECT_TRUE(own_evidence(33.0, 8.2, 32, 13.7, 9.2));
+  EXPECT_FALSE(own_evidence(11.8, 5.7, 31, 9.9, 9.2)) << "trial 3 (nothing hidden): a drop of 6.1";
+  EXPECT_FALSE(own_evidence(33.0, 8.2, 32, 13.7, 10.0)) << "the held-out rows must agree (a drop of 3.7)";
+  EXPECT_FALSE(own_evidence(120.0, 100.0, 20, 30.0, 10.0)) << "chi2 / dof = 5 scales the drop of 20 to 4";
+  EXPECT_TRUE(own_evidence(160.0, 100.0, 20, 30.0, 10.0));
+}
+
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
   // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
   // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)

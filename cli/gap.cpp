@@ -607,9 +607,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         gain_of.push_back(gap::chi2(d.observed - x.prediction, pn, d.train) - gap::chi2(d.observed - gap::interpolate(pic, eta), pn, d.train));
       } else {
         // later rounds: a line search on the seed means alone (gap::line_search_step)
-        std::vector<std::pair<double, double>> at;
-        for (const auto& [eta, y] : m) at.push_back({eta, gap::chi2(d.observed - y, d.noise, d.train)});
-        const gap::LineStep ls = gap::line_search_step(at, x.cand.lo, x.cand.hi, 0.02 * (x.cand.hi - x.cand.lo));
+        const gap::LineStep ls = gap::line_search_step(m, d.observed, d.noise, d.train, x.cand.lo, x.cand.hi, 0.02 * (x.cand.hi - x.cand.lo));
         eta_of.push_back(ls.eta);
         promised_of.push_back(ls.promise);
         gain_of.push_back(std::isfinite(ls.eta) ? x.chi2_train - ls.promise : 0.0);

@@ -329,17 +329,21 @@ double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol);
 // fits_about_as_well scales, and its held-out chi2 lower by at least 4.
 bool own_evidence(double fit_base, double fit, long dof, double heldout_base, double heldout);
 
-// A line search on magnitudes run on every seed, from their fitted-row chi2 (magnitude, chi2): when the
-// lowest is bracketed, refine_step's vertex, promising the parabola's value there (at most the lowest);
+// A line search on the magnitudes run on every seed, from their seed means (magnitude, mean): when the
+// lowest fitted-row chi2 is bracketed, the minimum of the profile through the seed means between its
+// two neighbours (fit_profile: the mean interpolated linearly in the magnitude), promising that chi2;
 // when it is an end, a step outwards as far again as its neighbour (clamped to [lo, hi]), promising
-// half the drop that the line through those two would give. NaN (and no promise) when the step would
-// land within `tol` of a magnitude already run. Used by the seed-mean steps after the first
+// half the drop that the line through those two points' chi2 would give. NaN (and no promise) when the
+// step would land within `tol` of a magnitude already run. Used by the seed-mean steps after the first
 // (--mean-steps >= 2), where the picture's seed-0 runs no longer reach: on the README's example friction
-// 0.410 and 0.59 fit with chi2 32.7 and 72.5, and the true 0.341, never run on seed 0, with 8.9.
+// 0.410 and 0.59 fit with chi2 32.7 and 72.5, and the true 0.341, never run on seed 0, with 8.9. (A
+// parabola through the three chi2 values put its vertex at 0.45 there: 0.23 fits far worse, and chi2
+// is no parabola in the magnitude when the response bends.)
 struct LineStep {
   double eta = std::numeric_limits<double>::quiet_NaN();
   double promise = std::numeric_limits<double>::quiet_NaN();
 };
-LineStep line_search_step(std::vector<std::pair<double, double>> chi2_at, double lo, double hi, double tol);
+LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>& means, const Eigen::VectorXd& observed, const Noise& noise,
+                          const std::vector<bool>& mask, double lo, double hi, double tol);
 
 }  // namespace demlab::gap

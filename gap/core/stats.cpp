@@ -286,28 +286,32 @@ bool own_evidence(double fit_base, double fit, long dof, double heldout_base, do
   return (fit_base - fit) / scale > 10.83 && heldout_base - heldout >= 4.0;
 }
 
-LineStep line_search_step(std::vector<std::pair<double, double>> chi2_at, double lo, double hi, double tol) {
+LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>& means, const Eigen::VectorXd& observed, const Noise& noise,
+                          const std::vector<bool>& mask, double lo, double hi, double tol) {
   LineStep out;
-  std::sort(chi2_at.begin(), chi2_at.end());
-  if (chi2_at.size() < 2) return out;
-  std::size_t i = 0;
-  for (std::size_t k = 1; k < chi2_at.size(); ++k)
-    if (chi2_at[k].second < chi2_at[i].second) i = k;
-  const auto [b, fb] = chi2_at[i];
-  if (i > 0 && i + 1 < chi2_at.size()) {
-    // bracketed: the parabola's vertex (refine_step), promising the parabola's value there
-    out.eta = refine_step(chi2_at, tol);
-    if (!std::isfinite(out.eta)) return out;
-    const auto [a, fa] = chi2_at[i - 1];
-    const auto [c, fc] = chi2_at[i + 1];
-    const double x = out.eta;
-    const double f = fa * (x - b) * (x - c) / ((a - b) * (a - c)) + fb * (x - a) * (x - c) / ((b - a) * (b - c)) + fc * (x - a) * (x - b) / ((c - a) * (c - b));
-    out.promise = std::clamp(f, 0.0, fb);
+  std::vector<std::pair<double, Eigen::VectorXd>> e = means;
+  std::sort(e.begin(), e.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  e.erase(std::unique(e.begin(), e.end(), [](const auto& x, const auto& y) { return x.first == y.first; }), e.end());
+  if (e.size() < 2) return out;
+  std::vector<double> f;
+  for (const auto& [eta, y] : e) f.push_back(chi2(observed - y, noise, mask));
+  const std::size_t i = static_cast<std::size_t>(std::min_element(f.begin(), f.end()) - f.begin());
+  const double b = e[i].first, fb = f[i];
+  const auto near_a_run = [&](double x) {
+    return std::any_of(e.begin(), e.end(), [&](const auto& p) { return std::fabs(p.first - x) < tol; });
+  };
+  if (i > 0 && i + 1 < e.size()) {
+    // bracketed: the minimum of the profile through the seed means between its neighbours (the mean
+    // interpolated linearly in the magnitude, as fit_profile does), promising its chi2 there
+    const Profile p = fit_profile({e[i - 1], e[i], e[i + 1]}, observed, noise, mask, lo, hi);
+    if (near_a_run(p.best)) return out;
+    out.eta = p.best;
+    out.promise = std::min(p.chi2_min, fb);
     return out;
   }
   // the lowest is an end: step outwards, as far again as its neighbour, promising half the drop the
   // last two points' line would give there (the line overshoots where the chi2 curve flattens)
-  const auto [n, fn] = chi2_at[i == 0 ? 1 : i - 1];
+  const double n = e[i == 0 ? 1 : i - 1].first, fn = f[i == 0 ? 1 : i - 1];
   const double dir = b < n ? -1.0 : 1.0;
   const double next = std::clamp(b + dir * std::fabs(b - n), lo, hi);
   if (std::fabs(next - b) < tol) return out;

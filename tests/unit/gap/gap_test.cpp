@@ -585,23 +585,35 @@ TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
 // The later seed-mean steps: a line search on the seed means' chi2. From an end it steps outwards as
 // far again (friction on the README's example: 0.59 and 0.41 fit with 72.5 and 32.7), within the range;
 // once bracketed, the parabola's vertex.
-TEST(Stats, LineSearchStepsOutwardsFromAnEndThenToTheVertex) {
+TEST(Stats, LineSearchStepsOutwardsFromAnEndThenToTheProfilesMinimum) {
   const double tol = 0.02;
-  LineStep s = line_search_step({{0.59, 72.5}, {0.41, 32.7}}, 0.0, 1.0, tol);
+  // one row whose seed mean is 1 + 2 eta, observed at eta = 0.34 (sigma 0.1): chi2 = 400 (eta - 0.34)^2
+  const auto mean_at = [](double eta) { return Eigen::VectorXd::Constant(1, 1 + 2 * eta); };
+  const Eigen::VectorXd observed = mean_at(0.34);
+  const Noise noise(Eigen::VectorXd::Constant(1, 0.1));
+  const std::vector<bool> all(1, true);
+  const auto chi2_at = [](double eta) { return 400 * (eta - 0.34) * (eta - 0.34); };
+  const auto points = [&](std::vector<double> etas) {
+    std::vector<std::pair<double, Eigen::VectorXd>> v;
+    for (double e : etas) v.push_back({e, mean_at(e)});
+    return v;
+  };
+  // from an end, outwards as far again, promising half the line's drop
+  LineStep s = line_search_step(points({0.59, 0.41}), observed, noise, all, 0.0, 1.0, tol);
   EXPECT_NEAR(s.eta, 0.23, 1e-12);
-  EXPECT_NEAR(s.promise, 32.7 - 0.5 * 39.8, 1e-9);
+  EXPECT_NEAR(s.promise, chi2_at(0.41) - 0.5 * (chi2_at(0.59) - chi2_at(0.41)) < 0 ? 0.0 : chi2_at(0.41) - 0.5 * (chi2_at(0.59) - chi2_at(0.41)), 1e-9);
   // upwards too, and the range's end bounds it
-  s = line_search_step({{0.0, 41.9}, {0.254, 22.7}, {0.53, 15.5}}, 0.0, 0.7, tol);
-  EXPECT_NEAR(s.eta, 0.7, 1e-12);
-  EXPECT_NEAR(s.promise, 15.5 - 0.5 * 7.2 * 0.17 / 0.276, 1e-9);
-  // bracketed by a parabola chi2 = 5 + 100 (eta - 0.34)^2: its vertex, promising its minimum
-  const auto f = [](double e) { return 5 + 100 * (e - 0.34) * (e - 0.34); };
-  s = line_search_step({{0.23, f(0.23)}, {0.41, f(0.41)}, {0.59, f(0.59)}}, 0.0, 1.0, tol);
-  EXPECT_NEAR(s.eta, 0.34, 1e-9);
-  EXPECT_NEAR(s.promise, 5.0, 1e-9);
-  // at the range's end already, or with one point, nothing
-  EXPECT_FALSE(std::isfinite(line_search_step({{0.0, 40.0}, {0.5, 10.0}}, 0.0, 0.5, tol).eta));
-  EXPECT_FALSE(std::isfinite(line_search_step({{0.5, 10.0}}, 0.0, 1.0, tol).eta));
+  s = line_search_step(points({0.0, 0.1, 0.2}), observed, noise, all, 0.0, 0.25, tol);
+  EXPECT_NEAR(s.eta, 0.25, 1e-12);
+  // bracketed: the profile's minimum through the means, the truth here (the mean is linear)
+  s = line_search_step(points({0.23, 0.41, 0.59}), observed, noise, all, 0.0, 1.0, tol);
+  EXPECT_NEAR(s.eta, 0.34, 0.36 / 400);
+  EXPECT_LT(s.promise, 0.01);
+  // a magnitude given twice counts once; at the range's end already, or with one point, nothing
+  s = line_search_step(points({0.59, 0.41, 0.41}), observed, noise, all, 0.0, 1.0, tol);
+  EXPECT_NEAR(s.eta, 0.23, 1e-12);
+  EXPECT_FALSE(std::isfinite(line_search_step(points({0.0, 0.2}), observed, noise, all, 0.0, 0.2, tol).eta));
+  EXPECT_FALSE(std::isfinite(line_search_step(points({0.5}), observed, noise, all, 0.0, 1.0, tol).eta));
 }
 
 // Trial 8 of the selftest (creep 0.235 hidden): the baseline within noise by the omnibus test, but creep

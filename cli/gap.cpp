@@ -590,6 +590,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // The picture is judged with the packings' spread in their response to the candidate added to the
   // noise (gap::with_response_spread, from the confirmation's seeds against the baseline's): away from
   // the magnitudes run on every seed it is seed 0's response, which departs from the mean's by that much.
+  // Later rounds (--mean-steps 2+) are a line search on the seed means alone (gap::line_search_step).
   std::map<int, gap::Noise> pic_noise;
   for (const auto& [c, ys] : conf) pic_noise[c] = gap::with_response_spread(d.noise, d.features, base_raw, ys);
   for (int round = 0; round < st.mean_steps; ++round) {

@@ -294,6 +294,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   if (n_train < 1) throw InputError("demlab gap: --holdout " + st.holdout_spec + " leaves no row to fit");
   if (n_test < 1) throw InputError("demlab gap: --holdout " + st.holdout_spec + " holds nothing out; the held-out gap needs at least one row");
   const double p0 = obs.curve.load_kPa.front();
+  // a run's values of the rows (uncensored), computed once and kept with its tag for predictions.csv
+  const auto rows = [&](const std::string& id) -> const VectorXd& {
+    Diagnosis::RunTag& t = d.tags.at(id);
+    if (t.rows.size() == 0) t.rows = gap::predict(d.features, cache.result(id), p0);
+    return t.rows;
+  };
 
   // candidates
   for (const auto& c : gap::catalogue(st.base)) {
@@ -319,7 +325,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   cache.run(ids, "baseline x" + std::to_string(st.seeds) + " + screening");
   std::vector<VectorXd> base_raw;   // the seeds' spread is taken from these, the comparisons from the censored ones
   for (const auto& id : base_ids) {
-    base_raw.push_back(gap::predict(d.features, cache.result(id), p0));
+    base_raw.push_back(rows(id));
     d.base_seeds.push_back(base_raw.back());
     gap::censor_at(d.base_seeds.back(), d.features, cache.result(id), st.cap_kPa);
   }
@@ -344,7 +350,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   std::vector<VectorXd> sens;
   for (std::size_t c = 0; c < d.cands.size(); ++c) {
     auto& x = d.cands[c];
-    const VectorXd y = gap::predict(d.features, cache.result(screen_ids[c]), p0);
+    const VectorXd& y = rows(screen_ids[c]);
     x.evaluated = {{x.cand.baseline, b0}, {x.cand.screen, y}};
     x.runs = {base_ids.front(), screen_ids[c]};
     sens.push_back((y - b0) / (x.cand.screen - x.cand.baseline));
@@ -516,7 +522,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     if (w == waiting.end()) return more;
     const auto who = w->second;
     waiting.erase(w);
-    const VectorXd y = gap::predict(d.features, cache.result(id), p0);
+    const VectorXd& y = rows(id);
     for (const auto& [c, k] : who) {
       CandidateResult& x = d.cands[c];
       if (k < 0) {
@@ -614,18 +620,17 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         gain_of.push_back(std::isfinite(ls.eta) ? x.chi2_train - ls.promise : 0.0);
       }
     }
-    // admissible with the promised fits (each candidate at the better of now and its promise)
+    // admissible with the promised fits (each candidate at the better of now and its promise), against
+    // the others' promises in the picture's round and against their current fits in the line search's
+    // (its promises are rough, and one candidate's floor of 0 would otherwise bar every other)
     std::vector<double> optimistic;
     for (std::size_t q = 0; q < conf_ids.size(); ++q) optimistic.push_back(std::min(d.cands[conf_ids[q]].chi2_train, promised_of[q]));
-    // (in the line search's rounds, each candidate's promise against the others' current fits: the
-    // line's promises are rough, and one candidate's floor of 0 would otherwise bar every other)
-    std::vector<bool> could = gap::fits_about_as_well(optimistic, dof_train);
-    if (round > 0)
-      for (std::size_t q = 0; q < conf_ids.size(); ++q) {
-        std::vector<double> fits;
-        for (std::size_t u = 0; u < conf_ids.size(); ++u) fits.push_back(u == q ? optimistic[q] : d.cands[conf_ids[u]].chi2_train);
-        could[q] = gap::fits_about_as_well(fits, dof_train)[q];
-      }
+    std::vector<bool> could(conf_ids.size());
+    for (std::size_t q = 0; q < conf_ids.size(); ++q) {
+      std::vector<double> fits;
+      for (std::size_t u = 0; u < conf_ids.size(); ++u) fits.push_back(u == q || round == 0 ? optimistic[u] : d.cands[conf_ids[u]].chi2_train);
+      could[q] = gap::fits_about_as_well(fits, dof_train)[q];
+    }
     std::vector<std::pair<int, double>> step;
     for (std::size_t q = 0; q < conf_ids.size(); ++q) {
       const int c = conf_ids[q];
@@ -652,7 +657,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       std::vector<VectorXd> ys;
       for (int k = 0; k < st.seeds; ++k) {
         const std::string& id = ids2[q * static_cast<std::size_t>(st.seeds) + static_cast<std::size_t>(k)];
-        ys.push_back(gap::predict(d.features, cache.result(id), p0));
+        ys.push_back(rows(id));
         x.runs.push_back(id);
       }
       const VectorXd m = mean_of(ys);
@@ -767,7 +772,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     cache.run(hyp_ids, "--evaluate on every seed");
     for (auto& h : d.hypotheses) {
       std::vector<VectorXd> ys;
-      for (const auto& id : h.runs) ys.push_back(gap::predict(d.features, cache.result(id), p0));
+      for (const auto& id : h.runs) ys.push_back(rows(id));
       const VectorXd rr = d.observed - mean_of(ys);
       h.chi2_train = gap::chi2(rr, d.noise, d.train);
       h.chi2_test = gap::chi2(rr, d.noise, d.test);
@@ -775,7 +780,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       d.run_ids.insert(h.runs.begin(), h.runs.end());
     }
   }
-  for (auto& [id, tag] : d.tags) tag.rows = gap::predict(d.features, cache.result(id), p0);
+  for (const auto& [id, tag] : d.tags) rows(id);   // every run is read above; this keeps predictions.csv whole regardless
   d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   d.run_ids.insert(base_ids.begin(), base_ids.end());
   for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
@@ -786,8 +791,6 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
 // ------------------------------------------------------------------------------------------------
 // gap.json (schema: docs/gap.md)
 
-// predictions.csv: one line per run, its values of the rows (the observations first, then the baseline's
-// seeds, then the candidates' runs in name and magnitude order)
 // predictions.csv: one line per run, its values of the rows (the observations first, then the baseline's
 // seeds, then the candidates' runs in name, magnitude and seed order); noise.csv: the rows' noise
 // covariance (step 3), under the same row names
@@ -819,7 +822,7 @@ void write_predictions_csv(const fs::path& out, const Diagnosis& d) {
   write_atomic(out / "predictions.csv", o.str());
   std::ostringstream c;
   c << names << "\n";
-  const Eigen::MatrixXd cov = d.noise.cov.size() ? d.noise.cov : Eigen::MatrixXd(d.noise.sigma.cwiseAbs2().asDiagonal());
+  const Eigen::MatrixXd cov = d.noise.covariance();
   for (Eigen::Index i = 0; i < cov.rows(); ++i)
     for (Eigen::Index j = 0; j < cov.cols(); ++j) c << std::setprecision(8) << cov(i, j) << (j + 1 < cov.cols() ? "," : "\n");
   write_atomic(out / "noise.csv", c.str());

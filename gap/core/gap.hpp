@@ -151,6 +151,7 @@ struct Noise {
   Noise(Eigen::VectorXd s) : sigma(std::move(s)) {}   // NOLINT(google-explicit-constructor): independent rows
   Noise(Eigen::VectorXd s, Eigen::MatrixXd c) : sigma(std::move(s)), cov(std::move(c)) {}
   Eigen::Index size() const { return sigma.size(); }
+  Eigen::MatrixXd covariance() const { return cov.size() ? cov : Eigen::MatrixXd(sigma.cwiseAbs2().asDiagonal()); }
 };
 
 // The noise_sigma model with the settlement rows correlated as an accumulated settlement is (docs/gap.md,

@@ -574,7 +574,7 @@ Noise with_response_spread(const Noise& noise, const std::vector<Feature>& f, co
   std::vector<Eigen::VectorXd> response;
   for (std::size_t k = 0; k < moved.size(); ++k) response.push_back(moved[k] - baseline[k]);
   const Eigen::VectorXd add = pooled_variance(f, seed_variance(response, n));
-  Eigen::MatrixXd cov = noise.cov.size() ? noise.cov : Eigen::MatrixXd(noise.sigma.cwiseAbs2().asDiagonal());
+  Eigen::MatrixXd cov = noise.covariance();
   cov.diagonal() += add;
   Eigen::VectorXd sigma = cov.diagonal().cwiseSqrt();
   return {std::move(sigma), std::move(cov)};

@@ -43,7 +43,7 @@ constexpr CommandHelp kCommands[] = {
      "[--mean-steps M] [--evaluate NAME=VALUE,...] [--max-kPa P|auto|none] [-j N] [--threads T] [--executor local|slurm] [--partition P] [--retries R] --out DIR",
      "sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)"},
     {"gap selftest",
-     "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--max-kPa P|none] [--cache DIR] "
+     "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--max-kPa P|none] [--no-truth] [--cache DIR] "
      "[the diagnosis options of `gap`] [-j N] --out DIR",
      "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json"},
     {"plot", "plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]",
@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
       static char jobs[] = "--jobs";
       for (auto& a : av)
         if (std::string(a) == "-j") a = jobs;
-      return cmd_gap(Args("demlab " + cmd, static_cast<int>(av.size()), av.data()));
+      return cmd_gap(Args("demlab " + cmd, static_cast<int>(av.size()), av.data(), {"--no-truth"}));
     }
     if (cmd == "monitor") return cmd_monitor(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));

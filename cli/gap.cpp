@@ -241,6 +241,7 @@ struct Diagnosis {
   struct Hypothesis {
     std::string name;
     double magnitude = 0, chi2_train = 0, chi2_test = 0, gap_after = 0;
+    double run_seconds = 0;   // its runs' recorded wall times (not in the diagnosis's run_seconds)
     std::vector<std::string> runs;
   };
   std::vector<Hypothesis> hypotheses;
@@ -252,8 +253,8 @@ struct Diagnosis {
     VectorXd rows;
   };
   std::map<std::string, RunTag> tags;
-  double wall_s = 0;
-  std::set<std::string> run_ids;   // every run the diagnosis used
+  double wall_s = 0;                // the diagnosis's wall time, up to its verdict (--evaluate runs excluded)
+  std::set<std::string> run_ids;   // every run the diagnosis used (--evaluate's are in hypotheses[].runs)
   double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
 };
 
@@ -760,11 +761,17 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (close || same) d.indistinguishable.push_back(x.cand.name);
     }
   }
+  // the diagnosis's own cost, before any --evaluate runs (which change nothing above)
+  d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  d.run_ids.insert(base_ids.begin(), base_ids.end());
+  for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
+  for (const auto& id : d.run_ids) d.run_seconds += cache.result(id).wall_time_s;
   if (!st.hypotheses.empty()) {
     std::vector<std::string> hyp_ids;
     for (const auto& [name, value] : st.hypotheses) {
       const auto c = std::find_if(d.cands.begin(), d.cands.end(), [&](const CandidateResult& x) { return x.cand.name == name; });
-      Diagnosis::Hypothesis h{name, value, 0, 0, 0, {}};
+      if (c == d.cands.end()) throw InputError("demlab gap: --evaluate " + name + ": not a candidate of this diagnosis");
+      Diagnosis::Hypothesis h{name, value, 0, 0, 0, 0, {}};
       for (int k = 0; k < st.seeds; ++k) h.runs.push_back(add_run(&c->cand, value, k));
       hyp_ids.insert(hyp_ids.end(), h.runs.begin(), h.runs.end());
       d.hypotheses.push_back(std::move(h));
@@ -772,19 +779,17 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     cache.run(hyp_ids, "--evaluate on every seed");
     for (auto& h : d.hypotheses) {
       std::vector<VectorXd> ys;
-      for (const auto& id : h.runs) ys.push_back(rows(id));
+      for (const auto& id : h.runs) {
+        ys.push_back(rows(id));
+        h.run_seconds += cache.result(id).wall_time_s;
+      }
       const VectorXd rr = d.observed - mean_of(ys);
       h.chi2_train = gap::chi2(rr, d.noise, d.train);
       h.chi2_test = gap::chi2(rr, d.noise, d.test);
       h.gap_after = gap::rms_z(rr, d.noise, d.test);
-      d.run_ids.insert(h.runs.begin(), h.runs.end());
     }
   }
   for (const auto& [id, tag] : d.tags) rows(id);   // every run is read above; this keeps predictions.csv whole regardless
-  d.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  d.run_ids.insert(base_ids.begin(), base_ids.end());
-  for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
-  for (const auto& id : d.run_ids) d.run_seconds += cache.result(id).wall_time_s;
   return d;
 }
 
@@ -1000,6 +1005,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.begin_object().field("effect", h.name).field("magnitude", h.magnitude).field("fit_chi2", h.chi2_train);
       j.field("heldout_chi2", h.chi2_test).field("heldout_rms_z", h.gap_after);
       j.field("shrink", d.gap_before > 0 ? 1.0 - h.gap_after / d.gap_before : 0.0);
+      j.field("run_seconds", h.run_seconds);
       j.key("runs").begin_array();
       for (const auto& id : h.runs) j.value(id);
       j.end_array().end_object();
@@ -1207,8 +1213,11 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   const fs::path out = a.option("--out", "results/gap-selftest");
   const std::string only_spec = a.option("--only", "");
   const fs::path cache_dir = a.option("--cache", (out / "cache").string());
+  const bool judge_truth = !a.flag("--no-truth");
   ExecConfig ec = exec_config(a, self);
   a.reject_unknown();
+  if (!st.hypotheses.empty())
+    throw InputError("demlab gap selftest: --evaluate is not an option of the selftest: it judges every trial's hidden cause at its true magnitude itself (--no-truth skips that)");
   if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
   // --only I,J,...: run just these trials of the N drawn (the draws do not depend on which are run),
   // so a long selftest can be split over machines or sessions and its trials compared one by one
@@ -1295,6 +1304,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     double excess_shrink = std::nan("");   // the shrink of the held-out gap above the noise (gap.json gap_after)
     int runs = 0;
     double run_seconds = 0;   // the trial's runs (diagnosis, observation, twin), their recorded wall times
+    // the hidden cause at its true magnitude on the diagnosis's seeds, judged as its candidates are: how
+    // well the truth itself fits and carries over, the ceiling of what naming it could give
+    bool truth = false;
+    double truth_fit = std::nan(""), truth_out = std::nan(""), truth_after = std::nan(""), truth_shrink = std::nan(""), truth_run_seconds = 0;
   };
   std::vector<Record> done;
   std::set<std::string> all_runs;   // every run of the selftest so far
@@ -1323,7 +1336,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.key("trials").begin_array();
     std::map<std::string, std::map<std::string, int>> confusion;
     int correct = 0, detectable = 0, consistent = 0;
-    std::vector<double> mag_err, shrink, excess_shrink;
+    std::vector<double> mag_err, shrink, excess_shrink, truth_shrink;
     for (const Record& r : done) {
       j.begin_object();
       j.field("trial", r.trial);
@@ -1348,11 +1361,18 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       j.field("wall_time_s", r.wall);
       j.field("runs", r.runs);
       j.field("run_seconds", r.run_seconds);
+      if (r.truth) {
+        j.key("truth").begin_object();
+        j.field("fit_chi2", r.truth_fit).field("heldout_chi2", r.truth_out).field("heldout_rms_z", r.truth_after).field("shrink", r.truth_shrink);
+        j.field("run_seconds", r.truth_run_seconds);
+        j.end_object();
+      }
       j.end_object();
       confusion[r.hidden][r.named] += 1;
       correct += r.ok;
       detectable += r.detectable;
       consistent += r.ok || (r.hidden != "none" && !r.detectable && r.named == "none");
+      if (r.truth) truth_shrink.push_back(r.truth_shrink);
       if (r.ok && r.hidden != "none") {
         mag_err.push_back(r.err);
         shrink.push_back(r.shrink);
@@ -1380,6 +1400,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("shrink_at_least_60_percent", static_cast<int>(std::count_if(shrink.begin(), shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("median_excess_shrink", median(excess_shrink));
     j.field("excess_shrink_at_least_60_percent", static_cast<int>(std::count_if(excess_shrink.begin(), excess_shrink.end(), [](double e) { return e >= 0.6; })));
+    j.field("median_truth_shrink", median(truth_shrink));
+    j.field("truth_shrink_at_least_60_percent", static_cast<int>(std::count_if(truth_shrink.begin(), truth_shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("wall_time_s", wall);
     j.field("runs", static_cast<int>(all_runs.size()));
     j.field("run_seconds", all_run_seconds);
@@ -1398,8 +1420,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     const gap::Observations obs = gap::read_observations((x.dir / "observed").string());
     std::printf("demlab gap selftest: trial %d: diagnosing (hidden cause withheld)\n", t);
     std::fflush(stdout);
-    const Diagnosis d = diagnose(st, obs, cache);
-    write_gap_json(x.dir, st, obs, d);
+    Settings stt = st;
+    if (judge_truth && x.hidden != "none") stt.hypotheses = {{x.hidden, x.magnitude}};
+    const Diagnosis d = diagnose(stt, obs, cache);
+    write_gap_json(x.dir, stt, obs, d);
     write_predictions_csv(x.dir, d);
     Record r{t, x.hidden, x.kind, d.effect, d.kind, d.effect == x.hidden, x.magnitude, x.baseline, std::nan(""), std::nan(""),
              d.confidence, d.gap_before, std::nan(""), std::nan(""), d.wall_s, x.dir / "gap.json"};
@@ -1412,6 +1436,15 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
         r.fitted = b.fitted;
         r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
       }
+    }
+    if (!d.hypotheses.empty()) {
+      const auto& h = d.hypotheses.front();
+      r.truth = true;
+      r.truth_fit = h.chi2_train;
+      r.truth_out = h.chi2_test;
+      r.truth_after = h.gap_after;
+      r.truth_shrink = d.gap_before > 0 ? 1 - h.gap_after / d.gap_before : 0;
+      r.truth_run_seconds = h.run_seconds;
     }
     if (!x.twin_id.empty()) {
       // the hidden effect's size: its run against the twin, in the diagnosis's noise, over every row
@@ -1437,6 +1470,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     write_selftest(done.size() == only.size());
     std::printf("demlab gap selftest: trial %d: hidden %s (%.4g%s), named %s%s\n", t, x.hidden.c_str(), x.magnitude,
                 x.twin_id.empty() ? "" : (r.detectable ? ", detectable" : ", within noise of its twin"), d.effect.c_str(), r.ok ? "  [ok]" : "  [wrong]");
+    if (r.truth)
+      std::printf("demlab gap selftest: trial %d: the truth on the diagnosis's seeds: fitted-row chi2 %.1f, held-out chi2 %.1f, held-out rms z %.2f -> %.2f (shrink %.0f%%)\n",
+                  t, r.truth_fit, r.truth_out, d.gap_before, r.truth_after, 100 * r.truth_shrink);
     std::fflush(stdout);
   }
   return 0;

@@ -193,7 +193,7 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
 
 TEST_F(Gap, SelftestWritesItsTrials) {
   const fs::path out = dir_ / "selftest";
-  ASSERT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 1 --seed 3 --effects friction,buoyancy --seeds 2 --leaders 2 --confirm 1 -j 2 --threads 1 --out " +
+  ASSERT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 1 --seed 2 --effects friction,buoyancy --seeds 2 --leaders 2 --confirm 1 -j 2 --threads 1 --out " +
                        out.string(), dir_ / "selftest.log"), 0)
       << read(dir_ / "selftest.log");
   const demlab::JsonValue s = demlab::read_json_file((out / "selftest.json").string());
@@ -210,6 +210,25 @@ TEST_F(Gap, SelftestWritesItsTrials) {
   ASSERT_TRUE(t.find("detectable") && t.find("effect_chi2"));
   if (hidden != "none") {
     EXPECT_GE(t.number_or("effect_chi2", -1), 0.0);
+    // the truth judged on the diagnosis's seeds, after its verdict: in selftest.json and as the trial's hypothesis
+    ASSERT_TRUE(t.find("truth")) << "a hidden cause is judged at its true magnitude";
+    EXPECT_GE(t.number_or("truth.fit_chi2", -1), 0.0);
+    EXPECT_GE(t.number_or("truth.heldout_chi2", -1), 0.0);
+    EXPECT_GT(t.number_or("truth.run_seconds", 0), 0.0);
+    const demlab::JsonValue g = demlab::read_json_file((out / "trial-0" / "gap.json").string());
+    ASSERT_TRUE(g.find("hypotheses") && g.find("hypotheses")->items.size() == 1u);
+    const demlab::JsonValue& h = g.find("hypotheses")->items[0];
+    EXPECT_EQ(h.string_or("effect", "?"), hidden);
+    EXPECT_DOUBLE_EQ(h.number_or("magnitude", -1), t.number_or("true_magnitude", -2));
+    EXPECT_DOUBLE_EQ(h.number_or("heldout_chi2", -1), t.number_or("truth.heldout_chi2", -2));
+    EXPECT_EQ(h.find("runs")->items.size(), 2u) << "on each of the --seeds 2";
+    // the diagnosis's cost leaves them out: the trial's runs are its own, the observation's and the twin's
+    EXPECT_EQ(t.number_or("runs", -1), g.number_or("runs", -9) + 2) << "the truth's runs are not the diagnosis's";
+    for (const auto& r : g.find("ranking")->items)
+      for (const auto& id : r.find("runs")->items)
+        for (const auto& hid : h.find("runs")->items) EXPECT_NE(id.string, hid.string) << "a truth run among " << r.string_or("effect", "?") << "'s";
+  } else {
+    EXPECT_FALSE(t.find("truth")) << "nothing hidden, nothing to judge";
   }
   EXPECT_GE(s.number_or("summary.correct_or_undetectable_named_none", -1), s.number_or("summary.correct", 0));
 }
@@ -275,6 +294,13 @@ TEST_F(Gap, BadInputIsNamed) {
                        " --out " + (dir_ / "st").string(), dir_ / "e6.log"), 2);
   EXPECT_NE(read(dir_ / "e6.log").find("'2' is not a trial number 0-1"), std::string::npos) << read(dir_ / "e6.log");
   EXPECT_FALSE(fs::exists(dir_ / "st" / "selftest.json"));
+  // the selftest judges each hidden truth itself; --evaluate there is named, and --no-truth is not an option of gap
+  EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --evaluate buoyancy=700 --max-kPa 50 --out " + (dir_ / "st").string(), dir_ / "e8.log"), 2);
+  EXPECT_NE(read(dir_ / "e8.log").find("--evaluate is not an option of the selftest"), std::string::npos) << read(dir_ / "e8.log");
+  EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --no-truth --out " + (dir_ / "x").string(), dir_ / "e9.log"), 2);
+  EXPECT_NE(read(dir_ / "e9.log").find("unknown option --no-truth"), std::string::npos) << read(dir_ / "e9.log");
+  EXPECT_FALSE(fs::exists(dir_ / "st" / "selftest.json"));
+  EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
 }
 
 }  // namespace

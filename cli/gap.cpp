@@ -842,6 +842,9 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   j.field("created_utc", utc_now());
   j.field("observed", fs::absolute(obs.path).string());
   j.field("observed_source", obs.source);
+  j.key("observed_warnings").begin_array();
+  for (const auto& w : obs.warnings) j.value(w);
+  j.end_array();
   j.field("scenario", fs::absolute(st.scenario_path).string());
   j.field("seeds", st.seeds);
   j.field("holdout", st.holdout_spec);
@@ -1494,6 +1497,7 @@ int cmd_gap(const Args& a) {
   const fs::path cache_dir = a.option("--cache", (out / "cache").string());
   a.reject_unknown();
   const gap::Observations obs = gap::read_observations(observed);
+  for (const auto& w : obs.warnings) std::fprintf(stderr, "demlab gap: warning: %s\n", w.c_str());
   set_auto_cap(st, obs);
   fs::create_directories(out);
   RunCache cache(cache_dir, ec);

@@ -53,6 +53,9 @@ struct Observations {
   std::string source;                  // "observations" | "demlab run"
   Curve curve;
   FailureInterval failure;
+  // What looks wrong but is not an error, one sentence each naming the file and line: the CLI prints
+  // them and gap.json keeps them (observed_warnings)
+  std::vector<std::string> warnings;
 };
 
 // Reads an observation folder: load_settlement.csv with columns load_kPa, settlement_mm[, sigma_mm]
@@ -60,6 +63,12 @@ struct Observations {
 // ({"failure_kPa_min": a, "failure_kPa_max": b}, or {"failure": "none", "max_load_kPa": c}) or, for a
 // demlab results folder, from summary.json. InputError naming the file, line and column otherwise.
 Observations read_observations(const std::string& dir);
+
+// The steps of a curve without `converged` whose settlement jumps like a plunge: an increment above
+// max(1 mm, 10 x the median increment). An independent code's curve often ends with its failing step
+// (the LIGGGHTS reference case a: +8.6 mm at 61.8 kPa after steps of about 0.1 mm), which would be
+// compared as a settlement at rest. Indices into the curve; empty when `at_rest` is given.
+std::vector<std::size_t> plunge_steps(const Curve& c);
 
 // A finished demlab run (a results folder): its curve and failure.
 struct RunResult {

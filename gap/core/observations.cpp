@@ -1,6 +1,7 @@
 // Observation folders, demlab results folders, and the observable vector built from them.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -172,7 +173,32 @@ Observations read_observations(const std::string& dir) {
   } else {
     o.source = "observations";
   }
+  const fs::path csv = fs::path(dir) / "load_settlement.csv";
+  for (std::size_t k : plunge_steps(o.curve)) {
+    char b[400];
+    std::snprintf(b, sizeof b,
+                  "%s: the row at %.4g kPa (data row %zu) settles %.3g mm in one step, a plunge; with no column `converged` it is "
+                  "compared as a settlement at rest. If the footing failed there, mark it converged = 0 (or leave it out) and give "
+                  "the failure interval in failure.json",
+                  csv.string().c_str(), o.curve.load_kPa[k], k + 1, o.curve.settlement_mm[k] - o.curve.settlement_mm[k - 1]);
+    o.warnings.push_back(b);
+  }
   return o;
+}
+
+std::vector<std::size_t> plunge_steps(const Curve& c) {
+  std::vector<std::size_t> out;
+  const std::size_t n = c.load_kPa.size();
+  if (!c.at_rest.empty() || n < 3) return out;
+  std::vector<double> inc;
+  for (std::size_t k = 1; k < n; ++k) inc.push_back(c.settlement_mm[k] - c.settlement_mm[k - 1]);
+  std::vector<double> sorted = inc;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  const double limit = std::max(1.0, 10.0 * median);
+  for (std::size_t k = 1; k < n; ++k)
+    if (inc[k - 1] > limit) out.push_back(k);
+  return out;
 }
 
 RunResult read_run(const std::string& dir) {

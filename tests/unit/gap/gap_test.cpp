@@ -55,6 +55,26 @@ TEST(Observations, ReadsColumnsByNameAndTheFailureInterval) {
   EXPECT_EQ(o.failure.max_kPa, 20);
 }
 
+// The LIGGGHTS reference case a ends with its failing step (+8.6 mm at 61.8 kPa after steps of about
+// 0.1 mm); without a converged column that row would be compared as a settlement at rest, so it is named
+TEST(Observations, APlungeWithoutConvergedIsNamedAsAWarning) {
+  const fs::path d = temp_dir("plunge");
+  std::string csv = "load_kPa,settlement_mm\n";
+  for (int k = 0; k < 10; ++k) csv += std::to_string(40.0 + 2 * k) + "," + std::to_string(3.0 + 0.1 * k + (k >= 6 ? 0.8 : 0.0)) + "\n";
+  write(d / "load_settlement.csv", csv + "61.8,13.42\n");
+  const Observations o = read_observations(d.string());
+  ASSERT_EQ(o.warnings.size(), 1u) << "the re-seated 0.8 mm collapse at 52 kPa is data, the 8.5 mm plunge is not";
+  EXPECT_NE(o.warnings[0].find("load_settlement.csv"), std::string::npos) << o.warnings[0];
+  EXPECT_NE(o.warnings[0].find("61.8 kPa"), std::string::npos) << o.warnings[0];
+  EXPECT_NE(o.warnings[0].find("converged = 0"), std::string::npos) << o.warnings[0];
+  EXPECT_EQ(plunge_steps(o.curve), std::vector<std::size_t>{10});
+  // marked as not at rest, it is the observer's statement, and nothing is said
+  std::string marked = "load_kPa,settlement_mm,converged\n";
+  for (int k = 0; k < 10; ++k) marked += std::to_string(40.0 + 2 * k) + "," + std::to_string(3.0 + 0.1 * k) + ",1\n";
+  write(d / "load_settlement.csv", marked + "61.8,13.42,0\n");
+  EXPECT_TRUE(read_observations(d.string()).warnings.empty());
+}
+
 TEST(Observations, BadFilesNameTheFileLineAndColumn) {
   const fs::path d = temp_dir("bad");
   EXPECT_NE(error_of([&] { read_observations((d / "nope").string()); }).find("not a folder"), std::string::npos);

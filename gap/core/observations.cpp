@@ -46,6 +46,7 @@ Curve read_curve(const fs::path& path, bool observed) {
   if (!in) throw InputError(path.string() + ": cannot be read (an observation folder needs load_settlement.csv)");
   std::string line;
   if (!std::getline(in, line)) throw InputError(path.string() + ": empty file");
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);   // a UTF-8 byte-order mark (a spreadsheet's export)
   const auto head = split_csv(line);
   int c_load = -1, c_s = -1, c_sig = -1, c_hold = -1, c_time = -1, c_chunks = -1, c_conv = -1, c_first = -1, c_window = -1;
   for (std::size_t i = 0; i < head.size(); ++i) {

@@ -53,6 +53,11 @@ TEST(Observations, ReadsColumnsByNameAndTheFailureInterval) {
   EXPECT_EQ(o.curve.sigma_mm[3], 0.5);
   EXPECT_TRUE(o.failure.detected);
   EXPECT_EQ(o.failure.max_kPa, 20);
+  // a spreadsheet's export: byte-order mark, CRLF line ends, spaces after the commas, a blank line
+  write(d / "load_settlement.csv", "\xEF\xBB\xBFload_kPa, settlement_mm\r\n5, 0\r\n\r\n10, 0.5\r\n15, 1.1\r\n");
+  const Observations x = read_observations(d.string());
+  ASSERT_EQ(x.curve.load_kPa.size(), 3u);
+  EXPECT_EQ(x.curve.settlement_mm[2], 1.1);
 }
 
 // The LIGGGHTS reference case a ends with its failing step (+8.6 mm at 61.8 kPa after steps of about

@@ -740,10 +740,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   } else {
     const CandidateResult& b = d.cands[best];
     const double shrink = d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0;
-    // the held-out rows must confirm the candidate: chi2 down by at least 4 (2 sigma for one magnitude)
+    // the held-out rows must confirm the candidate when they can (gap::explains_gap)
     const bool confirmed_out = d.x2_test - b.chi2_test >= 4.0;
-    const bool explains = confirmed_out && (shrink >= 0.5 || gap::chi2_sf(b.chi2_test, static_cast<int>(n_test)) > 0.01);
     const bool heldout_ok = gap::chi2_sf(d.x2_test, static_cast<int>(n_test)) > 0.01;
+    const bool explains = gap::explains_gap(d.x2_train, b.chi2_train, dof_train, d.x2_test, b.chi2_test, static_cast<int>(n_test), shrink);
     d.effect = explains ? b.cand.name : (!confirmed_out && heldout_ok ? "none" : "unexplained");
     d.kind = explains ? b.cand.kind : d.effect;
     // the weight of what is named: the candidate, or the baseline when the answer is "none"; for

@@ -339,6 +339,18 @@ double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol);
 // fits_about_as_well scales, and its held-out chi2 lower by at least 4.
 bool own_evidence(double fit_base, double fit, long dof, double heldout_base, double heldout);
 
+// Whether the best candidate explains a gap outside the noise: the held-out rows must confirm it when
+// they can, i.e. when they reject the baseline (chi2 p <= 0.01 on their n_heldout rows): its held-out
+// chi2 lower by at least 4 and either a shrink of at least 0.5 or its own held-out chi2 within noise.
+// Held-out rows that the baseline already predicts within noise cannot confirm anything; then they
+// need only not contradict (the candidate's held-out chi2 within noise too) a candidate that either
+// lowers them by 4 or whose fitted rows are decisive by themselves (the likelihood ratio of
+// own_evidence). Selftest trial 6 (creep 0.321 hidden): the observation failed at 129.5 kPa and the
+// baseline's packings at 45-74, so the held-out rows (95-128 kPa) compared the packings' last
+// settlements at rest, whose spread fits anything (chi2 7.1 on 24 rows); creep 0.30 took the fitted
+// rows from 91.2 to 13.6 and the held-out to 3.3, a drop of 3.9, and the answer had been `none`.
+bool explains_gap(double fit_base, double fit, long dof, double heldout_base, double heldout, int n_heldout, double shrink);
+
 // A line search on the magnitudes run on every seed, from their seed means (magnitude, mean): when the
 // lowest fitted-row chi2 is bracketed, the minimum of the profile through the seed means between its
 // two neighbours (fit_profile: the mean interpolated linearly in the magnitude), promising that chi2;

@@ -286,6 +286,15 @@ bool own_evidence(double fit_base, double fit, long dof, double heldout_base, do
   return (fit_base - fit) / scale > 10.83 && heldout_base - heldout >= 4.0;
 }
 
+bool explains_gap(double fit_base, double fit, long dof, double heldout_base, double heldout, int n_heldout, double shrink) {
+  const bool confirmed_out = heldout_base - heldout >= 4.0;
+  const bool candidate_out_ok = chi2_sf(heldout, n_heldout) > 0.01;
+  if (chi2_sf(heldout_base, n_heldout) <= 0.01) return confirmed_out && (shrink >= 0.5 || candidate_out_ok);
+  const double scale = std::max(1.0, fit / static_cast<double>(std::max<long>(1, dof)));
+  const bool fit_decisive = (fit_base - fit) / scale > 10.83;
+  return (confirmed_out || fit_decisive) && candidate_out_ok;
+}
+
 LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>& means, const Eigen::VectorXd& observed, const Noise& noise,
                           const std::vector<bool>& mask, double lo, double hi, double tol) {
   LineStep out;

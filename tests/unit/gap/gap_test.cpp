@@ -651,6 +651,23 @@ TEST(Stats, ACandidatesOwnEvidenceNeedsALikelihoodRatioAndTheHeldOutRows) {
   EXPECT_TRUE(own_evidence(160.0, 100.0, 20, 30.0, 10.0));
 }
 
+// The verdict's last test, once the baseline is outside the noise: held-out rows that reject the
+// baseline must confirm the candidate; held-out rows it already predicts must only not contradict one
+// whose fitted rows are decisive
+TEST(Stats, TheHeldOutRowsConfirmACandidateOnlyWhereTheyCan) {
+  // trial 6 (creep 0.321 hidden): the held-out rows beyond the baseline's failure fit anything
+  EXPECT_TRUE(explains_gap(91.2, 13.6, 45, 7.1, 3.3, 24, 0.32));
+  EXPECT_FALSE(explains_gap(20.0, 13.6, 45, 7.1, 3.3, 24, 0.32)) << "a fitted-row drop of 6.4 is not decisive";
+  EXPECT_FALSE(explains_gap(91.2, 13.6, 45, 7.1, 60.0, 24, -1.0)) << "held-out chi2 60 on 24 rows contradicts it";
+  // the README example: held-out rows that reject the baseline (52.1 on 8) and a candidate lowering them
+  EXPECT_TRUE(explains_gap(69.2, 17.1, 13, 52.1, 17.7, 8, 0.42));
+  // there the fitted rows alone do not do: the held-out drop must be 4
+  EXPECT_FALSE(explains_gap(69.2, 17.1, 13, 52.1, 49.0, 8, 0.03)) << "a held-out drop of 3.1 where they can judge";
+  // trial 2 (drag 0.469 hidden, an earlier method): held-out 32.9 on 10 rows, shrink 45 %, still rejected
+  EXPECT_FALSE(explains_gap(60.0, 17.0, 17, 80.0, 32.9, 10, 0.45));
+  EXPECT_TRUE(explains_gap(60.0, 17.0, 17, 80.0, 32.9, 10, 0.55)) << "a shrink of half the gap does";
+}
+
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
   // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
   // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)

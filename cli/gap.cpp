@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <sstream>
@@ -273,6 +274,9 @@ VectorXd mean_of(const std::vector<VectorXd>& v) {
   for (const auto& x : v) m += x;
   return m / static_cast<double>(v.size());
 }
+
+// The held-out gap's shrink (rms z) from `before` to `after`; 0 when there was no gap
+double shrink_of(double before, double after) { return before > 0 ? 1.0 - after / before : 0.0; }
 
 Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& cache) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -739,7 +743,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     }
   } else {
     const CandidateResult& b = d.cands[best];
-    const double shrink = d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0;
+    const double shrink = shrink_of(d.gap_before, b.gap_after);
     // the held-out rows must confirm the candidate when they can (gap::explains_gap)
     const bool confirmed_out = d.x2_test - b.chi2_test >= 4.0;
     const bool heldout_ok = gap::chi2_sf(d.x2_test, static_cast<int>(n_test)) > 0.01;
@@ -1007,7 +1011,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     for (const auto& h : d.hypotheses) {
       j.begin_object().field("effect", h.name).field("magnitude", h.magnitude).field("fit_chi2", h.chi2_train);
       j.field("heldout_chi2", h.chi2_test).field("heldout_rms_z", h.gap_after);
-      j.field("shrink", d.gap_before > 0 ? 1.0 - h.gap_after / d.gap_before : 0.0);
+      j.field("shrink", shrink_of(d.gap_before, h.gap_after));
       j.field("run_seconds", h.run_seconds);
       j.key("runs").begin_array();
       for (const auto& id : h.runs) j.value(id);
@@ -1021,7 +1025,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("effect", b.cand.name);
     j.field("heldout_rms_z", b.gap_after);
     j.field("heldout_chi2", b.chi2_test);
-    j.field("shrink", d.gap_before > 0 ? 1.0 - b.gap_after / d.gap_before : 0.0);
+    j.field("shrink", shrink_of(d.gap_before, b.gap_after));
     j.field("excess_rms_z", gap::excess_rms_z(b.chi2_test, n_out));
     j.field("excess_shrink", gap::excess_shrink(d.x2_test, b.chi2_test, n_out));
   }
@@ -1142,11 +1146,11 @@ void print_diagnosis(const Diagnosis& d, const fs::path& out) {
     if (!x.refit) continue;
     std::printf("  %-20s %9.2f %9.2g %12.4g %10.1f %10.1f %12.2f %8.0f%%%s\n", x.cand.name.c_str(), x.score.lm, x.score.p_value, x.fitted,
                 x.chi2_train, x.chi2_test, x.gap_after,
-                100.0 * (d.gap_before > 0 ? 1 - x.gap_after / d.gap_before : 0), x.confirmed ? "" : "  (seed 0 only)");
+                100.0 * shrink_of(d.gap_before, x.gap_after), x.confirmed ? "" : "  (seed 0 only)");
   }
   for (const auto& h : d.hypotheses)
     std::printf("  %-20s %9s %9s %12.4g %10.1f %10.1f %12.2f %8.0f%%  (--evaluate)\n", h.name.c_str(), "", "", h.magnitude, h.chi2_train,
-                h.chi2_test, h.gap_after, 100.0 * (d.gap_before > 0 ? 1 - h.gap_after / d.gap_before : 0));
+                h.chi2_test, h.gap_after, 100.0 * shrink_of(d.gap_before, h.gap_after));
   std::printf("demlab gap: diagnosis: %s (%s), confidence %.2f; %s/gap.json, report.html\n", d.effect.c_str(), d.kind.c_str(), d.confidence,
               out.string().c_str());
 }
@@ -1309,8 +1313,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     double run_seconds = 0;   // the trial's runs (diagnosis, observation, twin), their recorded wall times
     // the hidden cause at its true magnitude on the diagnosis's seeds, judged as its candidates are: how
     // well the truth itself fits and carries over, the ceiling of what naming it could give
-    bool truth = false;
-    double truth_fit = std::nan(""), truth_out = std::nan(""), truth_after = std::nan(""), truth_shrink = std::nan(""), truth_run_seconds = 0;
+    std::optional<Diagnosis::Hypothesis> truth = std::nullopt;
   };
   std::vector<Record> done;
   std::set<std::string> all_runs;   // every run of the selftest so far
@@ -1366,8 +1369,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       j.field("run_seconds", r.run_seconds);
       if (r.truth) {
         j.key("truth").begin_object();
-        j.field("fit_chi2", r.truth_fit).field("heldout_chi2", r.truth_out).field("heldout_rms_z", r.truth_after).field("shrink", r.truth_shrink);
-        j.field("run_seconds", r.truth_run_seconds);
+        j.field("fit_chi2", r.truth->chi2_train).field("heldout_chi2", r.truth->chi2_test).field("heldout_rms_z", r.truth->gap_after);
+        j.field("shrink", shrink_of(r.before, r.truth->gap_after)).field("run_seconds", r.truth->run_seconds);
         j.end_object();
       }
       j.end_object();
@@ -1375,7 +1378,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       correct += r.ok;
       detectable += r.detectable;
       consistent += r.ok || (r.hidden != "none" && !r.detectable && r.named == "none");
-      if (r.truth) truth_shrink.push_back(r.truth_shrink);
+      if (r.truth) truth_shrink.push_back(shrink_of(r.before, r.truth->gap_after));
       if (r.ok && r.hidden != "none") {
         mag_err.push_back(r.err);
         shrink.push_back(r.shrink);
@@ -1433,22 +1436,14 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     if (d.best >= 0) {
       const auto& b = d.cands[d.best];
       r.after = b.gap_after;
-      r.shrink = d.gap_before > 0 ? 1 - b.gap_after / d.gap_before : 0;
+      r.shrink = shrink_of(d.gap_before, b.gap_after);
       r.excess_shrink = gap::excess_shrink(d.x2_test, b.chi2_test, std::count(d.test.begin(), d.test.end(), true));
       if (r.ok && x.hidden != "none") {
         r.fitted = b.fitted;
         r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
       }
     }
-    if (!d.hypotheses.empty()) {
-      const auto& h = d.hypotheses.front();
-      r.truth = true;
-      r.truth_fit = h.chi2_train;
-      r.truth_out = h.chi2_test;
-      r.truth_after = h.gap_after;
-      r.truth_shrink = d.gap_before > 0 ? 1 - h.gap_after / d.gap_before : 0;
-      r.truth_run_seconds = h.run_seconds;
-    }
+    if (!d.hypotheses.empty()) r.truth = d.hypotheses.front();
     if (!x.twin_id.empty()) {
       // the hidden effect's size: its run against the twin, in the diagnosis's noise, over every row
       const double p0 = obs.curve.load_kPa.front();
@@ -1475,7 +1470,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
                 x.twin_id.empty() ? "" : (r.detectable ? ", detectable" : ", within noise of its twin"), d.effect.c_str(), r.ok ? "  [ok]" : "  [wrong]");
     if (r.truth)
       std::printf("demlab gap selftest: trial %d: the truth on the diagnosis's seeds: fitted-row chi2 %.1f, held-out chi2 %.1f, held-out rms z %.2f -> %.2f (shrink %.0f%%)\n",
-                  t, r.truth_fit, r.truth_out, d.gap_before, r.truth_after, 100 * r.truth_shrink);
+                  t, r.truth->chi2_train, r.truth->chi2_test, d.gap_before, r.truth->gap_after, 100 * shrink_of(d.gap_before, r.truth->gap_after));
     std::fflush(stdout);
   }
   return 0;

@@ -281,18 +281,24 @@ double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol) {
   return far_from_runs(m) ? m : none;
 }
 
-bool own_evidence(double fit_base, double fit, long dof, double heldout_base, double heldout) {
+namespace {
+// The fitted rows' own evidence for one fitted magnitude: the chi2 drop, scaled by max(1, chi2 / dof)
+// as fits_about_as_well scales, beyond the likelihood ratio at p = 0.001
+bool decisive_fit(double fit_base, double fit, long dof) {
   const double scale = std::max(1.0, fit / static_cast<double>(std::max<long>(1, dof)));
-  return (fit_base - fit) / scale > 10.83 && heldout_base - heldout >= 4.0;
+  return (fit_base - fit) / scale > 10.83;
+}
+}  // namespace
+
+bool own_evidence(double fit_base, double fit, long dof, double heldout_base, double heldout) {
+  return decisive_fit(fit_base, fit, dof) && heldout_base - heldout >= 4.0;
 }
 
 bool explains_gap(double fit_base, double fit, long dof, double heldout_base, double heldout, int n_heldout, double shrink) {
   const bool confirmed_out = heldout_base - heldout >= 4.0;
   const bool candidate_out_ok = chi2_sf(heldout, n_heldout) > 0.01;
   if (chi2_sf(heldout_base, n_heldout) <= 0.01) return confirmed_out && (shrink >= 0.5 || candidate_out_ok);
-  const double scale = std::max(1.0, fit / static_cast<double>(std::max<long>(1, dof)));
-  const bool fit_decisive = (fit_base - fit) / scale > 10.83;
-  return (confirmed_out || fit_decisive) && candidate_out_ok;
+  return (confirmed_out || decisive_fit(fit_base, fit, dof)) && candidate_out_ok;
 }
 
 LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>& means, const Eigen::VectorXd& observed, const Noise& noise,

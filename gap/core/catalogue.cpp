@@ -67,7 +67,11 @@ std::vector<Candidate> catalogue(const scn::Scenario& sc) {
   const double chunk_time = static_cast<double>(sc.hold.chunk_steps) * (dt > 0 ? dt : 1e-5);
   const double d_mean = 0.5 * (sc.grains.diameter_min + sc.grains.diameter_max);
   const double spread0 = (sc.grains.diameter_max - sc.grains.diameter_min) / (sc.grains.diameter_max + sc.grains.diameter_min);
-  const std::string rolling_model = sc.rolling_model == "none" ? "epsd2" : sc.rolling_model;
+  // Rolling resistance as the paper and LIGGGHTS model it (`rolling_friction cdt`) unless the base names
+  // its own model. The two differ in more than magnitude: CDT's torque flips with the spin, so a loaded
+  // bed jitters and a hold takes 20-30 chunks on the reduced box (LIGGGHTS and demlab alike, mu_r = 0.1),
+  // where EPSD2's spring holds in 3; an observation's hold times tell them apart (docs/gap.md).
+  const std::string rolling_model = sc.rolling_model == "none" ? "cdt" : sc.rolling_model;
 
   std::vector<Candidate> c;
   {

@@ -698,6 +698,19 @@ TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
   ASSERT_EQ(buoy.name, "buoyancy");
   const scn::Scenario b = scn::parse_scenario(scn::apply_overrides(text, path, buoy.overrides(400.0), ""), path);
   EXPECT_DOUBLE_EQ(b.effects.fluid_density, 400.0);
+  // rolling resistance is LIGGGHTS's and the paper's CDT on a base without a rolling model, and on every
+  // pair of the grains; a base that names its own model keeps it
+  const auto& roll = cands[0];
+  ASSERT_EQ(roll.name, "rolling_resistance");
+  const scn::Scenario r = scn::parse_scenario(scn::apply_overrides(text, path, roll.overrides(0.1), ""), path);
+  EXPECT_EQ(r.rolling_model, "cdt");
+  for (const auto& it : r.interactions)
+    if (it.a == r.grains.material || it.b == r.grains.material) {
+      EXPECT_DOUBLE_EQ(it.rolling_friction, 0.1) << it.a << "/" << it.b;
+    }
+  const std::string epsd = scn::apply_overrides(text, path, {{"contact.rolling_model", "\"epsd2\""}}, "");
+  const Candidate roll2 = catalogue(scn::parse_scenario(epsd, path))[0];
+  EXPECT_EQ(scn::parse_scenario(scn::apply_overrides(epsd, path, roll2.overrides(0.1), ""), path).rolling_model, "epsd2");
 }
 
 TEST(JsonRead, ParsesNestedValuesAndReportsTheLine) {

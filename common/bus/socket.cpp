@@ -1,5 +1,6 @@
 #include "bus/socket.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <ctime>
 #include <mutex>
@@ -52,8 +53,15 @@ bool recv_frames(zmq::socket_t& s, std::vector<zmq::message_t>& parts, bool dont
 std::vector<bool> poll_in(const std::vector<zmq::socket_t*>& sockets, std::chrono::milliseconds timeout) {
   std::vector<zmq::pollitem_t> items;
   for (auto* s : sockets) items.push_back({s->handle(), 0, ZMQ_POLLIN, 0});
-  zmq::poll(items.data(), items.size(), timeout);
   std::vector<bool> out;
+  try {
+    zmq::poll(items.data(), items.size(), timeout);
+  } catch (const zmq::error_t& e) {
+    // a signal (the user's Ctrl-C, a scheduler's SIGTERM) arrived during the wait: report no input, so
+    // the caller's loop comes round to the flag its handler set instead of unwinding past its cleanup
+    if (e.num() != EINTR) throw;
+    return std::vector<bool>(sockets.size(), false);
+  }
   for (const auto& it : items) out.push_back((it.revents & ZMQ_POLLIN) != 0);
   return out;
 }

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -377,6 +378,43 @@ TEST(CoSimulation, MonitorsJoinLateAndLeaveWithoutDisturbingTheRun) {
   EXPECT_EQ(t.controller.wait(60s), 0);
   EXPECT_EQ(read(t.dir / "out" / "load_settlement.csv"), reference);
   EXPECT_NE(read(t.dir / "mon_a.log").find("load"), std::string::npos);
+}
+
+// The processes whose command line names `needle` (a run's results folder), other than this one.
+std::vector<pid_t> processes_naming(const std::string& needle) {
+  std::vector<pid_t> out;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(name));
+    if (pid == getpid()) continue;
+    std::ifstream f(e.path() / "cmdline");
+    std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (cmd.find(needle) != std::string::npos) out.push_back(pid);
+  }
+  return out;
+}
+
+// Ctrl-C on `demlab run` (or a scheduler's SIGTERM) stops all three processes, keeps the completed
+// steps, and --resume finishes the run with the table of an uninterrupted one. The signal lands while
+// the progress loop waits on its socket; that wait once threw "Interrupted system call" past the
+// cleanup and left the solver and the controller running.
+TEST(CoSimulation, InterruptedRunStopsItsProcessesAndResumes) {
+  const std::string reference = reference_table();
+  ASSERT_FALSE(reference.empty());
+  const fs::path d = fresh_dir("sigint");
+  const fs::path out = d / "out";
+  Proc r = spawn({DEMLAB_BINARY, "run", kTiny, "--out", out.string(), "--quiet"}, d / "run.log");
+  ASSERT_TRUE(wait_for([&] { return completed_steps(out) >= 2; }, 60s)) << read(d / "run.log");
+  kill(r.pid, SIGINT);
+  EXPECT_EQ(r.wait(30s), 130) << read(d / "run.log");
+  EXPECT_NE(read(d / "run.log").find("interrupted"), std::string::npos) << read(d / "run.log");
+  EXPECT_TRUE(wait_for([&] { return processes_naming(out.string()).empty(); }, 10s))
+      << processes_naming(out.string()).size() << " processes of the run are still alive";
+  for (pid_t p : processes_naming(out.string())) kill(p, SIGKILL);
+  EXPECT_GE(completed_steps(out), 2);
+  ASSERT_EQ(run_demlab("run " + kTiny + " --out " + out.string() + " --resume --quiet", d / "resume.log"), 0) << read(d / "resume.log");
+  EXPECT_EQ(read(out / "load_settlement.csv"), reference);
 }
 
 TEST(CoSimulation, BadScenarioFailsBeforeAnyProcessStarts) {

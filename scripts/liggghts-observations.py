@@ -87,9 +87,9 @@ def main(argv):
         failure = {"failure": "none", "max_load_kPa": steps[-1][0]}
     with open(os.path.join(out, "failure.json"), "w") as f:
         f.write(json.dumps(failure) + "\n")
-    plunges = sum(1 for ok in at_rest[:-1] if not ok)
-    print("%s: %d load steps, %.3f-%.3f kPa, %d plunges before the last step; failure %s"
-          % (out, len(steps), steps[0][0], steps[-1][0], plunges, json.dumps(failure)))
+    moving = sum(1 for ok in at_rest[:-1] if not ok)
+    print("%s: %d load steps, %.3f-%.3f kPa, %d steps before the last not at rest (converged = 0); failure %s"
+          % (out, len(steps), steps[0][0], steps[-1][0], moving, json.dumps(failure)))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,8 @@ one row per load step with load_kPa, settlement_mm (zeroed at the first step), d
 
 OUT_DIR gets
   load_settlement.csv  load_kPa, settlement_mm, hold_s (= chunks x chunk-s), converged (1 when the
-                       last chunk moved less than tol-um: the hold came to rest; 0 for a plunge)
+                       last chunk moved less than tol-um: the hold came to rest; 0 when it was
+                       still moving at the chunk limit, or plunged)
   failure.json         the failure interval: from the last load before the final step to the final
                        step's load, when the run ended on a step that did not come to rest (LIGGGHTS's
                        driver stops at a settlement of B/2); otherwise {"failure": "none", "max_load_kPa"}
@@ -27,7 +28,7 @@ def fail(msg):
 
 
 def main(argv):
-    args = [a for a in argv[1:]]
+    args = argv[1:]
     opts = {"--chunk-s": 0.003, "--tol-um": 1.0}
     pos = []
     i = 0
@@ -74,19 +75,21 @@ def main(argv):
     for name in ("load_settlement.csv", "failure.json"):
         if os.path.exists(os.path.join(out, name)):
             fail("%s already exists; not replaced" % os.path.join(out, name))
-    os.makedirs(out, exist_ok=True)
-
     at_rest = [dz < opts["--tol-um"] for (_, _, dz, _) in steps]
-    with open(os.path.join(out, "load_settlement.csv"), "w") as f:
-        f.write("load_kPa,settlement_mm,hold_s,converged\n")
-        for (p, s, _, ch), ok in zip(steps, at_rest):
-            f.write("%.3f,%.4f,%.3f,%d\n" % (p, s, ch * opts["--chunk-s"], 1 if ok else 0))
     if not at_rest[-1] and len(steps) >= 2:
         failure = {"failure_kPa_min": steps[-2][0], "failure_kPa_max": steps[-1][0]}
     else:
         failure = {"failure": "none", "max_load_kPa": steps[-1][0]}
-    with open(os.path.join(out, "failure.json"), "w") as f:
-        f.write(json.dumps(failure) + "\n")
+    try:
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "load_settlement.csv"), "w") as f:
+            f.write("load_kPa,settlement_mm,hold_s,converged\n")
+            for (p, s, _, ch), ok in zip(steps, at_rest):
+                f.write("%.3f,%.4f,%.3f,%d\n" % (p, s, ch * opts["--chunk-s"], 1 if ok else 0))
+        with open(os.path.join(out, "failure.json"), "w") as f:
+            f.write(json.dumps(failure) + "\n")
+    except OSError as e:
+        fail("%s: %s" % (e.filename or out, e.strerror))
     moving = sum(1 for ok in at_rest[:-1] if not ok)
     print("%s: %d load steps, %.3f-%.3f kPa, %d steps before the last not at rest (converged = 0); failure %s"
           % (out, len(steps), steps[0][0], steps[-1][0], moving, json.dumps(failure)))

@@ -58,6 +58,13 @@ demlab_add_test(unit_analyzer SOURCES unit/analyzer/chains_test.cpp LIBS ana_cor
 demlab_add_test(unit_bus SOURCES unit/bus/protocol_test.cpp unit/bus/curve_test.cpp LIBS demlab_bus LABELS unit)
 demlab_add_test(unit_util SOURCES unit/util/files_test.cpp LIBS demlab_util LABELS unit)
 
+# Scripts: turning a LIGGGHTS footing run into observations (scripts/liggghts-observations.py).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)   # scripts/install-deps.sh installs python3
+add_test(NAME LiggghtsObservationsScript.CaseAAndBadInput
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/liggghts_observations_test.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/../shared)
+set_tests_properties(LiggghtsObservationsScript.CaseAAndBadInput PROPERTIES LABELS unit)
+
 # Fuzzing: the seed-corpus writer is built always; the libFuzzer target only with clang and
 # -DDEMLAB_FUZZ=ON (scripts/fuzz.sh, run by scripts/test.sh).
 add_executable(make_fuzz_corpus fuzz/make_fuzz_corpus.cpp)

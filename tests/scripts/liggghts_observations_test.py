@@ -52,10 +52,9 @@ try:
     check(abs(float(made[-1]["hold_s"]) - 0.180) < 1e-9, "case a: the plunge held 60 chunks = 0.180 s: %s" % made[-1]["hold_s"])
     with open(os.path.join(out, "failure.json")) as f:
         fj = json.load(f)
-    ref_f = json.load(open(os.path.join(src_dir, "observations", "liggghts-case-a", "failure.json")))
-    check(fj == {"failure_kPa_min": 59.841, "failure_kPa_max": 61.803}, "case a: failure %s" % fj)
-    check(all(abs(fj.get(k, float("nan")) - ref_f[k]) < 1e-9 for k in ("failure_kPa_min", "failure_kPa_max")),
-          "case a: failure %s against the hand-made %s" % (fj, ref_f))
+    with open(os.path.join(src_dir, "observations", "liggghts-case-a", "failure.json")) as f:
+        ref_f = json.load(f)   # 59.841-61.803 kPa
+    check(fj == ref_f, "case a: failure %s against the hand-made %s" % (fj, ref_f))
 
     # a second run into the same folder is refused and replaces nothing
     before = open(os.path.join(out, "load_settlement.csv")).read()

@@ -40,7 +40,7 @@ constexpr CommandHelp kCommands[] = {
      "one demlab run per parameter set; resumable; manifest.json and aggregate.csv"},
     {"gap",
      "gap --observed OBS --scenario BASE.toml [--effects LIST] [--holdout SPEC] [--seeds K] [--leaders L] [--confirm C] "
-     "[--mean-steps M] [--evaluate NAME=VALUE,...] [--max-kPa P|auto|none] [-j N] [--threads T] [--executor local|slurm] [--partition P] [--retries R] --out DIR",
+     "[--mean-steps M] [--leader-steps K] [--evaluate NAME=VALUE,...] [--max-kPa P|auto|none] [-j N] [--threads T] [--executor local|slurm] [--partition P] [--retries R] --out DIR",
      "sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)"},
     {"gap selftest",
      "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--max-kPa P|none] [--no-truth] [--cache DIR] "

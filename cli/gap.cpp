@@ -20,6 +20,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <unistd.h>
 
@@ -190,6 +191,7 @@ struct Settings {
   int confirm = 3;   // --confirm, default --leaders
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   int mean_steps = 1;   // --mean-steps: rounds of the seed-mean step after the confirmation (0: none)
+  int leader_steps = 1;   // --leader-steps: rounds of the leader's response-model step (0: the model is not used)
   std::vector<std::pair<std::string, double>> hypotheses;   // --evaluate NAME=VALUE,...: run on every seed, judged, not fitted
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
@@ -220,6 +222,17 @@ struct CandidateResult {
     std::string rule;   // "picture" (the first round) or "line" (gap::line_search_step)
   };
   std::vector<MeanStep> mean_steps;
+  // the leader's response model (phase 5, gap::fit_response): per round, the model's minimum and
+  // whether it was run on every seed; then the magnitude and interval it gives
+  struct LeaderStep {
+    double magnitude = 0, promised_fit_chi2 = 0, gain = 0;
+    bool run = false;
+  };
+  bool response_model = false;
+  int response_runs = 0, response_dof = 0;
+  double before_model = std::nan("");   // the fitted magnitude before the model replaced it
+  std::pair<double, double> response_window{0, 0};   // the magnitudes its runs were taken from
+  std::vector<LeaderStep> leader_steps;
   std::vector<double> all_seeds;   // the magnitudes run on every seed (the baseline's included)
   double confirmed_at = std::nan("");   // the confirmation's magnitude when the search ended at the baseline
 };
@@ -702,6 +715,97 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     }
   }
 
+  // phase 5: the leader's response model. The seed means the steps above compare are each three
+  // packings' chaotic responses; one magnitude's mean can fit better than its neighbours' by chance, and
+  // a search through them stops there (selftest trial 5: drag 0.431 against a true 0.725). The leader,
+  // the confirmed candidate the verdict would name now, gets a line through all its runs and the
+  // baseline's instead (gap::fit_response, seed offsets and one slope per row), with the line's own
+  // prediction variance in the noise. The line is local: its runs are those between the magnitudes run
+  // on every seed next to the current one on either side (the window). Its minimum within the window,
+  // widened by half its span on either side, is run on every seed when no magnitude run on every seed
+  // lies within 2 % of the range of it and the model promises a fitted-row chi2 at least 1 lower
+  // (--leader-steps rounds, default 1); the window then takes it in. The leader's magnitude is then the
+  // model's minimum within the window, its prediction the model's seed mean there and its interval the
+  // model's profile over the widened window.
+  if (st.leader_steps > 0) {
+    std::vector<int> conf_now;
+    for (std::size_t c = 0; c < d.cands.size(); ++c)
+      if (d.cands[c].confirmed) conf_now.push_back(static_cast<int>(c));
+    if (!conf_now.empty()) {
+      const int c = by_verdict(conf_now, admissible(conf_now)).front();
+      CandidateResult& x = d.cands[c];
+      const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
+      // the window: the magnitudes run on every seed next to the current one on either side (the
+      // response can bend: drag's settlements saturate above about 0.25 Pa s while its holds keep
+      // growing, and one line from 0 to 0.8 Pa s put trial 7's drag at 0.32-0.35 against a true 0.88)
+      const auto window_of = [&](double at) {
+        std::vector<double> all;
+        for (const auto& e : means[c]) all.push_back(e.first);
+        std::sort(all.begin(), all.end());
+        std::size_t i = 0;
+        for (std::size_t k = 0; k < all.size(); ++k)
+          if (std::fabs(all[k] - at) < std::fabs(all[i] - at)) i = k;
+        return std::pair<double, double>{all[i > 0 ? i - 1 : i], all[i + 1 < all.size() ? i + 1 : i]};
+      };
+      const auto model_of = [&](double w0, double w1) {
+        const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
+        std::vector<gap::ResponseRun> rr;
+        if (inside(x.cand.baseline))
+          for (int k = 0; k < st.seeds; ++k) rr.push_back({x.cand.baseline, k, d.base_seeds[static_cast<std::size_t>(k)]});
+        for (const auto& [id, t] : d.tags)
+          if (t.candidate == x.cand.name && t.seed < st.seeds && inside(t.magnitude)) rr.push_back({t.magnitude, t.seed, rows(id)});
+        return gap::fit_response(rr, st.seeds, x.cand.baseline, span);
+      };
+      try {
+        auto [w0, w1] = window_of(x.fitted);
+        for (int round = 0; round < st.leader_steps; ++round) {
+          const gap::ResponseModel m = model_of(w0, w1);
+          const double w = w1 - w0;
+          const gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, w0 - 0.5 * w), std::min(x.cand.hi, w1 + 0.5 * w));
+          const double now = gap::chi2(d.observed - m.predict(x.fitted), m.noise_at(d.noise, x.fitted), d.train);
+          bool near = false;
+          for (const auto& e : means[c]) near = near || std::fabs(e.first - p.best) < tol;
+          const bool go = !near && now - p.chi2_min >= 1.0;
+          x.leader_steps.push_back({p.best, p.chi2_min, now - p.chi2_min, go});
+          if (!go) break;
+          std::printf("demlab gap: leader's response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), x.fitted, p.best);
+          std::fflush(stdout);
+          std::vector<std::string> ids3;
+          for (int k = 0; k < st.seeds; ++k) ids3.push_back(add_run(&x.cand, p.best, k));
+          cache.run(ids3, "leader's step, round " + std::to_string(round + 1));
+          std::vector<VectorXd> ys;
+          for (const auto& id : ids3) ys.push_back(rows(id)), x.runs.push_back(id);
+          if (!gap::has_magnitude(x.evaluated, p.best)) x.evaluated.push_back({p.best, ys.front()});
+          means[c].push_back({p.best, mean_of(ys)});
+          x.all_seeds.push_back(p.best);
+          // the window takes the new magnitude in; a later round looks around it
+          w0 = std::min(w0, p.best), w1 = std::max(w1, p.best);
+          if (round + 1 < st.leader_steps) std::tie(w0, w1) = window_of(p.best);
+        }
+        const gap::ResponseModel m = model_of(w0, w1);
+        const double w = w1 - w0;
+        const gap::Profile inside = gap::response_profile(m, d.observed, d.noise, d.train, w0, w1);
+        gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, w0 - 0.5 * w), std::min(x.cand.hi, w1 + 0.5 * w));
+        x.before_model = x.fitted;
+        x.fitted = inside.best;
+        x.prediction = m.predict(x.fitted);
+        p.best = inside.best;
+        p.chi2_min = inside.chi2_min;
+        p.lo = std::min(p.lo, x.fitted);
+        p.hi = std::max(p.hi, x.fitted);
+        x.profile = p;
+        x.response_model = true;
+        x.response_runs = m.runs;
+        x.response_dof = m.dof;
+        x.response_window = {w0, w1};
+        update_figures();
+      } catch (const std::invalid_argument& e) {
+        std::printf("demlab gap: leader's response model not used for %s: %s\n", x.cand.name.c_str(), e.what());
+        std::fflush(stdout);
+      }
+    }
+  }
+
   // the verdict
   std::vector<int> confirmed;
   for (std::size_t c = 0; c < d.cands.size(); ++c)
@@ -973,6 +1077,15 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         j.end_object();
       }
       j.end_array();
+      if (x.response_model) {
+        j.key("response_model").begin_object().field("runs", x.response_runs).field("dof", x.response_dof).field("magnitude_before", x.before_model);
+        j.key("window").begin_array().value(x.response_window.first).value(x.response_window.second).end_array();
+        j.key("steps").begin_array();
+        for (const auto& m : x.leader_steps)
+          j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("gain", m.gain).field("run", m.run).end_object();
+        j.end_array();
+        j.end_object();
+      }
     } else {
       j.key("parameters").begin_object().field("magnitude", x.cand.baseline + x.score.step).end_object();
       j.key("interval").begin_array().end_array();
@@ -1111,6 +1224,8 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
   s.confirm = static_cast<int>(a.integer("--confirm", s.leaders));
   s.mean_steps = static_cast<int>(a.integer("--mean-steps", 1));
   if (s.mean_steps < 0 || s.mean_steps > 5) throw InputError("demlab gap: --mean-steps " + std::to_string(s.mean_steps) + "; allowed 0-5");
+  s.leader_steps = static_cast<int>(a.integer("--leader-steps", 1));
+  if (s.leader_steps < 0 || s.leader_steps > 5) throw InputError("demlab gap: --leader-steps " + std::to_string(s.leader_steps) + "; allowed 0-5");
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");
   if (s.confirm < 1 || s.confirm > s.leaders) throw InputError("demlab gap: --confirm must be 1..--leaders");

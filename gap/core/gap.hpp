@@ -368,4 +368,37 @@ struct LineStep {
 LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>& means, const Eigen::VectorXd& observed, const Noise& noise,
                           const std::vector<bool>& mask, double lo, double hi, double tol);
 
+// The leader's response model (docs/gap.md, Method step 9): every run of one candidate and the
+// baseline's, pooled. Row k of a run at magnitude eta on packing seed s is a_sk + b_k t + e, with
+// t = (eta - center) / scale, a_sk one offset per seed and per row, b_k one slope per row shared by the
+// seeds, fitted by least squares. So the seed mean's response is a line through all the runs rather
+// than an interpolation between single ones: in selftest trial 5 (drag 0.725 Pa s hidden) the seed
+// means at 0.431 and 0.48 fitted with chi2 7.9 and 11.7 and the true value's with 5.4; one packing's
+// chaotic departures decided the magnitude, and the search stopped at 0.431.
+struct ResponseRun {
+  double eta = 0;
+  int seed = 0;   // the packing seed's index, 0 .. seeds - 1
+  Eigen::VectorXd rows;
+};
+struct ResponseModel {
+  int seeds = 0, runs = 0, dof = 0;   // dof: runs - seeds - 1
+  double center = 0, scale = 1;
+  Eigen::MatrixXd coef;               // (seeds + 1) x rows: the seeds' offsets, then the slope (per unit t)
+  Eigen::VectorXd resid_var;          // per row, the residual variance about the line (0 when dof < 1)
+  Eigen::MatrixXd xtx_inv;            // (X^T X)^-1 of the design
+  std::vector<double> magnitudes;     // the distinct magnitudes fitted, ascending
+  // the seed mean at eta (the mean of the seeds' offsets plus the slope)
+  Eigen::VectorXd predict(double eta) const;
+  // the noise of observed - predict(eta): `base` plus the prediction's own variance, resid_var times the
+  // leverage of the seed mean at eta, on the diagonal
+  Noise noise_at(const Noise& base, double eta) const;
+};
+// Throws std::invalid_argument when the runs do not pin the line down: fewer than two distinct
+// magnitudes, a seed index outside 0 .. seeds - 1 or a seed with no run, rows of differing length.
+ResponseModel fit_response(const std::vector<ResponseRun>& runs, int seeds, double center, double scale);
+// The chi2 profile of the model's seed mean on `mask` over [a, b], with the prediction's variance in
+// the noise at every magnitude; the interval as fit_profile's (chi2 <= min + max(1, min / dof)).
+Profile response_profile(const ResponseModel& m, const Eigen::VectorXd& observed, const Noise& noise, const std::vector<bool>& mask,
+                         double a, double b);
+
 }  // namespace demlab::gap

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -333,6 +334,83 @@ LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>&
   out.eta = next;
   out.promise = std::max(0.0, fb - 0.5 * (fn - fb) * std::fabs(next - b) / std::fabs(b - n));
   return out;
+}
+
+ResponseModel fit_response(const std::vector<ResponseRun>& runs, int seeds, double center, double scale) {
+  if (seeds < 1) throw std::invalid_argument("gap::fit_response: no seed");
+  if (!(scale > 0)) throw std::invalid_argument("gap::fit_response: the magnitude's scale must be positive");
+  if (runs.empty()) throw std::invalid_argument("gap::fit_response: no run");
+  const Eigen::Index n_rows = runs.front().rows.size();
+  std::vector<int> per_seed(static_cast<std::size_t>(seeds), 0);
+  ResponseModel m;
+  for (const auto& r : runs) {
+    if (r.seed < 0 || r.seed >= seeds) throw std::invalid_argument("gap::fit_response: seed index " + std::to_string(r.seed) + " outside 0-" + std::to_string(seeds - 1));
+    if (r.rows.size() != n_rows) throw std::invalid_argument("gap::fit_response: runs with differing numbers of rows");
+    ++per_seed[static_cast<std::size_t>(r.seed)];
+    m.magnitudes.push_back(r.eta);
+  }
+  if (std::find(per_seed.begin(), per_seed.end(), 0) != per_seed.end()) throw std::invalid_argument("gap::fit_response: a seed has no run");
+  std::sort(m.magnitudes.begin(), m.magnitudes.end());
+  m.magnitudes.erase(std::unique(m.magnitudes.begin(), m.magnitudes.end()), m.magnitudes.end());
+  if (m.magnitudes.size() < 2) throw std::invalid_argument("gap::fit_response: fewer than two distinct magnitudes");
+  m.seeds = seeds, m.runs = static_cast<int>(runs.size()), m.center = center, m.scale = scale;
+  m.dof = m.runs - seeds - 1;
+  const Eigen::Index p = seeds + 1;
+  Eigen::MatrixXd x = Eigen::MatrixXd::Zero(m.runs, p), y(m.runs, n_rows);
+  for (int k = 0; k < m.runs; ++k) {
+    x(k, runs[static_cast<std::size_t>(k)].seed) = 1.0;
+    x(k, seeds) = (runs[static_cast<std::size_t>(k)].eta - center) / scale;
+    y.row(k) = runs[static_cast<std::size_t>(k)].rows.transpose();
+  }
+  const Eigen::MatrixXd xtx = x.transpose() * x;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(xtx);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) throw std::invalid_argument("gap::fit_response: the design is singular");
+  m.xtx_inv = ldlt.solve(Eigen::MatrixXd::Identity(p, p));
+  m.coef = m.xtx_inv * (x.transpose() * y);
+  const Eigen::MatrixXd res = y - x * m.coef;
+  m.resid_var = m.dof > 0 ? Eigen::VectorXd(res.colwise().squaredNorm().transpose() / static_cast<double>(m.dof)) : Eigen::VectorXd::Zero(n_rows);
+  return m;
+}
+
+namespace {
+// the design row of the seed mean at eta
+Eigen::VectorXd mean_design(const ResponseModel& m, double eta) {
+  Eigen::VectorXd v = Eigen::VectorXd::Constant(m.seeds + 1, 1.0 / m.seeds);
+  v[m.seeds] = (eta - m.center) / m.scale;
+  return v;
+}
+}  // namespace
+
+Eigen::VectorXd ResponseModel::predict(double eta) const { return coef.transpose() * mean_design(*this, eta); }
+
+Noise ResponseModel::noise_at(const Noise& base, double eta) const {
+  const Eigen::VectorXd v = mean_design(*this, eta);
+  const double lev = v.dot(xtx_inv * v);
+  const Eigen::VectorXd add = resid_var * lev;
+  if (base.cov.size() == 0) return Noise((base.sigma.cwiseAbs2() + add).cwiseSqrt());
+  Eigen::MatrixXd c = base.cov;
+  c.diagonal() += add;
+  return Noise((base.sigma.cwiseAbs2() + add).cwiseSqrt(), c);
+}
+
+Profile response_profile(const ResponseModel& m, const Eigen::VectorXd& observed, const Noise& noise, const std::vector<bool>& mask,
+                         double a, double b) {
+  Profile p;
+  const int n = 201;
+  p.chi2_min = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const double eta = b > a ? a + (b - a) * k / (n - 1) : a;
+    const double c = chi2(observed - m.predict(eta), m.noise_at(noise, eta), mask);
+    p.grid.push_back(eta);
+    p.chi2.push_back(c);
+    if (c < p.chi2_min) p.chi2_min = c, p.best = eta;
+  }
+  const long dof = std::max<long>(1, std::count(mask.begin(), mask.end(), true) - 1);
+  const double delta = std::max(1.0, p.chi2_min / static_cast<double>(dof));
+  p.lo = p.hi = p.best;
+  for (std::size_t k = 0; k < p.grid.size(); ++k)
+    if (p.chi2[k] <= p.chi2_min + delta) p.lo = std::min(p.lo, p.grid[k]), p.hi = std::max(p.hi, p.grid[k]);
+  return p;
 }
 
 }  // namespace demlab::gap

@@ -112,6 +112,25 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
     ASSERT_TRUE(r.find("runs"));
     EXPECT_GE(r.find("runs")->items.size(), 3u);   // screening, at least the seed-1 confirmation, one search run or more
   }
+  // the leader, and only the leader, carries its response model (docs/gap.md, Method step 9): a line
+  // through the baseline's 2 runs and the candidate's (its confirmation's 2 at least; its seed-0 search
+  // shares a run with them when the search ends on its screening magnitude), reported inside its own
+  // interval
+  int models = 0;
+  for (const auto& r : g.find("ranking")->items) {
+    const demlab::JsonValue* m = r.find("response_model");
+    if (!m) continue;
+    ++models;
+    EXPECT_GE(m->number_or("runs", 0), 4.0) << r.string_or("effect", "?");
+    EXPECT_EQ(m->number_or("dof", -1), m->number_or("runs", 0) - 3.0) << "2 seed offsets and a slope";
+    const double mag = r.number_or("parameters.magnitude", -1);
+    ASSERT_TRUE(r.find("interval") && r.find("interval")->items.size() == 2u);
+    EXPECT_LE(r.find("interval")->items[0].number, mag);
+    EXPECT_GE(r.find("interval")->items[1].number, mag);
+    ASSERT_TRUE(m->find("steps"));
+    EXPECT_GE(m->find("steps")->items.size(), 1u);
+  }
+  EXPECT_EQ(models, 1);
   const std::string effect = g.string_or("diagnosis.effect", "?");
   EXPECT_TRUE(kVocabulary.count(effect)) << effect;
   const std::string kind = g.string_or("diagnosis.kind", "?");

@@ -1,10 +1,12 @@
 // The gap diagnosis's pieces without DEM runs: observation files (and their errors), the observable
 // vector, the score test on a linear model with a known answer, the profile fit, chi-square tails,
 // the catalogue's overrides (every one yields a valid scenario), and the JSON reader.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <random>
 #include <string>
 
@@ -639,6 +641,101 @@ TEST(Stats, LineSearchStepsOutwardsFromAnEndThenToTheProfilesMinimum) {
   EXPECT_NEAR(s.eta, 0.23, 1e-12);
   EXPECT_FALSE(std::isfinite(line_search_step(points({0.0, 0.2}), observed, noise, all, 0.0, 0.2, tol).eta));
   EXPECT_FALSE(std::isfinite(line_search_step(points({0.5}), observed, noise, all, 0.0, 1.0, tol).eta));
+}
+
+// The leader's response model: seed offsets and one slope per row through every run. On exact data
+// it is the truth; with a chaotic scatter per run it finds the magnitude better than the runs one by one
+// do, and its prediction's variance grows away from the runs.
+TEST(Stats, TheResponseModelIsALineThroughEveryRunWithSeedOffsets) {
+  const int seeds = 3, rows = 6;
+  const double truth = 0.72;
+  Eigen::VectorXd slope(rows), off0(rows);
+  for (int k = 0; k < rows; ++k) slope[k] = 0.5 + 0.3 * k, off0[k] = 1.0 + 0.1 * k;
+  const auto exact = [&](double eta, int s) -> Eigen::VectorXd { return off0 + Eigen::VectorXd::Constant(rows, 0.2 * s) + slope * eta; };
+  std::vector<ResponseRun> runs;
+  for (int s = 0; s < seeds; ++s) runs.push_back({0.0, s, exact(0.0, s)}), runs.push_back({0.43, s, exact(0.43, s)});
+  for (double e : {0.32, 0.37, 0.5}) runs.push_back({e, 0, exact(e, 0)});
+  const ResponseModel m = fit_response(runs, seeds, 0.0, 1.0);
+  EXPECT_EQ(m.runs, 9);
+  EXPECT_EQ(m.dof, 5);
+  EXPECT_EQ(m.magnitudes.size(), 5u);
+  EXPECT_LT((m.coef.row(seeds).transpose() - slope).norm(), 1e-10);
+  EXPECT_LT(m.resid_var.norm(), 1e-20);
+  const Eigen::VectorXd mean_at_truth = off0 + Eigen::VectorXd::Constant(rows, 0.2) + slope * truth;
+  EXPECT_LT((m.predict(truth) - mean_at_truth).norm(), 1e-10);
+  const Noise noise(Eigen::VectorXd::Constant(rows, 0.05));
+  const std::vector<bool> all(rows, true);
+  const Profile p = response_profile(m, mean_at_truth, noise, all, 0.0, 1.0);
+  EXPECT_NEAR(p.best, truth, 1.0 / 200 + 1e-12) << "an extrapolation of the line, beyond every run";
+  EXPECT_LT(p.chi2_min, 0.01);
+  EXPECT_LE(p.lo, truth);
+  EXPECT_GE(p.hi, truth);
+
+  // a chaotic scatter of 0.15 per run (three times the noise): over 200 draws, the model's magnitude
+  // against the best single run's (the lowest chi2 among the magnitudes run on every seed, as the
+  // seed-mean step keeps) and the interpolation through seed 0's runs
+  std::mt19937 rng(7);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<double> err_model, err_runs;
+  int covered = 0;
+  for (int draw = 0; draw < 200; ++draw) {
+    std::vector<ResponseRun> rr;
+    std::map<double, std::vector<Eigen::VectorXd>> by_eta;
+    const auto add = [&](double eta, int s) {
+      Eigen::VectorXd y = exact(eta, s);
+      for (int k = 0; k < rows; ++k) y[k] += 0.15 * z(rng);
+      rr.push_back({eta, s, y});
+      by_eta[eta].push_back(y);
+    };
+    for (int s = 0; s < seeds; ++s) add(0.0, s), add(0.43, s), add(0.48, s);
+    for (double e : {0.32, 0.37, 0.5}) add(e, 0);
+    Eigen::VectorXd obs = mean_at_truth;
+    for (int k = 0; k < rows; ++k) obs[k] += 0.05 * z(rng);
+    const ResponseModel mm = fit_response(rr, seeds, 0.0, 1.0);
+    const Noise chaos(Eigen::VectorXd::Constant(rows, std::hypot(0.05, 0.15)));
+    const Profile pp = response_profile(mm, obs, chaos, all, 0.0, 1.0);
+    err_model.push_back(std::fabs(pp.best - truth));
+    covered += pp.lo <= truth && truth <= pp.hi;
+    double best = 0, best_chi2 = 1e300;
+    for (const auto& [eta, ys] : by_eta) {
+      if (ys.size() < static_cast<std::size_t>(seeds)) continue;
+      Eigen::VectorXd mean = Eigen::VectorXd::Zero(rows);
+      for (const auto& y : ys) mean += y / static_cast<double>(seeds);
+      const double c = chi2(obs - mean, chaos, all);
+      if (c < best_chi2) best_chi2 = c, best = eta;
+    }
+    err_runs.push_back(std::fabs(best - truth));
+  }
+  std::sort(err_model.begin(), err_model.end());
+  std::sort(err_runs.begin(), err_runs.end());
+  EXPECT_LT(err_model[100], 0.5 * err_runs[100]) << "median errors: model " << err_model[100] << ", best run " << err_runs[100];
+  EXPECT_LT(err_model[100], 0.1 * truth);
+  EXPECT_GT(covered, 120) << "the interval holds the truth in " << covered << " of 200 draws";
+
+  // the prediction's variance grows away from the runs: at 0.43 it is below the scatter's, at 1.0 above
+  {
+    std::vector<ResponseRun> rr = runs;
+    for (std::size_t k = 0; k < rr.size(); ++k) rr[k].rows[0] += (k % 2 ? 0.1 : -0.1);
+    const ResponseModel mm = fit_response(rr, seeds, 0.0, 1.0);
+    ASSERT_GT(mm.resid_var[0], 0.0);
+    const double near = mm.noise_at(noise, 0.43).sigma[0], far = mm.noise_at(noise, 1.0).sigma[0];
+    EXPECT_GT(near, 0.05);
+    EXPECT_GT(far, near);
+    EXPECT_DOUBLE_EQ(mm.noise_at(noise, 1.0).sigma[1], mm.noise_at(noise, 1.0).sigma[1]);
+    Eigen::MatrixXd cov = Eigen::MatrixXd::Identity(rows, rows) * 0.0025;
+    cov(0, 1) = cov(1, 0) = 0.001;
+    const Noise nc(Eigen::VectorXd::Constant(rows, 0.05), cov);
+    const Noise at = mm.noise_at(nc, 1.0);
+    EXPECT_DOUBLE_EQ(at.cov(0, 1), 0.001) << "the prediction's variance is on the diagonal only";
+    EXPECT_NEAR(at.cov(0, 0), far * far, 1e-12);
+  }
+
+  // runs that do not pin the line down
+  EXPECT_THROW(fit_response({{0.4, 0, exact(0.4, 0)}, {0.4, 1, exact(0.4, 1)}}, 2, 0.0, 1.0), std::invalid_argument) << "one magnitude";
+  EXPECT_THROW(fit_response({{0.0, 0, exact(0.0, 0)}, {0.4, 0, exact(0.4, 0)}}, 2, 0.0, 1.0), std::invalid_argument) << "seed 1 has no run";
+  EXPECT_THROW(fit_response({{0.0, 0, exact(0.0, 0)}, {0.4, 2, exact(0.4, 2)}}, 2, 0.0, 1.0), std::invalid_argument) << "seed 2 of 2";
+  EXPECT_THROW(fit_response({{0.0, 0, exact(0.0, 0)}, {0.4, 0, Eigen::VectorXd::Zero(2)}}, 1, 0.0, 1.0), std::invalid_argument) << "rows";
+  EXPECT_THROW(fit_response(runs, seeds, 0.0, 0.0), std::invalid_argument) << "scale 0";
 }
 
 // Trial 8 of the selftest (creep 0.235 hidden): the baseline within noise by the omnibus test, but creep

@@ -2,6 +2,7 @@
 // (science.md 6.3), and 1-D profile fits from evaluated magnitudes.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -158,20 +159,15 @@ Eigen::VectorXd interpolate(const std::vector<std::pair<double, Eigen::VectorXd>
   return e.back().second;
 }
 
-Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, const Eigen::VectorXd& observed, const Noise& noise,
-                    const std::vector<bool>& mask, double lo, double hi) {
+namespace {
+// chi2_at on n magnitudes evenly spaced over [a, b] (one when b <= a): the minimum and the
+// chi2 <= min + max(1, min / dof) interval, dof the rows in `mask` minus one
+Profile profile_on_grid(double a, double b, int n, const std::vector<bool>& mask, const std::function<double(double)>& chi2_at) {
   Profile p;
-  const Eigen::MatrixXd w = weight_matrix(noise, mask);
-  // only between evaluated magnitudes: the interpolation is not trusted outside them
-  double emin = ev.front().first, emax = ev.front().first;
-  for (const auto& x : ev) emin = std::min(emin, x.first), emax = std::max(emax, x.first);
-  const double a = std::max(lo, emin), b = std::min(hi, emax);
-  const int n = 401;
   p.chi2_min = std::numeric_limits<double>::infinity();
   for (int k = 0; k < n; ++k) {
     const double eta = b > a ? a + (b - a) * k / (n - 1) : a;
-    const Eigen::VectorXd r = observed - interpolate(ev, eta);
-    const double c = r.dot(w * r);
+    const double c = chi2_at(eta);
     p.grid.push_back(eta);
     p.chi2.push_back(c);
     if (c < p.chi2_min) p.chi2_min = c, p.best = eta;
@@ -182,6 +178,19 @@ Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, c
   for (std::size_t k = 0; k < p.grid.size(); ++k)
     if (p.chi2[k] <= p.chi2_min + delta) p.lo = std::min(p.lo, p.grid[k]), p.hi = std::max(p.hi, p.grid[k]);
   return p;
+}
+}  // namespace
+
+Profile fit_profile(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, const Eigen::VectorXd& observed, const Noise& noise,
+                    const std::vector<bool>& mask, double lo, double hi) {
+  const Eigen::MatrixXd w = weight_matrix(noise, mask);
+  // only between evaluated magnitudes: the interpolation is not trusted outside them
+  double emin = ev.front().first, emax = ev.front().first;
+  for (const auto& x : ev) emin = std::min(emin, x.first), emax = std::max(emax, x.first);
+  return profile_on_grid(std::max(lo, emin), std::min(hi, emax), 401, mask, [&](double eta) {
+    const Eigen::VectorXd r = observed - interpolate(ev, eta);
+    return r.dot(w * r);
+  });
 }
 
 bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& ev, double eta) {
@@ -395,22 +404,7 @@ Noise ResponseModel::noise_at(const Noise& base, double eta) const {
 
 Profile response_profile(const ResponseModel& m, const Eigen::VectorXd& observed, const Noise& noise, const std::vector<bool>& mask,
                          double a, double b) {
-  Profile p;
-  const int n = 201;
-  p.chi2_min = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < n; ++k) {
-    const double eta = b > a ? a + (b - a) * k / (n - 1) : a;
-    const double c = chi2(observed - m.predict(eta), m.noise_at(noise, eta), mask);
-    p.grid.push_back(eta);
-    p.chi2.push_back(c);
-    if (c < p.chi2_min) p.chi2_min = c, p.best = eta;
-  }
-  const long dof = std::max<long>(1, std::count(mask.begin(), mask.end(), true) - 1);
-  const double delta = std::max(1.0, p.chi2_min / static_cast<double>(dof));
-  p.lo = p.hi = p.best;
-  for (std::size_t k = 0; k < p.grid.size(); ++k)
-    if (p.chi2[k] <= p.chi2_min + delta) p.lo = std::min(p.lo, p.grid[k]), p.hi = std::max(p.hi, p.grid[k]);
-  return p;
+  return profile_on_grid(a, b, 201, mask, [&](double eta) { return chi2(observed - m.predict(eta), m.noise_at(noise, eta), mask); });
 }
 
 }  // namespace demlab::gap

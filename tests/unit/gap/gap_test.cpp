@@ -721,7 +721,7 @@ TEST(Stats, TheResponseModelIsALineThroughEveryRunWithSeedOffsets) {
     const double near = mm.noise_at(noise, 0.43).sigma[0], far = mm.noise_at(noise, 1.0).sigma[0];
     EXPECT_GT(near, 0.05);
     EXPECT_GT(far, near);
-    EXPECT_DOUBLE_EQ(mm.noise_at(noise, 1.0).sigma[1], mm.noise_at(noise, 1.0).sigma[1]);
+    EXPECT_NEAR(mm.noise_at(noise, 1.0).sigma[1], 0.05, 1e-9) << "a row the line fits exactly adds nothing";
     Eigen::MatrixXd cov = Eigen::MatrixXd::Identity(rows, rows) * 0.0025;
     cov(0, 1) = cov(1, 0) = 0.001;
     const Noise nc(Eigen::VectorXd::Constant(rows, 0.05), cov);

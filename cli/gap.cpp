@@ -874,6 +874,15 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   d.run_ids.insert(base_ids.begin(), base_ids.end());
   for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
   for (const auto& id : d.run_ids) d.run_seconds += cache.result(id).wall_time_s;
+  // the verdict goes to the log before any --evaluate runs: a run stopped during them keeps it
+  if (best >= 0)
+    std::printf("demlab gap: verdict %s (%s), confidence %.2f; best candidate %s at %.4g (%.4g to %.4g) %s; %zu runs, %.0f run-s, %.0f s\n",
+                d.effect.c_str(), d.kind.c_str(), d.confidence, d.cands[best].cand.name.c_str(), d.cands[best].fitted, d.cands[best].profile.lo,
+                d.cands[best].profile.hi, d.cands[best].cand.unit.c_str(), d.run_ids.size(), d.run_seconds, d.wall_s);
+  else
+    std::printf("demlab gap: verdict %s (%s), confidence %.2f; no candidate confirmed; %zu runs, %.0f run-s, %.0f s\n", d.effect.c_str(),
+                d.kind.c_str(), d.confidence, d.run_ids.size(), d.run_seconds, d.wall_s);
+  std::fflush(stdout);
   if (!st.hypotheses.empty()) {
     std::vector<std::string> hyp_ids;
     for (const auto& [name, value] : st.hypotheses) {

@@ -205,7 +205,12 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   ASSERT_TRUE(h.find("runs"));
   EXPECT_EQ(h.find("runs")->items.size(), 2u);
   EXPECT_LT(h.number_or("heldout_chi2", 1e300), g3.number_or("gap_before.heldout_chi2", 0)) << "the truth predicts the held-out rows better than the baseline";
-  EXPECT_NE(read(dir_ / "gap3.log").find("(--evaluate)"), std::string::npos) << read(dir_ / "gap3.log");
+  const std::string log3 = read(dir_ / "gap3.log");
+  EXPECT_NE(log3.find("(--evaluate)"), std::string::npos) << log3;
+  // the verdict is in the log before the --evaluate runs start: a run stopped during them keeps it
+  const auto verdict_at = log3.find("demlab gap: verdict " + effect);
+  EXPECT_NE(verdict_at, std::string::npos) << log3;
+  EXPECT_LT(verdict_at, log3.find("--evaluate on every seed")) << log3;
   EXPECT_FALSE(g2.find("hypotheses")) << "no --evaluate, no hypotheses";
   EXPECT_NE(read(dir_ / "gap" / "report.html").find("Evaluated magnitudes"), std::string::npos) << "the report lists them";
 }

@@ -1433,6 +1433,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     double effect_chi2 = std::nan(""), effect_p = std::nan("");   // hidden run against its twin
     bool detectable = false;
     double excess_shrink = std::nan("");   // the shrink of the held-out gap above the noise (gap.json gap_after)
+    // the named candidate's interval and fitted-row chi2 (when it names the hidden cause): whether the
+    // interval holds the truth, and whether the truth fits the fitted rows better by more than one
+    // magnitude's likelihood ratio at p = 0.05 (3.84), i.e. whether these rows could tell them apart
+    double lo = std::nan(""), hi = std::nan(""), named_fit_chi2 = std::nan("");
     int runs = 0;
     double run_seconds = 0;   // the trial's runs (diagnosis, observation, twin), their recorded wall times
     // the hidden cause at its true magnitude on the diagnosis's seeds, judged as its candidates are: how
@@ -1447,6 +1451,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
   };
+  const auto in_interval = [](const Record& r) { return r.ok && r.magnitude >= r.lo && r.magnitude <= r.hi; };
+  const auto resolved = [](const Record& r) { return r.ok && r.truth && r.truth->chi2_train < r.named_fit_chi2 - 3.84; };
   // selftest.json, rewritten after every trial ("complete": false until the last)
   auto write_selftest = [&](bool complete) {
     JsonWriter j;
@@ -1465,7 +1471,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.end_array();
     j.key("trials").begin_array();
     std::map<std::string, std::map<std::string, int>> confusion;
-    int correct = 0, detectable = 0, consistent = 0;
+    int correct = 0, detectable = 0, consistent = 0, covered = 0, resolvable = 0;
     std::vector<double> mag_err, shrink, excess_shrink, truth_shrink;
     for (const Record& r : done) {
       j.begin_object();
@@ -1491,9 +1497,12 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       j.field("wall_time_s", r.wall);
       j.field("runs", r.runs);
       j.field("run_seconds", r.run_seconds);
+      j.key("fitted_interval").begin_array().value(r.lo).value(r.hi).end_array();
+      j.field("truth_in_interval", in_interval(r));
       if (r.truth) {
         j.key("truth").begin_object();
         j.field("fit_chi2", r.truth->chi2_train).field("heldout_chi2", r.truth->chi2_test).field("heldout_rms_z", r.truth->gap_after);
+        j.field("fit_chi2_minus_named", r.truth->chi2_train - r.named_fit_chi2).field("resolved", resolved(r));
         j.field("shrink", shrink_of(r.before, r.truth->gap_after)).field("run_seconds", r.truth->run_seconds);
         j.end_object();
       }
@@ -1504,6 +1513,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       consistent += r.ok || (r.hidden != "none" && !r.detectable && r.named == "none");
       if (r.truth) truth_shrink.push_back(shrink_of(r.before, r.truth->gap_after));
       if (r.ok && r.hidden != "none") {
+        covered += in_interval(r);
+        resolvable += resolved(r);
         mag_err.push_back(r.err);
         shrink.push_back(r.shrink);
         excess_shrink.push_back(r.excess_shrink);
@@ -1526,6 +1537,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("median_magnitude_error", median(mag_err));
     j.field("within_25_percent", static_cast<int>(std::count_if(mag_err.begin(), mag_err.end(), [](double e) { return e <= 0.25; })));
     j.field("named_effects", static_cast<int>(mag_err.size()));
+    j.field("truth_in_interval", covered);
+    j.field("truth_resolved_from_named", resolvable);
     j.field("median_shrink", median(shrink));
     j.field("shrink_at_least_60_percent", static_cast<int>(std::count_if(shrink.begin(), shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("median_excess_shrink", median(excess_shrink));
@@ -1565,6 +1578,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       if (r.ok && x.hidden != "none") {
         r.fitted = b.fitted;
         r.err = std::fabs(r.fitted - x.magnitude) / std::max(std::fabs(x.magnitude - x.baseline), 1e-12);
+        r.lo = b.profile.lo, r.hi = b.profile.hi, r.named_fit_chi2 = b.chi2_train;
       }
     }
     if (!d.hypotheses.empty()) r.truth = d.hypotheses.front();
@@ -1595,6 +1609,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     if (r.truth)
       std::printf("demlab gap selftest: trial %d: the truth on the diagnosis's seeds: fitted-row chi2 %.1f, held-out chi2 %.1f, held-out rms z %.2f -> %.2f (shrink %.0f%%)\n",
                   t, r.truth->chi2_train, r.truth->chi2_test, d.gap_before, r.truth->gap_after, 100 * shrink_of(d.gap_before, r.truth->gap_after));
+    if (r.truth && r.ok)
+      std::printf("demlab gap selftest: trial %d: fitted %.4g (%.4g to %.4g) against the true %.4g, %s the interval; fitted-row chi2 %.1f named, %.1f the truth: %s\n",
+                  t, r.fitted, r.lo, r.hi, r.magnitude, in_interval(r) ? "inside" : "outside", r.named_fit_chi2, r.truth->chi2_train,
+                  resolved(r) ? "these rows tell them apart" : "these rows do not tell them apart (3.84)");
     std::fflush(stdout);
   }
   return 0;

@@ -251,6 +251,30 @@ TEST_F(Gap, SelftestWritesItsTrials) {
     for (const auto& r : g.find("ranking")->items)
       for (const auto& id : r.find("runs")->items)
         for (const auto& hid : h.find("runs")->items) EXPECT_NE(id.string, hid.string) << "a truth run among " << r.string_or("effect", "?") << "'s";
+    // named right: the fitted interval is gap.json's, whether it holds the truth, and whether the truth
+    // fits the fitted rows better than the named magnitude by more than 3.84
+    ASSERT_TRUE(t.find("fitted_interval") && t.find("fitted_interval")->items.size() == 2u);
+    if (named == hidden) {
+      const double lo = t.find("fitted_interval")->items[0].number, hi = t.find("fitted_interval")->items[1].number;
+      ASSERT_TRUE(g.at("diagnosis.parameters.interval") && g.at("diagnosis.parameters.interval")->items.size() == 2u);
+      EXPECT_DOUBLE_EQ(lo, g.at("diagnosis.parameters.interval")->items[0].number);
+      EXPECT_DOUBLE_EQ(hi, g.at("diagnosis.parameters.interval")->items[1].number);
+      EXPECT_LE(lo, t.number_or("fitted_magnitude", -1));
+      EXPECT_GE(hi, t.number_or("fitted_magnitude", 1e300));
+      const double m = t.number_or("true_magnitude", -1);
+      EXPECT_EQ(t.find("truth_in_interval")->boolean, m >= lo && m <= hi);
+      const double dchi2 = t.number_or("truth.fit_chi2_minus_named", 1e300);
+      for (const auto& r : g.find("ranking")->items) {
+        if (r.string_or("effect", "") == named) {
+          EXPECT_NEAR(dchi2, t.number_or("truth.fit_chi2", 0) - r.number_or("fit_chi2", 0), 1e-9);
+        }
+      }
+      ASSERT_TRUE(t.at("truth.resolved"));
+      EXPECT_EQ(t.at("truth.resolved")->boolean, dchi2 < -3.84);
+      EXPECT_EQ(s.number_or("summary.truth_in_interval", -1), (m >= lo && m <= hi) ? 1 : 0);
+    } else {
+      EXPECT_FALSE(t.find("truth_in_interval")->boolean) << "named wrong: no interval of the hidden cause";
+    }
   } else {
     EXPECT_FALSE(t.find("truth")) << "nothing hidden, nothing to judge";
   }

@@ -270,6 +270,10 @@ struct Diagnosis {
   double wall_s = 0;                // the diagnosis's wall time, up to its verdict (--evaluate runs excluded)
   std::set<std::string> run_ids;   // every run the diagnosis used (--evaluate's are in hypotheses[].runs)
   double run_seconds = 0;          // their wall times summed, as recorded when each ran (cached or not)
+  // the median recorded wall time of the baseline's runs: run_seconds in units of it is the diagnosis's
+  // cost on any host (the VM's hosts differ by 3-5x in speed: docs/performance.md)
+  double baseline_run_seconds = 0;
+  std::vector<std::string> baseline_runs;   // the baseline on each seed
 };
 
 // The scenario of one run: the base with `ov`, the common overrides (the load cap unless `capped` is
@@ -874,6 +878,13 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   d.run_ids.insert(base_ids.begin(), base_ids.end());
   for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
   for (const auto& id : d.run_ids) d.run_seconds += cache.result(id).wall_time_s;
+  {
+    std::vector<double> bw;
+    for (const auto& id : base_ids) bw.push_back(cache.result(id).wall_time_s);
+    d.baseline_runs = base_ids;
+    std::sort(bw.begin(), bw.end());
+    d.baseline_run_seconds = bw.size() % 2 ? bw[bw.size() / 2] : 0.5 * (bw[bw.size() / 2 - 1] + bw[bw.size() / 2]);
+  }
   // the verdict goes to the log before any --evaluate runs: a run stopped during them keeps it
   if (best >= 0)
     std::printf("demlab gap: verdict %s (%s), confidence %.2f; best candidate %s at %.4g (%.4g to %.4g) %s; %zu runs, %.0f run-s, %.0f s\n",
@@ -969,6 +980,11 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   // the cost whether or not the runs came from the cache: the runs' own wall times
   j.field("runs", static_cast<int>(d.run_ids.size()));
   j.field("run_seconds", d.run_seconds);
+  j.key("baseline_runs").begin_array();
+  for (const auto& id : d.baseline_runs) j.value(id);
+  j.end_array();
+  j.field("baseline_run_seconds", d.baseline_run_seconds);
+  j.field("cost_in_baseline_runs", d.baseline_run_seconds > 0 ? d.run_seconds / d.baseline_run_seconds : std::nan(""));
   // where
   j.key("where").begin_object();
   j.field("chi2", d.x2_all);
@@ -1277,6 +1293,9 @@ void print_diagnosis(const Diagnosis& d, const fs::path& out) {
                 h.chi2_test, h.gap_after, 100.0 * shrink_of(d.gap_before, h.gap_after));
   std::printf("demlab gap: diagnosis: %s (%s), confidence %.2f; %s/gap.json, report.html\n", d.effect.c_str(), d.kind.c_str(), d.confidence,
               out.string().c_str());
+  if (d.baseline_run_seconds > 0)
+    std::printf("demlab gap: cost: %zu runs, %.0f run-s = %.1f baseline runs of %.0f s; %.0f s here\n", d.run_ids.size(), d.run_seconds,
+                d.run_seconds / d.baseline_run_seconds, d.baseline_run_seconds, d.wall_s);
 }
 
 int gap_report(const fs::path& out) {

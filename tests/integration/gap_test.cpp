@@ -192,6 +192,14 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_EQ(g2.number_or("runs", -1), static_cast<double>(cases)) << "this diagnosis used every cached run";
   EXPECT_GT(g.number_or("run_seconds", 0), 0.0);
   EXPECT_EQ(g2.number_or("run_seconds", -1), g.number_or("run_seconds", -2));
+  // the host-independent cost: run_seconds in units of the median baseline run (of 2 seeds: their mean)
+  ASSERT_TRUE(g.find("baseline_runs") && g.find("baseline_runs")->items.size() == 2u);
+  double base_walls = 0;
+  for (const auto& id : g.find("baseline_runs")->items)
+    base_walls += demlab::read_json_file((dir_ / "gap" / "cache" / "cases" / id.string / "run" / "summary.json").string()).number_or("wall_time_s", -1e9);
+  EXPECT_NEAR(g.number_or("baseline_run_seconds", -1), base_walls / 2, 1e-9);
+  EXPECT_NEAR(g.number_or("cost_in_baseline_runs", -1), g.number_or("run_seconds", 0) / (base_walls / 2), 1e-9);
+  EXPECT_GT(g.number_or("cost_in_baseline_runs", -1), 1.0) << "a diagnosis is more than its baseline";
 
   // --evaluate: the hidden magnitude run on both seeds and judged on the same rows, the verdict unchanged
   ASSERT_EQ(demlab(cmd + " --evaluate buoyancy=700", dir_ / "gap3.log"), 0) << read(dir_ / "gap3.log");

@@ -512,6 +512,14 @@ def gap_figures(gap_dir):
     return g
 
 
+def cost_line(g):
+    """The diagnosis's cost: its runs, their wall times summed, and that in baseline runs (any host)."""
+    if g.get("cost_in_baseline_runs") is None:   # gap.json written before 2026-12-19
+        return "<p>%d runs, %.0f run-seconds.</p>" % (g.get("runs", 0), g.get("run_seconds", 0))
+    return "<p>%d runs, %.0f run-seconds: %.1f times a baseline run (%.0f s, the median of its seeds).</p>" % (
+        g["runs"], g["run_seconds"], g["cost_in_baseline_runs"], g["baseline_run_seconds"])
+
+
 def gap_report(gap_dir, out):
     g = gap_figures(gap_dir)
     d = g["diagnosis"]
@@ -523,6 +531,7 @@ def gap_report(gap_dir, out):
             "<p>Observed <code>%s</code> (%s); baseline <code>%s</code> on %d packing seeds; held out: <code>%s</code>; "
             "demlab %s (commit %s); %.0f s.</p>" % (e(g["observed"]), e(g["observed_source"]), e(g["scenario"]), g["seeds"], e(g["holdout"]),
                                                     e(g["software_version"]), e(g["commit"]), g["wall_time_s"]),
+            cost_line(g),
             "<h2>Diagnosis: %s (%s), confidence %.2f</h2>" % (e(d["effect"]), e(d["kind"]), d["confidence"])]
     if d.get("parameters"):
         pr = d["parameters"]

@@ -221,6 +221,7 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_LT(verdict_at, log3.find("--evaluate on every seed")) << log3;
   EXPECT_FALSE(g2.find("hypotheses")) << "no --evaluate, no hypotheses";
   EXPECT_NE(read(dir_ / "gap" / "report.html").find("Evaluated magnitudes"), std::string::npos) << "the report lists them";
+  EXPECT_NE(read(dir_ / "gap" / "report.html").find("times a baseline run"), std::string::npos) << "the report gives the cost";
 }
 
 TEST_F(Gap, SelftestWritesItsTrials) {

@@ -295,6 +295,12 @@ VectorXd mean_of(const std::vector<VectorXd>& v) {
 // The held-out gap's shrink (rms z) from `before` to `after`; 0 when there was no gap
 double shrink_of(double before, double after) { return before > 0 ? 1.0 - after / before : 0.0; }
 
+double median_of(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
 Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& cache) {
   const auto t0 = std::chrono::steady_clock::now();
   Diagnosis d;
@@ -878,12 +884,11 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   d.run_ids.insert(base_ids.begin(), base_ids.end());
   for (const auto& x : d.cands) d.run_ids.insert(x.runs.begin(), x.runs.end());
   for (const auto& id : d.run_ids) d.run_seconds += cache.result(id).wall_time_s;
+  d.baseline_runs = base_ids;
   {
     std::vector<double> bw;
     for (const auto& id : base_ids) bw.push_back(cache.result(id).wall_time_s);
-    d.baseline_runs = base_ids;
-    std::sort(bw.begin(), bw.end());
-    d.baseline_run_seconds = bw.size() % 2 ? bw[bw.size() / 2] : 0.5 * (bw[bw.size() / 2 - 1] + bw[bw.size() / 2]);
+    d.baseline_run_seconds = median_of(bw);
   }
   // the verdict goes to the log before any --evaluate runs: a run stopped during them keeps it
   if (best >= 0)
@@ -1465,11 +1470,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   std::vector<Record> done;
   std::set<std::string> all_runs;   // every run of the selftest so far
   double all_run_seconds = 0;
-  auto median = [](std::vector<double> v) {
-    if (v.empty()) return std::nan("");
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-  };
+  const auto median = median_of;
   const auto in_interval = [](const Record& r) { return r.ok && r.magnitude >= r.lo && r.magnitude <= r.hi; };
   const auto resolved = [](const Record& r) { return r.ok && r.truth && r.truth->chi2_train < r.named_fit_chi2 - 3.84; };
   // selftest.json, rewritten after every trial ("complete": false until the last)

@@ -217,8 +217,10 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_NE(log3.find("(--evaluate)"), std::string::npos) << log3;
   // the verdict is in the log before the --evaluate runs start: a run stopped during them keeps it
   const auto verdict_at = log3.find("demlab gap: verdict " + effect);
+  const auto evaluate_at = log3.find("--evaluate on every seed");
   EXPECT_NE(verdict_at, std::string::npos) << log3;
-  EXPECT_LT(verdict_at, log3.find("--evaluate on every seed")) << log3;
+  ASSERT_NE(evaluate_at, std::string::npos) << "the --evaluate runs' progress: " << log3;
+  EXPECT_LT(verdict_at, evaluate_at) << log3;
   EXPECT_FALSE(g2.find("hypotheses")) << "no --evaluate, no hypotheses";
   EXPECT_NE(read(dir_ / "gap" / "report.html").find("Evaluated magnitudes"), std::string::npos) << "the report lists them";
   EXPECT_NE(read(dir_ / "gap" / "report.html").find("times a baseline run"), std::string::npos) << "the report gives the cost";
@@ -273,11 +275,10 @@ TEST_F(Gap, SelftestWritesItsTrials) {
       const double m = t.number_or("true_magnitude", -1);
       EXPECT_EQ(t.find("truth_in_interval")->boolean, m >= lo && m <= hi);
       const double dchi2 = t.number_or("truth.fit_chi2_minus_named", 1e300);
-      for (const auto& r : g.find("ranking")->items) {
-        if (r.string_or("effect", "") == named) {
-          EXPECT_NEAR(dchi2, t.number_or("truth.fit_chi2", 0) - r.number_or("fit_chi2", 0), 1e-9);
-        }
-      }
+      const auto& ranking = g.find("ranking")->items;
+      const auto entry = std::find_if(ranking.begin(), ranking.end(), [&](const demlab::JsonValue& r) { return r.string_or("effect", "") == named; });
+      ASSERT_NE(entry, ranking.end()) << "the named candidate is in the ranking";
+      EXPECT_NEAR(dchi2, t.number_or("truth.fit_chi2", 0) - entry->number_or("fit_chi2", 0), 1e-9);
       ASSERT_TRUE(t.at("truth.resolved"));
       EXPECT_EQ(t.at("truth.resolved")->boolean, dchi2 < -3.84);
       EXPECT_EQ(s.number_or("summary.truth_in_interval", -1), (m >= lo && m <= hi) ? 1 : 0);

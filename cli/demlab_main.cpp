@@ -46,6 +46,8 @@ constexpr CommandHelp kCommands[] = {
      "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--max-kPa P|none] [--no-truth] [--cache DIR] "
      "[the diagnosis options of `gap`] [-j N] --out DIR",
      "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json"},
+    {"gap fields", "gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] --out FILE.h5",
+     "a field observation (fields.h5: the DIC-like maximum shear strain at the given loads) from a demlab results folder"},
     {"plot", "plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]",
      "figures (PNG) from a results or sweep folder"},
     {"report", "report DIR [--out FILE]", "a self-contained HTML report: scenario, figures, tables, the paper's findings beside demlab's"},
@@ -73,7 +75,7 @@ bool command_help(int argc, char** argv) {
   for (int k = 2; k < argc; ++k) asked = asked || std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h";
   if (!asked) return false;
   std::string name = argv[1];
-  if (name == "gap" && argc > 2 && std::string(argv[2]) == "selftest") name = "gap selftest";
+  if (name == "gap" && argc > 2 && (std::string(argv[2]) == "selftest" || std::string(argv[2]) == "fields")) name = "gap " + std::string(argv[2]);
   for (const CommandHelp& c : kCommands) {
     if (name != c.name) continue;
     std::printf("usage: demlab %s\n  %s\n", c.synopsis, c.summary);

@@ -26,6 +26,7 @@
 
 #include "cli/cli.hpp"
 #include "cli/executor.hpp"
+#include "core/fields.hpp"
 #include "core/gap.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
@@ -936,7 +937,8 @@ void write_predictions_csv(const fs::path& out, const Diagnosis& d) {
   std::string names;
   for (const auto& f : d.features) {
     char b[96];
-    std::snprintf(b, sizeof b, "%s%s%s@%.4g", names.empty() ? "" : ",", f.observable.c_str(), f.held_out ? "(held out)" : "", f.load_kPa);
+    const std::string what = f.region.empty() ? f.observable : f.observable + ":" + f.region;
+    std::snprintf(b, sizeof b, "%s%s%s@%.4g", names.empty() ? "" : ",", what.c_str(), f.held_out ? "(held out)" : "", f.load_kPa);
     names += b;
   }
   std::ostringstream o;
@@ -1003,7 +1005,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   const gap::Noise marginal(d.noise.sigma);
   const double x2_marginal = gap::chi2(d.observed - d.base_mean, marginal, std::vector<bool>(d.features.size(), true));
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain"}) {
       std::vector<bool> m(d.features.size());
       int cnt = 0;
       double mean = 0, maxz = 0;
@@ -1019,7 +1021,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : "kPa"));
       j.field("rows", cnt);
       j.field("mean_residual", mean / cnt);
       j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
@@ -1029,8 +1031,48 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     }
   }
   j.end_array();
-  j.key("regions").begin_array().end_array();
-  j.field("regions_note", std::string("no field observations (strain grid, photoelastic image, chain statistics) were given; residuals are by stage and observable only"));
+  // by region of the box: the field observations' rows (core/fields.hpp), over all their loads
+  j.key("regions").begin_array();
+  for (const gap::Region& reg : gap::regions()) {
+    std::vector<bool> m(d.features.size());
+    int cnt = 0, out_rows = 0;
+    double mean = 0, maxz = 0;
+    for (std::size_t k = 0; k < d.features.size(); ++k) {
+      m[k] = d.features[k].observable == "shear_strain" && d.features[k].region == reg.name;
+      if (!m[k]) continue;
+      const auto i = static_cast<Eigen::Index>(k);
+      ++cnt;
+      out_rows += d.features[k].held_out;
+      mean += d.observed[i] - d.base_mean[i];
+      maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.noise.sigma[i]));
+    }
+    if (!cnt) continue;
+    j.begin_object();
+    j.field("region", std::string(reg.name));
+    j.key("x_over_B").begin_array().value(reg.x_from).value(reg.x_to).end_array();
+    j.key("depth_over_B").begin_array().value(reg.depth_from).value(reg.depth_to).end_array();
+    j.field("observable", std::string("shear_strain"));
+    j.field("unit", std::string("%"));
+    j.field("rows", cnt);
+    j.field("held_out_rows", out_rows);
+    j.field("mean_residual", mean / cnt);
+    j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
+    j.field("max_abs_z", maxz);
+    j.field("chi2_share", x2_marginal > 0 ? gap::chi2(d.observed - d.base_mean, marginal, m) / x2_marginal : 0.0);
+    j.end_object();
+  }
+  j.end_array();
+  if (obs.fields.empty()) {
+    j.field("regions_note", std::string("no field observations (fields.h5: strain grids) were given; residuals are by stage and observable only"));
+  } else {
+    std::string note = "regions from the maximum shear strain of " + std::to_string(obs.fields.size()) + " field observation(s) at";
+    for (const auto& f : obs.fields) {
+      char b[32];
+      std::snprintf(b, sizeof b, " %.4g", f->load_kPa);
+      note += b;
+    }
+    j.field("regions_note", note + " kPa (" + obs.fields.front()->file + "); photoelastic images and chain statistics are not read");
+  }
   j.key("rows").begin_array();
   for (std::size_t k = 0; k < d.features.size(); ++k) {
     const auto i = static_cast<Eigen::Index>(k);
@@ -1039,6 +1081,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("observable", f.observable);
     j.field("load_kPa", f.load_kPa);
     if (f.observable == "hold_time" || f.observable == "early_share") j.field("load_from_kPa", f.load_from_kPa);
+    if (f.observable == "shear_strain") j.field("region", f.region).field("field", f.field->name);
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
     j.field("observed", d.observed[i]);
@@ -1638,12 +1681,49 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   return 0;
 }
 
+// `demlab gap fields RUN_DIR --loads P1,P2 --out FILE.h5`: a field observation from a demlab run
+int cmd_gap_fields(const Args& a) {
+  if (a.positional_count() < 2) throw InputError("demlab gap fields: needs RUN_DIR, a demlab results folder");
+  const std::string run = a.positional(1, "RUN_DIR");
+  const std::string loads_spec = a.option("--loads", "");
+  const std::string out = a.option("--out", "");
+  const double cell = number_option(a, "--cell-mm", 5.0);
+  const double sigma = number_option(a, "--sigma", 0.05);
+  a.reject_unknown();
+  if (out.empty()) throw InputError("demlab gap fields: --out FILE.h5 is required (an observation folder's fields.h5)");
+  std::vector<double> loads;
+  std::stringstream ss(loads_spec);
+  for (std::string item; std::getline(ss, item, ',');) {
+    char* e = nullptr;
+    const double p = std::strtod(item.c_str(), &e);
+    if (item.empty() || *e != '\0' || !(p > 0)) throw InputError("demlab gap fields: --loads " + loads_spec + ": '" + item + "' is not a load in kPa");
+    loads.push_back(p);
+  }
+  gap::write_strain_fields(run, loads, cell, sigma, out);
+  const auto fields = gap::read_strain_fields(out);
+  for (const auto& f : fields) {
+    int with = 0;
+    for (Eigen::Index i = 0; i < f->strain.size(); ++i) with += std::isfinite(f->strain(i));
+    std::printf("demlab gap fields: %s: %s at %.4g kPa, %zu x %zu cells of %.3g mm (%d with a value)", out.c_str(), f->name.c_str(), f->load_kPa,
+                f->depth_mm.size(), f->x_mm.size(), f->cell_mm, with);
+    for (const gap::Region& r : gap::regions()) {
+      int cells = 0;
+      const double m = gap::region_mean(f->strain, *f, r, nullptr, &cells);
+      if (cells) std::printf("; %s %.3g %%", r.name, m);
+    }
+    std::printf("\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int cmd_gap(const Args& a) {
   const std::string self = fs::canonical("/proc/self/exe").string();
   if (a.positional_count() > 0) {
-    if (a.positional(0, "selftest") != "selftest") throw InputError("demlab gap: unknown subcommand '" + a.positional(0, "") + "'; use selftest");
+    const std::string sub = a.positional(0, "selftest");
+    if (sub == "fields") return cmd_gap_fields(a);
+    if (sub != "selftest") throw InputError("demlab gap: unknown subcommand '" + sub + "'; use selftest or fields");
     return cmd_gap_selftest(a, self);
   }
   const std::string observed = a.option("--observed", "");

@@ -19,8 +19,8 @@ target_link_libraries(demlab_bus PUBLIC demlab_proto demlab_util PkgConfig::ZMQ)
 
 # demlab_h5: the results file (HDF5 C API) and its XDMF sidecar.
 find_package(HDF5 REQUIRED COMPONENTS C)
-add_library(demlab_h5 STATIC h5/results_file.cpp)
+add_library(demlab_h5 STATIC h5/results_file.cpp h5/reader.cpp)
 target_include_directories(demlab_h5 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(demlab_h5 SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(demlab_h5 PRIVATE ${HDF5_DEFINITIONS})
-target_link_libraries(demlab_h5 PRIVATE ${HDF5_C_LIBRARIES})
+target_link_libraries(demlab_h5 PRIVATE ${HDF5_C_LIBRARIES} PUBLIC demlab_util)

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -18,6 +19,8 @@ struct Scenario;
 }
 
 namespace demlab::gap {
+
+struct StrainField;   // core/fields.hpp
 
 // ---------------------------------------------------------------------------------------------
 // Observations and runs
@@ -53,6 +56,9 @@ struct Observations {
   std::string source;                  // "observations" | "demlab run"
   Curve curve;
   FailureInterval failure;
+  // Field observations (fields.h5 in the folder, when there is one): each gives a row per region of the
+  // box with enough cells (core/fields.hpp)
+  std::vector<std::shared_ptr<const StrainField>> fields;
   // What looks wrong but is not an error, one sentence each naming the file and line: the CLI prints
   // them and gap.json keeps them (observed_warnings)
   std::vector<std::string> warnings;
@@ -61,7 +67,8 @@ struct Observations {
 // Reads an observation folder: load_settlement.csv with columns load_kPa, settlement_mm[, sigma_mm]
 // (any order, other columns ignored), and the failure interval from failure.json
 // ({"failure_kPa_min": a, "failure_kPa_max": b}, or {"failure": "none", "max_load_kPa": c}) or, for a
-// demlab results folder, from summary.json. InputError naming the file, line and column otherwise.
+// demlab results folder, from summary.json; and field observations from fields.h5 when the folder has
+// one. InputError naming the file, line and column otherwise.
 Observations read_observations(const std::string& dir);
 
 // The steps of a curve without `converged` whose settlement jumps like a plunge: an increment above
@@ -88,11 +95,13 @@ std::string missing_run_columns(const std::string& dir);
 // The observable vector
 
 struct Feature {
-  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "failure_load" [kPa]
+  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "failure_load" [kPa] | "shear_strain" [%]
   double load_kPa = 0;      // settlement: the load; hold_time, early_share: the group's last load; failure_load: the interval's midpoint
   double load_from_kPa = 0; // hold_time, early_share: the group's first load
   std::vector<double> step_loads_kPa;   // early_share: the loads of the steps it is taken over
   double window_s = 0;                  // early_share: the observations' first window [s]
+  std::string region;                   // shear_strain: the region of the box (fields.hpp regions())
+  std::shared_ptr<const StrainField> field;   // shear_strain: the field observation it is a region mean of
   std::string stage;        // "elastic" | "approach" | "failure"
   bool held_out = false;
   double observed = 0;
@@ -108,11 +117,13 @@ struct Feature {
 // for the fitted and one for the held-out steps up to the observed failure (each of at least 3 steps):
 // the interquartile mean over their steps of the share of a step's settlement that came in that first
 // window, over the steps whose settlement increment is at least 0.02 mm and twice its measurement
-// sigma (below that the share is noise); and the failure load when an interval is known.
+// sigma (below that the share is noise); the failure load when an interval is known; and for every
+// field observation, one shear_strain row per region of the box with at least 3 observed cells (the
+// cells' mean; held out when its load is among the held-out steps' or above).
 //
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
-// an observable name (settlement, hold_time, early_share, failure_load), or none.
+// an observable name (settlement, hold_time, early_share, failure_load, shear_strain), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused

@@ -7,9 +7,11 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/fields.hpp"
 #include "core/gap.hpp"
 #include "util/errors.hpp"
 #include "util/json_read.hpp"
@@ -174,6 +176,7 @@ Observations read_observations(const std::string& dir) {
   } else {
     o.source = "observations";
   }
+  if (const fs::path fh = fs::path(dir) / "fields.h5"; fs::exists(fh)) o.fields = read_strain_fields(fh.string());
   const fs::path csv = fs::path(dir) / "load_settlement.csv";
   for (std::size_t k : plunge_steps(o.curve)) {
     char b[400];
@@ -247,10 +250,10 @@ Holdout parse_holdout(const std::string& spec) {
     } else if (item.rfind("above=", 0) == 0) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
-    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load") {
+    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load" || item == "shear_strain") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load, shear_strain or none");
     }
   }
   return h;
@@ -332,6 +335,28 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
       return inc >= std::max(kMinIncrement_mm, 2.0 * sig) ? c.first_chunk_mm[k] / inc : std::nan("");
     });
+  }
+  // field observations: a row per region with at least 3 observed cells; held out with the steps at
+  // or above the first held-out step's load
+  double first_out = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < m; ++i)
+    if (held_by_place(i)) first_out = std::min(first_out, c.load_kPa[steps[i]]);
+  for (const auto& field : obs.fields) {
+    for (const Region& r : regions()) {
+      int cells = 0;
+      const double mean = region_mean(field->strain, *field, r, nullptr, &cells);
+      if (cells < 3) continue;
+      Feature x;
+      x.observable = "shear_strain";
+      x.region = r.name;
+      x.field = field;
+      x.load_kPa = field->load_kPa;
+      x.stage = stage_of(x.load_kPa);
+      x.held_out = held("shear_strain") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
+      x.observed = mean;
+      x.sigma_obs = region_sigma(*field, r);
+      f.push_back(x);
+    }
   }
   if (obs.failure.known) {
     Feature x;
@@ -448,6 +473,7 @@ double early_share(const Feature& row, const RunResult& run) {
 
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
   Eigen::VectorXd y(static_cast<Eigen::Index>(f.size()));
+  std::map<const StrainField*, Eigen::MatrixXd> grids;
   const Curve rest = at_rest_curve(run.curve);
   const double zero = settlement_at(rest, first_load_kPa);
   const Curve& c = run.curve;
@@ -469,6 +495,19 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
     } else if (f[k].observable == "early_share") {
       y[static_cast<Eigen::Index>(k)] = early_share(f[k], run);
+    } else if (f[k].observable == "shear_strain") {
+      // the run's field on the observation's cells, once per field; the region's mean over the cells
+      // where both have a value
+      const StrainField& obs = *f[k].field;
+      auto it = grids.find(&obs);
+      if (it == grids.end()) it = grids.emplace(&obs, run_strain_field((fs::path(run.dir) / "results.h5").string(), obs)).first;
+      const Region* r = find_region(f[k].region);
+      int cells = 0;
+      const double v = r ? region_mean(it->second, obs, *r, &obs.strain, &cells) : std::nan("");
+      if (!std::isfinite(v))
+        throw InputError("the run " + run.dir + " has no strain in the region " + f[k].region + " of the field " + obs.name + " (" +
+                         obs.file + "): too few grains there");
+      y[static_cast<Eigen::Index>(k)] = v;
     } else {
       y[static_cast<Eigen::Index>(k)] =
           run.failure.detected ? 0.5 * (run.failure.min_kPa + run.failure.max_kPa) : run.last_load_kPa;
@@ -531,6 +570,7 @@ NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::V
     const double floor = x.observable == "settlement"    ? 0.02 + 0.01 * std::fabs(x.observed)
                          : x.observable == "hold_time"   ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
                          : x.observable == "early_share" ? 0.02
+                         : x.observable == "shear_strain" ? 0.05 + 0.05 * std::fabs(x.observed)
                                                          : 0.5 * ladder_step_kPa;
     p.rest[k] = x.sigma_obs * x.sigma_obs + floor * floor;
   }

@@ -22,6 +22,7 @@ import sys
 
 import h5py
 import matplotlib
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -509,7 +510,53 @@ def gap_figures(gap_dir):
         fig.tight_layout()
         fig.savefig(os.path.join(gap_dir, "holds.png"), dpi=110)
         plt.close(fig)
+    region_map(g, gap_dir)
     return g
+
+
+def region_map(g, gap_dir):
+    """regions.png: per field observation, the observed strain grid with each region of the box outlined and
+    coloured by the baseline's z-score there (observed - baseline) / sigma; the best candidate's z beside it."""
+    rows = [r for r in g["where"]["rows"] if r["observable"] == "shear_strain"]
+    if not rows:
+        return
+    geo = {r["region"]: r for r in g["where"]["regions"]}
+    fields = sorted({(r["field"], r["load_kPa"]) for r in rows}, key=lambda f: f[1])
+    path = os.path.join(g["observed"], "fields.h5")
+    fig, axes = plt.subplots(1, len(fields), figsize=(5.2 * len(fields), 4.2), squeeze=False)
+    cmap = plt.get_cmap("RdBu_r")
+    for ax, (name, load) in zip(axes[0], fields):
+        B = None
+        if os.path.exists(path):
+            with h5py.File(path, "r") as h:
+                grp = h["strain"][name]
+                B = float(grp.attrs["foundation_width_mm"])
+                x, d, e = grp["x_mm"][()] / B, grp["depth_mm"][()] / B, grp["max_shear_strain"][()]
+                im = ax.pcolormesh(x, d, e, cmap="Greys", shading="nearest")
+                fig.colorbar(im, ax=ax, label="observed e1 - e2 [%]")
+        for r in rows:
+            if r["field"] != name:
+                continue
+            (x0, x1), (d0, d1) = geo[r["region"]]["x_over_B"], geo[r["region"]]["depth_over_B"]
+            z = (r["observed"] - r["baseline"]) / r["sigma"]
+            colour = cmap(0.5 + max(-3.0, min(3.0, z)) / 6.0)
+            for sgn in ((1,) if x0 == 0 else (1, -1)):
+                lo, hi = (-x1, x1) if x0 == 0 else ((x0, x1) if sgn > 0 else (-x1, -x0))
+                ax.add_patch(matplotlib.patches.Rectangle((lo, d0), hi - lo, d1 - d0, fill=False, lw=2.5, ec=colour))
+            label = "z %.1f" % z
+            if "best" in r:
+                label += "\n%.1f" % ((r["observed"] - r["best"]) / r["sigma"])
+            ax.text(0.5 * (x0 + x1) if x0 > 0 else 0.0, 0.5 * (d0 + d1), label, ha="center", va="center", fontsize=7, color="k",
+                    bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
+        ax.set_xlim(-2.2, 2.2)
+        ax.set_ylim(3.2, 0)
+        ax.set_xlabel("x / B from the foundation's centre line")
+        ax.set_ylabel("depth / B below its base")
+        ax.set_title("%.4g kPa%s: baseline z by region (below: after the best candidate)" % (load, " (held out)" if rows and any(
+            r["held_out"] for r in rows if r["field"] == name) else ""), fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(gap_dir, "regions.png"), dpi=110)
+    plt.close(fig)
 
 
 def cost_line(g):
@@ -555,6 +602,15 @@ def gap_report(gap_dir, out):
         html.append("<tr><td>%s</td><td>%s</td><td>%d</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (
             e(w["stage"]), e(w["observable"]), w["rows"], w["mean_residual"], e(w["unit"]), w["rms_z"], w["max_abs_z"], 100 * w["chi2_share"]))
     html.append("</table><p>%s</p>" % e(g["where"]["regions_note"]))
+    if g["where"].get("regions"):
+        html.append("<table><tr><th>region</th><th>|x| / B</th><th>depth / B</th><th>rows (held out)</th><th>mean residual</th>"
+                    "<th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>")
+        for w in g["where"]["regions"]:
+            html.append("<tr><td>%s</td><td>%g-%g</td><td>%g-%g</td><td>%d (%d)</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (
+                e(w["region"]), w["x_over_B"][0], w["x_over_B"][1], w["depth_over_B"][0], w["depth_over_B"][1], w["rows"], w["held_out_rows"],
+                w["mean_residual"], e(w["unit"]), w["rms_z"], w["max_abs_z"], 100 * w["chi2_share"]))
+        html.append("</table>")
+        html.append(img_tag(os.path.join(gap_dir, "regions.png"), "residual map: the baseline's z-score in each region of the box"))
     html.append("<h2>Ranking</h2><table><tr><th>candidate</th><th>kind</th><th>score LM</th><th>p</th><th>one-step</th>"
                 "<th>fitted</th><th>interval</th><th>held-out rms z</th><th>explained (held out)</th><th>dAIC</th><th>confirmed</th></tr>")
     for r in g["ranking"]:

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -60,6 +61,26 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   ASSERT_EQ(demlab("run " + sc.string() + " --out " + (dir_ / "obs").string() + " --quiet --no-figures --threads 1", dir_ / "obs.log"), 0)
       << read(dir_ / "obs.log");
 
+  // a field observation at the observation's third load step (fitted): its DIC-like strain grid,
+  // made from its own snapshots with `demlab gap fields`
+  double field_load = 0;
+  {
+    std::ifstream csv(dir_ / "obs" / "load_settlement.csv");
+    std::string line;
+    for (int k = 0; k < 4 && std::getline(csv, line); ++k) {
+    }
+    field_load = std::stod(line.substr(line.find(',') + 1));
+  }
+  ASSERT_GT(field_load, 10.0);
+  char loads[32];
+  std::snprintf(loads, sizeof loads, "%.3f", field_load);
+  ASSERT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads " + loads + " --out " + (dir_ / "obs" / "fields.h5").string(), dir_ / "fields.log"), 0)
+      << read(dir_ / "fields.log");
+  EXPECT_NE(read(dir_ / "fields.log").find("under_foundation"), std::string::npos) << read(dir_ / "fields.log");
+  EXPECT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads 7.5 --out " + (dir_ / "f2.h5").string(), dir_ / "fields2.log"), 2);
+  EXPECT_NE(read(dir_ / "fields2.log").find("no snapshot at 7.5"), std::string::npos) << read(dir_ / "fields2.log");
+  EXPECT_FALSE(fs::exists(dir_ / "f2.h5"));
+
   const std::string cmd = "gap --observed " + (dir_ / "obs").string() + " --scenario " + kTiny +
                           " --effects buoyancy,friction --seeds 2 --leaders 2 -j 2 --threads 1 --out " + (dir_ / "gap").string();
   ASSERT_EQ(demlab(cmd, dir_ / "gap.log"), 0) << read(dir_ / "gap.log");
@@ -83,6 +104,26 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   }
   EXPECT_EQ(hold_rows, 2);
   EXPECT_EQ(held_out_holds, 1);
+  {
+    // the field's rows: one per region with cells, at its load, fitted; where.regions sums them up
+    std::map<std::string, int> per_region;
+    for (const auto& r : g.at("where.rows")->items) {
+      if (r.string_or("observable", "") != "shear_strain") continue;
+      ++per_region[r.string_or("region", "?")];
+      EXPECT_NEAR(r.number_or("load_kPa", 0), field_load, 1e-3);
+      EXPECT_FALSE(r.bool_or("held_out", true));
+      EXPECT_GT(r.number_or("observed", 0), 0.0) << "the strain under a loaded footing";
+      EXPECT_GT(r.number_or("sigma", 0), 0.0);
+    }
+    EXPECT_TRUE(per_region.count("under_foundation")) << "the footing is 12 mm wide, the cells 5 mm";
+    ASSERT_TRUE(g.at("where.regions") && g.at("where.regions")->is_array());
+    EXPECT_EQ(g.at("where.regions")->items.size(), per_region.size());
+    for (const auto& reg : g.at("where.regions")->items)
+      EXPECT_EQ(reg.number_or("rows", -1), per_region[reg.string_or("region", "?")]) << reg.string_or("region", "?");
+    EXPECT_NE(g.string_or("where.regions_note", "").find("fields.h5"), std::string::npos);
+    EXPECT_TRUE(fs::exists(dir_ / "gap" / "regions.png"));
+    EXPECT_NE(read(dir_ / "gap" / "report.html").find("residual map: the baseline"), std::string::npos) << "the residual map is in the report";
+  }
   {
     std::ifstream csv(dir_ / "obs" / "load_settlement.csv");
     std::string line;
@@ -346,6 +387,11 @@ TEST_F(Gap, BadInputIsNamed) {
     EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --evaluate " + arg + " --out " + (dir_ / "x").string(), dir_ / "e7.log"), 2) << arg;
     EXPECT_NE(read(dir_ / "e7.log").find(says), std::string::npos) << read(dir_ / "e7.log");
   }
+  // a damaged fields.h5 is named before anything runs
+  std::ofstream(dir_ / "o" / "fields.h5") << "not an HDF5 file\n";
+  EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --out " + (dir_ / "x").string(), dir_ / "e10.log"), 2);
+  EXPECT_NE(read(dir_ / "e10.log").find("fields.h5: not an HDF5 file"), std::string::npos) << read(dir_ / "e10.log");
+  fs::remove(dir_ / "o" / "fields.h5");
   EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
   // a selftest trial that was not drawn is named, and nothing runs (--cache is an option of the selftest too)
   EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --only 1,2 --max-kPa 50 --cache " + (dir_ / "stc").string() +

@@ -1,0 +1,305 @@
+#include "core/fields.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include <Eigen/Dense>
+
+#include "h5/reader.hpp"
+#include "h5/results_file.hpp"
+#include "util/errors.hpp"
+
+namespace demlab::gap {
+
+namespace fs = std::filesystem;
+
+namespace {
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The spacing of sorted, evenly spaced cell centres (0 for fewer than 2).
+double spacing(const std::vector<double>& v) {
+  if (v.size() < 2) return 0;
+  return (v.back() - v.front()) / static_cast<double>(v.size() - 1);
+}
+}  // namespace
+
+std::vector<std::shared_ptr<const StrainField>> read_strain_fields(const std::string& file) {
+  const h5::Reader r(file);
+  std::vector<std::shared_ptr<const StrainField>> out;
+  const std::vector<std::string> names = r.members("/strain");
+  if (names.empty()) throw InputError(file + ": no field observations (a group /strain with one group per field)");
+  for (const auto& name : names) {
+    const std::string g = "/strain/" + name;
+    const auto where = [&](const std::string& what) { return file + ": " + g + ": " + what; };
+    auto f = std::make_shared<StrainField>();
+    f->file = file;
+    f->name = name;
+    const auto need = [&](const char* key) {
+      const auto v = r.attr(g, key);
+      if (!v) throw InputError(where(std::string("needs the attribute ") + key));
+      return *v;
+    };
+    f->load_kPa = need("load_kPa");
+    f->foundation_width_mm = need("foundation_width_mm");
+    if (!(f->load_kPa > 0)) throw InputError(where("load_kPa = " + std::to_string(f->load_kPa) + ": needs a load > 0"));
+    if (!(f->foundation_width_mm > 0))
+      throw InputError(where("foundation_width_mm = " + std::to_string(f->foundation_width_mm) + ": needs a width > 0"));
+    const auto vector_of = [&](const std::string& ds) {
+      const h5::Array a = r.read(g + "/" + ds);
+      if (a.shape.size() != 1 || a.values.empty()) throw InputError(where(ds + " must be a non-empty 1-D dataset"));
+      for (std::size_t k = 0; k < a.values.size(); ++k)
+        if (!std::isfinite(a.values[k]) || (k && !(a.values[k] > a.values[k - 1])))
+          throw InputError(where(ds + " must be finite and increasing (element " + std::to_string(k) + ")"));
+      return a.values;
+    };
+    f->x_mm = vector_of("x_mm");
+    f->depth_mm = vector_of("depth_mm");
+    const auto grid_of = [&](const std::string& ds) {
+      const h5::Array a = r.read(g + "/" + ds);
+      if (a.shape.size() != 2 || a.shape[0] != f->depth_mm.size() || a.shape[1] != f->x_mm.size())
+        throw InputError(where(ds + " must be a (depth_mm, x_mm) = (" + std::to_string(f->depth_mm.size()) + ", " +
+                               std::to_string(f->x_mm.size()) + ") grid"));
+      Eigen::MatrixXd m(static_cast<Eigen::Index>(a.shape[0]), static_cast<Eigen::Index>(a.shape[1]));
+      for (std::size_t i = 0; i < a.shape[0]; ++i)
+        for (std::size_t j = 0; j < a.shape[1]; ++j) m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = a.values[i * a.shape[1] + j];
+      return m;
+    };
+    f->strain = grid_of("max_shear_strain");
+    if (f->strain.array().isInf().any()) throw InputError(where("max_shear_strain has infinite values (use NaN for no value)"));
+    if (r.exists(g + "/sigma")) {
+      f->sigma = grid_of("sigma");
+      for (Eigen::Index i = 0; i < f->sigma.size(); ++i)
+        if (std::isfinite(f->strain(i)) && !(f->sigma(i) >= 0))
+          throw InputError(where("sigma must be >= 0 wherever max_shear_strain has a value"));
+    }
+    f->sigma_percent = r.attr(g, "sigma_percent").value_or(0.0);
+    if (!(f->sigma_percent >= 0)) throw InputError(where("sigma_percent must be >= 0"));
+    const double dx = spacing(f->x_mm), dz = spacing(f->depth_mm);
+    f->cell_mm = r.attr(g, "cell_mm").value_or(dx > 0 ? dx : dz);
+    if (!(f->cell_mm > 0)) throw InputError(where("needs the attribute cell_mm (a single cell has no spacing)"));
+    out.push_back(std::move(f));
+  }
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a->load_kPa < b->load_kPa; });
+  return out;
+}
+
+const std::vector<Region>& regions() {
+  static const std::vector<Region> r = {
+      {"under_foundation", 0.0, 0.5, 0.0, 1.0},
+      {"corners", 0.5, 1.0, 0.0, 0.5},
+      {"depth_1B_2B", 0.0, 0.5, 1.0, 2.0},
+      {"depth_2B_3B", 0.0, 0.5, 2.0, 3.0},
+      {"sides", 1.0, 2.0, 0.0, 1.0},
+  };
+  return r;
+}
+
+const Region* find_region(const std::string& name) {
+  for (const Region& r : regions())
+    if (name == r.name) return &r;
+  return nullptr;
+}
+
+namespace {
+bool in_region(const StrainField& f, const Region& r, std::size_t iz, std::size_t ix) {
+  const double b = f.foundation_width_mm;
+  const double ax = std::fabs(f.x_mm[ix]) / b, d = f.depth_mm[iz] / b;
+  return ax >= r.x_from && ax < r.x_to && d >= r.depth_from && d < r.depth_to;
+}
+}  // namespace
+
+double region_mean(const Eigen::MatrixXd& grid, const StrainField& f, const Region& region, const Eigen::MatrixXd* only_where,
+                   int* cells) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t iz = 0; iz < f.depth_mm.size(); ++iz)
+    for (std::size_t ix = 0; ix < f.x_mm.size(); ++ix) {
+      const auto i = static_cast<Eigen::Index>(iz), j = static_cast<Eigen::Index>(ix);
+      if (!in_region(f, region, iz, ix) || !std::isfinite(grid(i, j))) continue;
+      if (only_where && !std::isfinite((*only_where)(i, j))) continue;
+      sum += grid(i, j);
+      ++n;
+    }
+  if (cells) *cells = n;
+  return n ? sum / n : kNaN;
+}
+
+double region_sigma(const StrainField& f, const Region& region) {
+  double s2 = 0;
+  int n = 0;
+  for (std::size_t iz = 0; iz < f.depth_mm.size(); ++iz)
+    for (std::size_t ix = 0; ix < f.x_mm.size(); ++ix) {
+      const auto i = static_cast<Eigen::Index>(iz), j = static_cast<Eigen::Index>(ix);
+      if (!in_region(f, region, iz, ix) || !std::isfinite(f.strain(i, j))) continue;
+      const double s = f.sigma.size() ? f.sigma(i, j) : f.sigma_percent;
+      s2 += s * s;
+      ++n;
+    }
+  return n ? std::sqrt(s2 / n) / std::sqrt(static_cast<double>(n)) : 0.0;
+}
+
+Eigen::MatrixXd max_shear_strain(const GrainDisplacements& g, const std::vector<double>& x_mm, const std::vector<double>& depth_mm,
+                                 double cell_mm) {
+  const auto nz = static_cast<Eigen::Index>(depth_mm.size()), nx = static_cast<Eigen::Index>(x_mm.size());
+  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(nz, nx, kNaN);
+  const std::size_t n = g.ref_x.size();
+  // the grains in the plane's coordinates [m]: x from the centre line, depth below the base
+  std::vector<double> gx(n), gd(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    gx[k] = g.ref_x[k] - g.x_center_m;
+    gd[k] = g.base0_m - g.ref_z[k];
+  }
+  // the grains sorted by depth, so each row of cells looks at its band only
+  std::vector<std::size_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return gd[a] < gd[b]; });
+  std::vector<double> sorted_d(n);
+  for (std::size_t k = 0; k < n; ++k) sorted_d[k] = gd[order[k]];
+  const double rc = 1.5 * cell_mm * 1e-3;
+  constexpr int kMinGrains = 6;
+  std::vector<std::size_t> near;
+  for (Eigen::Index iz = 0; iz < nz; ++iz) {
+    const double zc = depth_mm[static_cast<std::size_t>(iz)] * 1e-3;
+    const auto lo = std::lower_bound(sorted_d.begin(), sorted_d.end(), zc - rc) - sorted_d.begin();
+    const auto hi = std::upper_bound(sorted_d.begin(), sorted_d.end(), zc + rc) - sorted_d.begin();
+    for (Eigen::Index ix = 0; ix < nx; ++ix) {
+      const double xc = x_mm[static_cast<std::size_t>(ix)] * 1e-3;
+      near.clear();
+      for (auto s = lo; s < hi; ++s) {
+        const std::size_t k = order[static_cast<std::size_t>(s)];
+        if (std::fabs(gx[k] - xc) < rc) near.push_back(k);
+      }
+      if (static_cast<int>(near.size()) < kMinGrains) continue;
+      // least squares u = u0 + L (X - X0) over the grains: L = (U^T X)(X^T X)^-1 on centred values
+      double mx = 0, mz = 0, mux = 0, muz = 0;
+      for (std::size_t k : near) mx += gx[k], mz += gd[k], mux += g.ux[k], muz += g.uz[k];
+      const double inv = 1.0 / static_cast<double>(near.size());
+      mx *= inv, mz *= inv, mux *= inv, muz *= inv;
+      Eigen::Matrix2d A = Eigen::Matrix2d::Zero(), B = Eigen::Matrix2d::Zero();
+      for (std::size_t k : near) {
+        // in (x, z) with z up: the reference z is base0 - depth
+        const Eigen::Vector2d X(gx[k] - mx, -(gd[k] - mz));
+        const Eigen::Vector2d U(g.ux[k] - mux, g.uz[k] - muz);
+        A += X * X.transpose();
+        B += U * X.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(A);
+      const double lmin = es.eigenvalues()[0], lmax = es.eigenvalues()[1];
+      if (!(lmin > 0) || lmax / lmin > 1e6) continue;
+      const Eigen::Matrix2d L = B * A.inverse();
+      const Eigen::Matrix2d e = 0.5 * (L + L.transpose());
+      out(iz, ix) = 100.0 * std::sqrt((e(0, 0) - e(1, 1)) * (e(0, 0) - e(1, 1)) + 4.0 * e(0, 1) * e(0, 1));
+    }
+  }
+  return out;
+}
+
+GrainDisplacements read_displacements(const std::string& results_h5, double load_kPa) {
+  const h5::Reader r(results_h5);
+  const std::vector<std::string> frames = r.members("/snapshots");
+  if (frames.empty()) throw InputError(results_h5 + ": no snapshots (/snapshots): the run wrote none, so it gives no strain field");
+  const auto num = [&](const std::string& g, const char* key) {
+    const auto v = r.attr(g, key);
+    if (!v) throw InputError(results_h5 + ": " + g + " lacks the attribute " + key);
+    return *v;
+  };
+  // the load step's own snapshot: the last frame at that load (a periodic one during the hold comes
+  // before it); the run's last frame when it ended before that load
+  std::string pick, first;
+  double first_step = std::numeric_limits<double>::infinity(), best_step = -1, last_step = -1;
+  std::string last;
+  const double tol = 1e-3;
+  for (const auto& name : frames) {
+    const std::string g = "/snapshots/" + name;
+    const double step = num(g, "step"), p = num(g, "load_kPa");
+    if (step < first_step) first_step = step, first = g;
+    if (step > last_step) last_step = step, last = g;
+    if (std::fabs(p - load_kPa) <= tol && step > best_step) best_step = step, pick = g;
+  }
+  if (pick.empty()) pick = last;
+  GrainDisplacements d;
+  d.base0_m = num(first, "foundation_z_m");
+  d.x_center_m = num(pick, "foundation_x_center_m");
+  d.foundation_width_m = num(pick, "foundation_width_m");
+  d.box_width_m = num(pick, "box_width_m");
+  d.load_kPa = num(pick, "load_kPa");
+  const h5::Array pos = r.read(pick + "/position");
+  if (pos.shape.size() != 2 || pos.shape[1] != 3) throw InputError(results_h5 + ": " + pick + "/position is not an (n, 3) array");
+  if (!r.exists(pick + "/displacement"))
+    throw InputError(results_h5 + ": " + pick + " has no displacement (the snapshot precedes the first load step)");
+  const h5::Array disp = r.read(pick + "/displacement");
+  if (disp.shape != pos.shape) throw InputError(results_h5 + ": " + pick + "/displacement does not match position's shape");
+  const std::size_t n = pos.shape[0];
+  d.ref_x.resize(n), d.ref_z.resize(n), d.ux.resize(n), d.uz.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    d.ux[k] = disp.values[3 * k];
+    d.uz[k] = disp.values[3 * k + 2];
+    d.ref_x[k] = pos.values[3 * k] - d.ux[k];
+    d.ref_z[k] = pos.values[3 * k + 2] - d.uz[k];
+  }
+  return d;
+}
+
+Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainField& like) {
+  return max_shear_strain(read_displacements(results_h5, like.load_kPa), like.x_mm, like.depth_mm, like.cell_mm);
+}
+
+void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
+                         const std::string& out_file) {
+  const std::string h5p = (fs::path(run_dir) / "results.h5").string();
+  if (!(cell_mm > 0)) throw InputError("demlab gap fields: --cell-mm must be > 0");
+  if (!(sigma_percent >= 0)) throw InputError("demlab gap fields: --sigma must be >= 0");
+  if (loads_kPa.empty()) throw InputError("demlab gap fields: --loads needs at least one load");
+  std::vector<GrainDisplacements> at;
+  {
+    const h5::Reader r(h5p);
+    std::vector<double> run_loads;
+    for (const auto& name : r.members("/snapshots"))
+      if (const auto p = r.attr("/snapshots/" + name, "load_kPa")) run_loads.push_back(*p);
+    for (double p : loads_kPa) {
+      const bool found = std::any_of(run_loads.begin(), run_loads.end(), [&](double q) { return std::fabs(q - p) <= 1e-3; });
+      if (!found) throw InputError("demlab gap fields: " + h5p + " has no snapshot at " + std::to_string(p) + " kPa (a load step of the run)");
+    }
+  }
+  for (double p : loads_kPa) at.push_back(read_displacements(h5p, p));
+  // cells symmetric about the centre line, across the box, and down to the bed's bottom
+  const GrainDisplacements& g0 = at.front();
+  double depth_max = 0;
+  for (double z : g0.ref_z) depth_max = std::max(depth_max, g0.base0_m - z);
+  const double c = cell_mm;
+  std::vector<double> xs, ds;
+  for (double x = 0.5 * c; x + 0.5 * c <= 0.5 * g0.box_width_m * 1e3 + 1e-9; x += c) xs.push_back(x);
+  std::vector<double> x_mm;
+  for (auto it = xs.rbegin(); it != xs.rend(); ++it) x_mm.push_back(-*it);
+  x_mm.insert(x_mm.end(), xs.begin(), xs.end());
+  for (double d = 0.5 * c; d <= depth_max * 1e3; d += c) ds.push_back(d);
+  if (x_mm.empty() || ds.empty()) throw InputError("demlab gap fields: --cell-mm " + std::to_string(c) + " is larger than the bed");
+  if (fs::exists(out_file)) throw InputError("demlab gap fields: " + out_file + " exists; it is not overwritten");
+  const std::string tmp = out_file + ".tmp";
+  {
+    h5::ResultsFile w(tmp, h5::ResultsFile::Mode::kCreate);
+    for (std::size_t k = 0; k < loads_kPa.size(); ++k) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/strain/at_%.3f_kPa", loads_kPa[k]);
+      const Eigen::MatrixXd e = max_shear_strain(at[k], x_mm, ds, c);
+      std::vector<double> flat(static_cast<std::size_t>(e.size()));
+      for (Eigen::Index i = 0; i < e.rows(); ++i)
+        for (Eigen::Index j = 0; j < e.cols(); ++j) flat[static_cast<std::size_t>(i * e.cols() + j)] = e(i, j);
+      const std::string g = name;
+      w.write_array(g + "/x_mm", x_mm.data(), static_cast<long long>(x_mm.size()), 1);
+      w.write_array(g + "/depth_mm", ds.data(), static_cast<long long>(ds.size()), 1);
+      w.write_array(g + "/max_shear_strain", flat.data(), e.rows(), static_cast<int>(e.cols()));
+      w.set_attr(g, "load_kPa", at[k].load_kPa);
+      w.set_attr(g, "foundation_width_mm", at[k].foundation_width_m * 1e3);
+      w.set_attr(g, "cell_mm", c);
+      w.set_attr(g, "sigma_percent", sigma_percent);
+      w.set_attr(g, "source", run_dir);
+    }
+    w.flush();
+  }
+  fs::rename(tmp, out_file);
+}
+
+}  // namespace demlab::gap

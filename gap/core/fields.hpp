@@ -1,0 +1,80 @@
+// Field observations for the gap diagnosis (docs/gap.md, "Field observations"): a DIC-like grid of the
+// maximum shear strain since the first load step, at named loads, and its means over the regions of
+// the box (under the foundation, its corners, depth bands beneath it, the sides), which become rows of
+// the observable vector. The same grid is computed from a demlab run's snapshots (best-fit strain of the
+// grains' displacements, science.md §3), so an observation and a run are compared cell for cell.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace demlab::gap {
+
+// One field observation: e1 - e2 [%] on cells of the vertical mid-plane, x across the box from the
+// foundation's centre line and depth below the foundation's base at the first load step (when the
+// strain's reference configuration was taken).
+struct StrainField {
+  std::string file, name;              // fields.h5 and the group /strain/<name>, for messages
+  double load_kPa = 0;
+  double foundation_width_mm = 0;      // B: the regions are in units of it
+  double cell_mm = 0;                  // the cells' size: each cell's strain is fitted over the grains within 1.5 cells
+  std::vector<double> x_mm;            // nx cell centres
+  std::vector<double> depth_mm;        // nz cell centres
+  Eigen::MatrixXd strain;              // nz x nx [%]; NaN: no value in that cell
+  Eigen::MatrixXd sigma;               // nz x nx [%] or empty (then sigma_percent for every cell)
+  double sigma_percent = 0;
+};
+
+// Reads every group of /strain in an observation's fields.h5: attributes load_kPa,
+// foundation_width_mm, cell_mm (default: the spacing of x_mm) and optionally sigma_percent; datasets
+// x_mm (nx), depth_mm (nz), max_shear_strain (nz x nx, NaN for no value) and optionally sigma
+// (nz x nx). InputError naming the file, group and dataset or attribute at fault.
+std::vector<std::shared_ptr<const StrainField>> read_strain_fields(const std::string& file);
+
+// The regions, by |x| and depth in units of B: under_foundation (|x| < B/2, depth 0-B), corners
+// (B/2-B, 0-B/2), depth_1B_2B and depth_2B_3B (|x| < B/2), sides (B-2B, 0-B).
+struct Region {
+  const char* name;
+  double x_from, x_to, depth_from, depth_to;   // [B]
+};
+const std::vector<Region>& regions();
+const Region* find_region(const std::string& name);   // nullptr if unknown
+
+// The mean of a grid over the cells of `geometry` whose centres are in `region` and whose values are
+// finite (and, when `only_where` is given, finite in it too); `cells` gets their count. NaN for none.
+double region_mean(const Eigen::MatrixXd& grid, const StrainField& geometry, const Region& region,
+                   const Eigen::MatrixXd* only_where = nullptr, int* cells = nullptr);
+// The measurement sigma of a region mean: the rms cell sigma over sqrt(cells) (cells independent).
+double region_sigma(const StrainField& f, const Region& region);
+
+// Grains in the x-z plane: reference positions (the end of the first load step) and displacements
+// since then [m], with the foundation's centre line and its base at the first load step.
+struct GrainDisplacements {
+  std::vector<double> ref_x, ref_z, ux, uz;
+  double x_center_m = 0, base0_m = 0, foundation_width_m = 0, box_width_m = 0, load_kPa = 0;
+};
+
+// The best-fit (Cundall) maximum shear strain e1 - e2 [%] at each cell centre: the displacement
+// gradient fitted by least squares over the grains whose reference position is within 1.5 cells of the
+// centre in x and in depth; NaN where fewer than 6 grains are, or their spread is degenerate. An
+// affine displacement field gives its own strain exactly.
+Eigen::MatrixXd max_shear_strain(const GrainDisplacements& g, const std::vector<double>& x_mm,
+                                 const std::vector<double>& depth_mm, double cell_mm);
+
+// A demlab results file's grain displacements at a load: the snapshot of that load step, or its last
+// when the run ended (failed) before it. InputError naming the file when it has no snapshots.
+GrainDisplacements read_displacements(const std::string& results_h5, double load_kPa);
+
+// The field of a run on an observation's cells.
+Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainField& like);
+
+// Writes an observation fields.h5 from a demlab results folder: one /strain group per load (a load
+// step of the run, within 1e-3 kPa), on cells of `cell_mm` across the box and down to the bed's
+// bottom, with sigma_percent. InputError when a load is not one of the run's steps.
+void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm,
+                         double sigma_percent, const std::string& out_file);
+
+}  // namespace demlab::gap

@@ -1412,8 +1412,23 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   const std::string only_spec = a.option("--only", "");
   const fs::path cache_dir = a.option("--cache", (out / "cache").string());
   const bool judge_truth = !a.flag("--no-truth");
+  // --fields F1,F2: field observations too, at these fractions of the hidden run's failure load
+  const std::string fields_spec = a.option("--fields", "");
+  const double field_noise = number_option(a, "--field-noise", 0.05);
   ExecConfig ec = exec_config(a, self);
   a.reject_unknown();
+  std::vector<double> field_fractions;
+  {
+    std::stringstream ss(fields_spec);
+    for (std::string item; std::getline(ss, item, ',');) {
+      char* e = nullptr;
+      const double f = std::strtod(item.c_str(), &e);
+      if (item.empty() || *e != '\0' || !(f > 0 && f <= 1))
+        throw InputError("demlab gap selftest: --fields " + fields_spec + ": '" + item + "' is not a fraction 0 < F <= 1 of the failure load");
+      field_fractions.push_back(f);
+    }
+  }
+  if (!(field_noise >= 0)) throw InputError("demlab gap selftest: --field-noise must be >= 0 (% strain)");
   if (!st.hypotheses.empty())
     throw InputError("demlab gap selftest: --evaluate is not an option of the selftest: it judges every trial's hidden cause at its true magnitude itself (--no-truth skips that)");
   if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
@@ -1526,6 +1541,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("scenario", fs::absolute(st.scenario_path).string());
     j.field("seed", static_cast<long long>(seed));
     j.field("noise_mm", noise);
+    j.key("field_fractions").begin_array();
+    for (double f : field_fractions) j.value(f);
+    j.end_array();
+    j.field("field_noise_percent", field_fractions.empty() ? 0.0 : field_noise);
     j.field("seeds", st.seeds);
     j.field("complete", complete);
     j.field("trials_drawn", trials);
@@ -1623,6 +1642,21 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     Trial& x = tr[static_cast<std::size_t>(t)];
     std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 7777ULL + static_cast<std::uint64_t>(t));
     write_pseudo_observation(x.dir / "observed", cache.result(x.obs_id), noise, rng);
+    fs::remove(x.dir / "observed" / "fields.h5");
+    if (!field_fractions.empty()) {
+      // each fraction of the hidden run's failure load (its last load when it held), at the last load
+      // step at rest at or below it
+      const gap::RunResult& h = cache.result(x.obs_id);
+      const double ref = h.failure.detected ? h.failure.min_kPa : h.last_load_kPa;
+      std::vector<double> loads;
+      for (double f : field_fractions) {
+        double at = 0;
+        for (std::size_t k = 1; k < h.curve.load_kPa.size(); ++k)
+          if (h.curve.load_kPa[k] <= f * ref + 1e-9 && (h.curve.at_rest.empty() || h.curve.at_rest[k])) at = h.curve.load_kPa[k];
+        if (at > 0 && std::find(loads.begin(), loads.end(), at) == loads.end()) loads.push_back(at);
+      }
+      if (!loads.empty()) gap::write_strain_fields(h.dir, loads, 5.0, field_noise, (x.dir / "observed" / "fields.h5").string(), &rng);
+    }
     const gap::Observations obs = gap::read_observations((x.dir / "observed").string());
     std::printf("demlab gap selftest: trial %d: diagnosing (hidden cause withheld)\n", t);
     std::fflush(stdout);

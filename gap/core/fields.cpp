@@ -247,7 +247,7 @@ Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainFiel
 }
 
 void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
-                         const std::string& out_file) {
+                         const std::string& out_file, std::mt19937_64* noise) {
   const std::string h5p = (fs::path(run_dir) / "results.h5").string();
   if (!(cell_mm > 0)) throw InputError("demlab gap fields: --cell-mm must be > 0");
   if (!(sigma_percent >= 0)) throw InputError("demlab gap fields: --sigma must be >= 0");
@@ -283,7 +283,12 @@ void write_strain_fields(const std::string& run_dir, const std::vector<double>& 
     for (std::size_t k = 0; k < loads_kPa.size(); ++k) {
       char name[64];
       std::snprintf(name, sizeof name, "/strain/at_%.3f_kPa", loads_kPa[k]);
-      const Eigen::MatrixXd e = max_shear_strain(at[k], x_mm, ds, c);
+      Eigen::MatrixXd e = max_shear_strain(at[k], x_mm, ds, c);
+      if (noise && sigma_percent > 0) {
+        std::normal_distribution<double> nd(0.0, sigma_percent);
+        for (Eigen::Index i = 0; i < e.size(); ++i)
+          if (std::isfinite(e(i))) e(i) += nd(*noise);
+      }
       std::vector<double> flat(static_cast<std::size_t>(e.size()));
       for (Eigen::Index i = 0; i < e.rows(); ++i)
         for (Eigen::Index j = 0; j < e.cols(); ++j) flat[static_cast<std::size_t>(i * e.cols() + j)] = e(i, j);

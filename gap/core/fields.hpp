@@ -6,6 +6,7 @@
 #pragma once
 
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -73,8 +74,10 @@ Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainFiel
 
 // Writes an observation fields.h5 from a demlab results folder: one /strain group per load (a load
 // step of the run, within 1e-3 kPa), on cells of `cell_mm` across the box and down to the bed's
-// bottom, with sigma_percent. InputError when a load is not one of the run's steps.
+// bottom, with sigma_percent. With `noise`, each cell with a value gets a Gaussian measurement error of
+// sigma_percent (a pseudo-observation's). InputError when a load is not one of the run's steps, or
+// the file exists.
 void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm,
-                         double sigma_percent, const std::string& out_file);
+                         double sigma_percent, const std::string& out_file, std::mt19937_64* noise = nullptr);
 
 }  // namespace demlab::gap

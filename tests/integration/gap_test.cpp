@@ -269,11 +269,28 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
 
 TEST_F(Gap, SelftestWritesItsTrials) {
   const fs::path out = dir_ / "selftest";
-  ASSERT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 1 --seed 2 --effects friction,buoyancy --seeds 2 --leaders 2 --confirm 1 -j 2 --threads 1 --out " +
-                       out.string(), dir_ / "selftest.log"), 0)
+  ASSERT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 1 --seed 2 --effects friction,buoyancy --seeds 2 --leaders 2 --confirm 1 "
+                   "--fields 0.5 -j 2 --threads 1 --out " + out.string(), dir_ / "selftest.log"), 0)
       << read(dir_ / "selftest.log");
   const demlab::JsonValue s = demlab::read_json_file((out / "selftest.json").string());
   EXPECT_EQ(s.string_or("schema", ""), "demlab.gap-selftest/1");
+  {
+    // --fields 0.5: the pseudo-observation has a strain field at the last load step at rest at or
+    // below half its failure load, with noise, and the trial's diagnosis compares it region by region
+    ASSERT_TRUE(s.find("field_fractions") && s.find("field_fractions")->items.size() == 1u);
+    EXPECT_EQ(s.number_or("field_noise_percent", -1), 0.05);
+    ASSERT_TRUE(fs::exists(out / "trial-0" / "observed" / "fields.h5"));
+    const demlab::JsonValue tg = demlab::read_json_file((out / "trial-0" / "gap.json").string());
+    const double fail_min = demlab::read_json_file((out / "trial-0" / "observed" / "failure.json").string()).number_or("failure_kPa_min", -1);
+    int strain_rows = 0;
+    for (const auto& r : tg.at("where.rows")->items)
+      if (r.string_or("observable", "") == "shear_strain") {
+        ++strain_rows;
+        EXPECT_LE(r.number_or("load_kPa", 1e9), 0.5 * fail_min + 1e-6);
+      }
+    EXPECT_GE(strain_rows, 1);
+    EXPECT_FALSE(tg.at("where.regions")->items.empty());
+  }
   ASSERT_TRUE(s.find("trials") && s.find("trials")->items.size() == 1u);
   const demlab::JsonValue& t = s.find("trials")->items[0];
   const std::string hidden = t.string_or("hidden", "?"), named = t.string_or("named", "?");
@@ -398,6 +415,8 @@ TEST_F(Gap, BadInputIsNamed) {
                        " --out " + (dir_ / "st").string(), dir_ / "e6.log"), 2);
   EXPECT_NE(read(dir_ / "e6.log").find("'2' is not a trial number 0-1"), std::string::npos) << read(dir_ / "e6.log");
   EXPECT_FALSE(fs::exists(dir_ / "st" / "selftest.json"));
+  EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --fields 0.5,1.5 --out " + (dir_ / "st").string(), dir_ / "e11.log"), 2);
+  EXPECT_NE(read(dir_ / "e11.log").find("'1.5' is not a fraction"), std::string::npos) << read(dir_ / "e11.log");
   // the selftest judges each hidden truth itself; --evaluate there is named, and --no-truth is not an option of gap
   EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --evaluate buoyancy=700 --max-kPa 50 --out " + (dir_ / "st").string(), dir_ / "e8.log"), 2);
   EXPECT_NE(read(dir_ / "e8.log").find("--evaluate is not an option of the selftest"), std::string::npos) << read(dir_ / "e8.log");

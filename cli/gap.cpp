@@ -258,6 +258,7 @@ struct Diagnosis {
     double magnitude = 0, chi2_train = 0, chi2_test = 0, gap_after = 0;
     double run_seconds = 0;   // its runs' recorded wall times (not in the diagnosis's run_seconds)
     std::vector<std::string> runs;
+    VectorXd mean;            // its seed mean of the rows
   };
   std::vector<Hypothesis> hypotheses;
   // every run the diagnosis made, by cache id: what it was and its values of the rows (uncensored)
@@ -905,7 +906,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     for (const auto& [name, value] : st.hypotheses) {
       const auto c = std::find_if(d.cands.begin(), d.cands.end(), [&](const CandidateResult& x) { return x.cand.name == name; });
       if (c == d.cands.end()) throw InputError("demlab gap: --evaluate " + name + ": not a candidate of this diagnosis");
-      Diagnosis::Hypothesis h{name, value, 0, 0, 0, 0, {}};
+      Diagnosis::Hypothesis h{name, value, 0, 0, 0, 0, {}, {}};
       for (int k = 0; k < st.seeds; ++k) h.runs.push_back(add_run(&c->cand, value, k));
       hyp_ids.insert(hyp_ids.end(), h.runs.begin(), h.runs.end());
       d.hypotheses.push_back(std::move(h));
@@ -917,7 +918,8 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         ys.push_back(rows(id));
         h.run_seconds += cache.result(id).wall_time_s;
       }
-      const VectorXd rr = d.observed - mean_of(ys);
+      h.mean = mean_of(ys);
+      const VectorXd rr = d.observed - h.mean;
       h.chi2_train = gap::chi2(rr, d.noise, d.train);
       h.chi2_test = gap::chi2(rr, d.noise, d.test);
       h.gap_after = gap::rms_z(rr, d.noise, d.test);
@@ -1524,6 +1526,10 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     // the hidden cause at its true magnitude on the diagnosis's seeds, judged as its candidates are: how
     // well the truth itself fits and carries over, the ceiling of what naming it could give
     std::optional<Diagnosis::Hypothesis> truth = std::nullopt;
+    // the held-out gap the hidden cause makes in expectation, and what the answer leaves of it: the
+    // truth's seed mean against the baseline's, and against the named picture, on the same packing
+    // seeds (so their packings' own collapses mostly cancel), in held-out rms z
+    double signature_before = std::nan(""), signature_after = std::nan("");
   };
   std::vector<Record> done;
   std::set<std::string> all_runs;   // every run of the selftest so far
@@ -1554,7 +1560,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.key("trials").begin_array();
     std::map<std::string, std::map<std::string, int>> confusion;
     int correct = 0, detectable = 0, consistent = 0, covered = 0, resolvable = 0;
-    std::vector<double> mag_err, shrink, excess_shrink, truth_shrink;
+    std::vector<double> mag_err, shrink, excess_shrink, truth_shrink, signature_shrink;
     for (const Record& r : done) {
       j.begin_object();
       j.field("trial", r.trial);
@@ -1586,6 +1592,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
         j.field("fit_chi2", r.truth->chi2_train).field("heldout_chi2", r.truth->chi2_test).field("heldout_rms_z", r.truth->gap_after);
         j.field("fit_chi2_minus_named", r.truth->chi2_train - r.named_fit_chi2).field("resolved", resolved(r));
         j.field("shrink", shrink_of(r.before, r.truth->gap_after)).field("run_seconds", r.truth->run_seconds);
+        j.field("signature_before", r.signature_before).field("signature_after", r.signature_after);
+        j.field("signature_shrink", shrink_of(r.signature_before, r.signature_after));
         j.end_object();
       }
       j.end_object();
@@ -1594,6 +1602,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       detectable += r.detectable;
       consistent += r.ok || (r.hidden != "none" && !r.detectable && r.named == "none");
       if (r.truth) truth_shrink.push_back(shrink_of(r.before, r.truth->gap_after));
+      if (r.truth && r.ok) signature_shrink.push_back(shrink_of(r.signature_before, r.signature_after));
       if (r.ok && r.hidden != "none") {
         covered += in_interval(r);
         resolvable += resolved(r);
@@ -1627,6 +1636,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("excess_shrink_at_least_60_percent", static_cast<int>(std::count_if(excess_shrink.begin(), excess_shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("median_truth_shrink", median(truth_shrink));
     j.field("truth_shrink_at_least_60_percent", static_cast<int>(std::count_if(truth_shrink.begin(), truth_shrink.end(), [](double e) { return e >= 0.6; })));
+    j.field("median_signature_shrink", median(signature_shrink));
+    j.field("signature_shrink_at_least_60_percent",
+            static_cast<int>(std::count_if(signature_shrink.begin(), signature_shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("wall_time_s", wall);
     j.field("runs", static_cast<int>(all_runs.size()));
     j.field("run_seconds", all_run_seconds);
@@ -1678,7 +1690,12 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
         r.lo = b.profile.lo, r.hi = b.profile.hi, r.named_fit_chi2 = b.chi2_train;
       }
     }
-    if (!d.hypotheses.empty()) r.truth = d.hypotheses.front();
+    if (!d.hypotheses.empty()) {
+      r.truth = d.hypotheses.front();
+      const VectorXd& named = d.best >= 0 ? d.cands[d.best].prediction : d.base_mean;
+      r.signature_before = gap::rms_z(r.truth->mean - d.base_mean, d.noise, d.test);
+      r.signature_after = gap::rms_z(r.truth->mean - named, d.noise, d.test);
+    }
     if (!x.twin_id.empty()) {
       // the hidden effect's size: its run against the twin, in the diagnosis's noise, over every row
       const double p0 = obs.curve.load_kPa.front();
@@ -1706,6 +1723,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     if (r.truth)
       std::printf("demlab gap selftest: trial %d: the truth on the diagnosis's seeds: fitted-row chi2 %.1f, held-out chi2 %.1f, held-out rms z %.2f -> %.2f (shrink %.0f%%)\n",
                   t, r.truth->chi2_train, r.truth->chi2_test, d.gap_before, r.truth->gap_after, 100 * shrink_of(d.gap_before, r.truth->gap_after));
+    if (r.truth)
+      std::printf("demlab gap selftest: trial %d: the hidden cause's expected held-out gap (the truth's seed mean against the baseline's): rms z %.2f -> %.2f with the answer (signature shrink %.0f%%)\n",
+                  t, r.signature_before, r.signature_after, 100 * shrink_of(r.signature_before, r.signature_after));
     if (r.truth && r.ok)
       std::printf("demlab gap selftest: trial %d: fitted %.4g (%.4g to %.4g) against the true %.4g, %s the interval; fitted-row chi2 %.1f named, %.1f the truth: %s\n",
                   t, r.fitted, r.lo, r.hi, r.magnitude, in_interval(r) ? "inside" : "outside", r.named_fit_chi2, r.truth->chi2_train,

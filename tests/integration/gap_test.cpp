@@ -308,6 +308,18 @@ TEST_F(Gap, SelftestWritesItsTrials) {
     EXPECT_GE(t.number_or("truth.fit_chi2", -1), 0.0);
     EXPECT_GE(t.number_or("truth.heldout_chi2", -1), 0.0);
     EXPECT_GT(t.number_or("truth.run_seconds", 0), 0.0);
+    {
+      // the hidden cause's expected held-out gap, its seed mean against the baseline's on the same seeds,
+      // and what the answer leaves of it
+      const double sb = t.number_or("truth.signature_before", -1), sa = t.number_or("truth.signature_after", -1);
+      EXPECT_GT(sb, 0.0) << "the hidden cause moves its own packings' held-out rows";
+      EXPECT_GE(sa, 0.0);
+      EXPECT_NEAR(t.number_or("truth.signature_shrink", -9), 1.0 - sa / sb, 1e-12);
+      if (t.bool_or("correct", false))
+        EXPECT_NEAR(s.number_or("summary.median_signature_shrink", -9), 1.0 - sa / sb, 1e-12);
+      else
+        EXPECT_FALSE(s.at("summary.median_signature_shrink") && s.at("summary.median_signature_shrink")->is_number()) << "counted when named right only";
+    }
     const demlab::JsonValue g = demlab::read_json_file((out / "trial-0" / "gap.json").string());
     ASSERT_TRUE(g.find("hypotheses") && g.find("hypotheses")->items.size() == 1u);
     const demlab::JsonValue& h = g.find("hypotheses")->items[0];

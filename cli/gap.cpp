@@ -939,7 +939,7 @@ void write_predictions_csv(const fs::path& out, const Diagnosis& d) {
   std::string names;
   for (const auto& f : d.features) {
     char b[96];
-    const std::string what = f.region.empty() ? f.observable : f.observable + ":" + f.region;
+    const std::string what = !f.region.empty() ? f.observable + ":" + f.region : !f.statistic.empty() ? f.observable + ":" + f.statistic : f.observable;
     std::snprintf(b, sizeof b, "%s%s%s@%.4g", names.empty() ? "" : ",", what.c_str(), f.held_out ? "(held out)" : "", f.load_kPa);
     names += b;
   }
@@ -1007,7 +1007,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   const gap::Noise marginal(d.noise.sigma);
   const double x2_marginal = gap::chi2(d.observed - d.base_mean, marginal, std::vector<bool>(d.features.size(), true));
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain", "chain_statistic"}) {
       std::vector<bool> m(d.features.size());
       int cnt = 0;
       double mean = 0, maxz = 0;
@@ -1023,7 +1023,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "chain_statistic" ? "-" : "kPa"));
       j.field("rows", cnt);
       j.field("mean_residual", mean / cnt);
       j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
@@ -1073,7 +1073,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
       std::snprintf(b, sizeof b, " %.4g", f->load_kPa);
       note += b;
     }
-    j.field("regions_note", note + " kPa (" + obs.fields.front()->file + "); photoelastic images and chain statistics are not read");
+    j.field("regions_note", note + " kPa (" + obs.fields.front()->file + "); photoelastic images are not read");
   }
   j.key("rows").begin_array();
   for (std::size_t k = 0; k < d.features.size(); ++k) {
@@ -1084,6 +1084,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("load_kPa", f.load_kPa);
     if (f.observable == "hold_time" || f.observable == "early_share") j.field("load_from_kPa", f.load_from_kPa);
     if (f.observable == "shear_strain") j.field("region", f.region).field("field", f.field->name);
+    if (f.observable == "chain_statistic") j.field("statistic", f.statistic);
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
     j.field("observed", d.observed[i]);
@@ -1667,7 +1668,11 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
           if (h.curve.load_kPa[k] <= f * ref + 1e-9 && (h.curve.at_rest.empty() || h.curve.at_rest[k])) at = h.curve.load_kPa[k];
         if (at > 0 && std::find(loads.begin(), loads.end(), at) == loads.end()) loads.push_back(at);
       }
-      if (!loads.empty()) gap::write_strain_fields(h.dir, loads, 5.0, field_noise, (x.dir / "observed" / "fields.h5").string(), &rng);
+      if (!loads.empty())
+        gap::write_strain_fields(h.dir, loads, 5.0, field_noise, (x.dir / "observed" / "fields.h5").string(), &rng);
+      else
+        std::printf("demlab gap selftest: trial %d: no load step at rest at or below %s of the hidden run's %.4g kPa: no field observations\n", t,
+                    fields_spec.c_str(), ref);
     }
     const gap::Observations obs = gap::read_observations((x.dir / "observed").string());
     std::printf("demlab gap selftest: trial %d: diagnosing (hidden cause withheld)\n", t);
@@ -1692,7 +1697,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     }
     if (!d.hypotheses.empty()) {
       r.truth = d.hypotheses.front();
-      const VectorXd& named = d.best >= 0 ? d.cands[d.best].prediction : d.base_mean;
+      // the answer's picture: the named candidate's, or the baseline's when the answer is none or unexplained
+      const bool answered = d.best >= 0 && d.effect == d.cands[d.best].cand.name;
+      const VectorXd& named = answered ? d.cands[d.best].prediction : d.base_mean;
       r.signature_before = gap::rms_z(r.truth->mean - d.base_mean, d.noise, d.test);
       r.signature_after = gap::rms_z(r.truth->mean - named, d.noise, d.test);
     }

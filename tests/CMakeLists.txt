@@ -45,7 +45,7 @@ endif()
 # Integration: the real demlab binary, run as a user runs it.
 file(GLOB DEMLAB_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 if(DEMLAB_INTEGRATION_TESTS)
-  demlab_add_test(integration_tests SOURCES ${DEMLAB_INTEGRATION_TESTS} LIBS demlab_util demlab_bus demlab_h5 LABELS integration)
+  demlab_add_test(integration_tests SOURCES ${DEMLAB_INTEGRATION_TESTS} LIBS demlab_util demlab_bus demlab_h5 demlab_gap LABELS integration)
   target_compile_definitions(integration_tests PRIVATE DEMLAB_BINARY="$<TARGET_FILE:demlab>"
     DEMLAB_SOLVER_BIN="$<TARGET_FILE:dem-solver>" DEMLAB_CONTROLLER_BIN="$<TARGET_FILE:load-controller>"
     DEMLAB_ANALYZER_BIN="$<TARGET_FILE:analyzer>")

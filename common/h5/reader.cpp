@@ -28,7 +28,7 @@ Reader::Reader(const std::string& path) : impl_(std::make_unique<Impl>()), path_
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);   // errors are reported as InputError below
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
   impl_->file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (impl_->file < 0) throw InputError(path + ": not an HDF5 file, or damaged");
+  if (impl_->file < 0) throw InputError(path + ": not an HDF5 file, or damaged (or open for writing by another process)");
 }
 
 Reader::~Reader() {
@@ -42,8 +42,11 @@ std::vector<std::string> Reader::members(const std::string& group) const {
   if (!exists(group)) return out;
   hid_t g = H5Gopen2(impl_->file, group.c_str(), H5P_DEFAULT);
   if (g < 0) return out;
-  H5G_info_t info;
-  H5Gget_info(g, &info);
+  H5G_info_t info{};
+  if (H5Gget_info(g, &info) < 0) {
+    H5Gclose(g);
+    throw InputError(path_ + ": cannot list the group " + group);
+  }
   for (hsize_t k = 0; k < info.nlinks; ++k) {
     const ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, nullptr, 0, H5P_DEFAULT);
     if (len <= 0) continue;

@@ -68,15 +68,23 @@ std::vector<std::shared_ptr<const StrainField>> read_strain_fields(const std::st
     };
     f->strain = grid_of("max_shear_strain");
     if (f->strain.array().isInf().any()) throw InputError(where("max_shear_strain has infinite values (use NaN for no value)"));
+    const auto even = [](const std::vector<double>& v) {
+      const double h = spacing(v);
+      for (std::size_t k = 1; k < v.size(); ++k)
+        if (std::fabs(v[k] - v[k - 1] - h) > 1e-6 * std::max(1.0, std::fabs(h))) return false;
+      return true;
+    };
     if (r.exists(g + "/sigma")) {
       f->sigma = grid_of("sigma");
       for (Eigen::Index i = 0; i < f->sigma.size(); ++i)
-        if (std::isfinite(f->strain(i)) && !(f->sigma(i) >= 0))
-          throw InputError(where("sigma must be >= 0 wherever max_shear_strain has a value"));
+        if (std::isfinite(f->strain(i)) && !(std::isfinite(f->sigma(i)) && f->sigma(i) >= 0))
+          throw InputError(where("sigma must be finite and >= 0 wherever max_shear_strain has a value"));
     }
     f->sigma_percent = r.attr(g, "sigma_percent").value_or(0.0);
     if (!(f->sigma_percent >= 0)) throw InputError(where("sigma_percent must be >= 0"));
     const double dx = spacing(f->x_mm), dz = spacing(f->depth_mm);
+    if (!r.attr(g, "cell_mm") && (!even(f->x_mm) || !even(f->depth_mm)))
+      throw InputError(where("x_mm or depth_mm is not evenly spaced: give the cells' size as the attribute cell_mm"));
     f->cell_mm = r.attr(g, "cell_mm").value_or(dx > 0 ? dx : dz);
     if (!(f->cell_mm > 0)) throw InputError(where("needs the attribute cell_mm (a single cell has no spacing)"));
     out.push_back(std::move(f));
@@ -211,14 +219,23 @@ GrainDisplacements read_displacements(const std::string& results_h5, double load
   double first_step = std::numeric_limits<double>::infinity(), best_step = -1, last_step = -1;
   std::string last;
   const double tol = 1e-3;
+  double top = -std::numeric_limits<double>::infinity();
   for (const auto& name : frames) {
     const std::string g = "/snapshots/" + name;
     const double step = num(g, "step"), p = num(g, "load_kPa");
+    top = std::max(top, p);
     if (step < first_step) first_step = step, first = g;
     if (step > last_step) last_step = step, last = g;
     if (std::fabs(p - load_kPa) <= tol && step > best_step) best_step = step, pick = g;
   }
-  if (pick.empty()) pick = last;
+  if (pick.empty()) {
+    if (top >= load_kPa) {
+      char b[160];
+      std::snprintf(b, sizeof b, ": no snapshot at %.6g kPa, which is not one of the run's load steps (a field is compared at a load step of both)", load_kPa);
+      throw InputError(results_h5 + b);
+    }
+    pick = last;   // it ended (failed) before that load
+  }
   GrainDisplacements d;
   d.base0_m = num(first, "foundation_z_m");
   d.x_center_m = num(pick, "foundation_x_center_m");
@@ -242,16 +259,120 @@ GrainDisplacements read_displacements(const std::string& results_h5, double load
   return d;
 }
 
+const std::vector<std::string>& chain_statistic_names() {
+  static const std::vector<std::string> n = {"chains",          "mean_length",       "max_length",    "mean_orientation_deg",
+                                             "branching",       "load_share",        "strong_contacts", "strong_load_share",
+                                             "bulb_depth_mm",   "bulb_half_width_mm"};
+  return n;
+}
+
+std::shared_ptr<const ChainStatistics> read_chain_statistics(const std::string& file) {
+  const h5::Reader r(file);
+  if (!r.exists("/chains")) return nullptr;
+  auto c = std::make_shared<ChainStatistics>();
+  c->file = file;
+  const auto where = [&](const std::string& what) { return file + ": /chains/" + what; };
+  const auto column = [&](const std::string& ds) {
+    const h5::Array a = r.read("/chains/" + ds);
+    if (a.shape.size() != 1) throw InputError(where(ds + " must be a 1-D dataset, one value per load"));
+    return a.values;
+  };
+  c->load_kPa = column("load_kPa");
+  if (c->load_kPa.empty()) throw InputError(where("load_kPa is empty"));
+  for (std::size_t k = 0; k < c->load_kPa.size(); ++k)
+    if (!(c->load_kPa[k] > 0) || (k && !(c->load_kPa[k] > c->load_kPa[k - 1])))
+      throw InputError(where("load_kPa must be positive and increasing (element " + std::to_string(k) + ")"));
+  const std::vector<std::string>& known = chain_statistic_names();
+  for (const auto& m : r.members("/chains")) {
+    if (m == "load_kPa") continue;
+    const std::string base = m.size() > 6 && m.compare(m.size() - 6, 6, "_sigma") == 0 ? m.substr(0, m.size() - 6) : m;
+    if (std::find(known.begin(), known.end(), base) == known.end()) {
+      std::string list;
+      for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+      throw InputError(where(m + " is not a chain statistic demlab computes; use " + list + " (and <name>_sigma)"));
+    }
+  }
+  for (const auto& n : known) {
+    if (!r.exists("/chains/" + n)) continue;
+    std::vector<double> v = column(n);
+    if (v.size() != c->load_kPa.size()) throw InputError(where(n + " has " + std::to_string(v.size()) + " values for " + std::to_string(c->load_kPa.size()) + " loads"));
+    std::vector<double> sg;
+    if (r.exists("/chains/" + n + "_sigma")) {
+      sg = column(n + "_sigma");
+      if (sg.size() != v.size()) throw InputError(where(n + "_sigma must have one value per load"));
+      for (double x : sg)
+        if (!(x >= 0)) throw InputError(where(n + "_sigma must be >= 0"));
+    }
+    c->names.push_back(n);
+    c->values.push_back(std::move(v));
+    c->sigma.push_back(std::move(sg));
+  }
+  for (const auto& m : r.members("/chains"))
+    if (m.size() > 6 && m.compare(m.size() - 6, 6, "_sigma") == 0 && !r.exists("/chains/" + m.substr(0, m.size() - 6)))
+      throw InputError(where(m + " has no statistic " + m.substr(0, m.size() - 6) + " beside it"));
+  if (c->names.empty()) throw InputError(where("no statistic beside load_kPa"));
+  return c;
+}
+
+namespace {
+// the results file's chain report at a load: the last frame at that load, else the last frame
+std::string chain_frame(const h5::Reader& r, double load_kPa) {
+  const std::vector<std::string> frames = r.members("/chains");
+  if (frames.empty()) throw InputError(r.path() + ": no chain reports (/chains): the analyzer wrote none");
+  std::string pick, last;
+  double best = -1, last_id = -1, top = -1;
+  for (const auto& name : frames) {
+    const std::string g = "/chains/" + name;
+    const double id = r.attr(g, "frame_id").value_or(-1), p = r.attr(g, "load_kPa").value_or(-1);
+    top = std::max(top, p);
+    if (id > last_id) last_id = id, last = g;
+    if (std::fabs(p - load_kPa) <= 1e-3 && id > best) best = id, pick = g;
+  }
+  if (pick.empty() && top >= load_kPa) {
+    char b[160];
+    std::snprintf(b, sizeof b, ": no chain report at %.6g kPa, which is not one of the run's load steps", load_kPa);
+    throw InputError(r.path() + b);
+  }
+  return pick.empty() ? last : pick;   // the run ended (failed) before that load: its last report
+}
+double frame_statistic(const h5::Reader& r, const std::string& g, const std::string& name) {
+  const bool mm = name == "bulb_depth_mm" || name == "bulb_half_width_mm";
+  const std::string key = mm ? name.substr(0, name.size() - 3) + "_m" : name;
+  const auto v = r.attr(g, key);
+  if (!v) throw InputError(r.path() + ": " + g + " lacks the attribute " + key);
+  return mm ? *v * 1e3 : *v;
+}
+}  // namespace
+
+double run_chain_statistic(const std::string& results_h5, double load_kPa, const std::string& name) {
+  const h5::Reader r(results_h5);
+  return frame_statistic(r, chain_frame(r, load_kPa), name);
+}
+
 Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainField& like) {
   return max_shear_strain(read_displacements(results_h5, like.load_kPa), like.x_mm, like.depth_mm, like.cell_mm);
 }
 
+namespace {
+void write_sorted(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
+                  const std::string& out_file, std::mt19937_64* noise);
+}
+
 void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
                          const std::string& out_file, std::mt19937_64* noise) {
-  const std::string h5p = (fs::path(run_dir) / "results.h5").string();
   if (!(cell_mm > 0)) throw InputError("demlab gap fields: --cell-mm must be > 0");
   if (!(sigma_percent >= 0)) throw InputError("demlab gap fields: --sigma must be >= 0");
   if (loads_kPa.empty()) throw InputError("demlab gap fields: --loads needs at least one load");
+  std::vector<double> sorted = loads_kPa;
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end(), [](double a, double b) { return std::fabs(a - b) <= 1e-3; }), sorted.end());
+  return write_sorted(run_dir, sorted, cell_mm, sigma_percent, out_file, noise);
+}
+
+namespace {
+void write_sorted(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
+                  const std::string& out_file, std::mt19937_64* noise) {
+  const std::string h5p = (fs::path(run_dir) / "results.h5").string();
   std::vector<GrainDisplacements> at;
   {
     const h5::Reader r(h5p);
@@ -278,6 +399,13 @@ void write_strain_fields(const std::string& run_dir, const std::vector<double>& 
   if (x_mm.empty() || ds.empty()) throw InputError("demlab gap fields: --cell-mm " + std::to_string(c) + " is larger than the bed");
   if (fs::exists(out_file)) throw InputError("demlab gap fields: " + out_file + " exists; it is not overwritten");
   const std::string tmp = out_file + ".tmp";
+  struct Tmp {
+    const std::string& path;
+    bool keep = false;
+    ~Tmp() {
+      if (!keep) fs::remove(path);
+    }
+  } guard{tmp};
   {
     h5::ResultsFile w(tmp, h5::ResultsFile::Mode::kCreate);
     for (std::size_t k = 0; k < loads_kPa.size(); ++k) {
@@ -302,9 +430,23 @@ void write_strain_fields(const std::string& run_dir, const std::vector<double>& 
       w.set_attr(g, "sigma_percent", sigma_percent);
       w.set_attr(g, "source", run_dir);
     }
+    // the chain statistics at the same loads, from the analyzer's reports
+    const h5::Reader r(h5p);
+    if (!r.members("/chains").empty()) {
+      std::vector<double> p;
+      for (const auto& d : at) p.push_back(d.load_kPa);
+      w.write_array("/chains/load_kPa", p.data(), static_cast<long long>(p.size()), 1);
+      for (const auto& n : chain_statistic_names()) {
+        std::vector<double> v;
+        for (double q : p) v.push_back(frame_statistic(r, chain_frame(r, q), n));
+        w.write_array("/chains/" + n, v.data(), static_cast<long long>(v.size()), 1);
+      }
+    }
     w.flush();
   }
   fs::rename(tmp, out_file);
+  guard.keep = true;
 }
+}  // namespace
 
 }  // namespace demlab::gap

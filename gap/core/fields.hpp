@@ -74,10 +74,30 @@ Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainFiel
 
 // Writes an observation fields.h5 from a demlab results folder: one /strain group per load (a load
 // step of the run, within 1e-3 kPa), on cells of `cell_mm` across the box and down to the bed's
-// bottom, with sigma_percent. With `noise`, each cell with a value gets a Gaussian measurement error of
+// bottom, with sigma_percent; and the /chains table of the run's chain statistics at those loads
+// (when the run has chain reports; no measurement error is added to them). With `noise`, each cell with a value gets a Gaussian measurement error of
 // sigma_percent (a pseudo-observation's). InputError when a load is not one of the run's steps, or
 // the file exists.
 void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm,
                          double sigma_percent, const std::string& out_file, std::mt19937_64* noise = nullptr);
+
+// Force-chain statistics at named loads (fields.h5 group /chains): a dataset load_kPa (n) and one
+// dataset (n) per statistic, each of chain_statistic_names(), in the analyzer's definitions
+// (docs/results.md, science.md §1), with an optional <name>_sigma (n) of measurement sigmas. NaN: not
+// measured at that load.
+struct ChainStatistics {
+  std::string file;
+  std::vector<double> load_kPa;
+  std::vector<std::string> names;                 // the statistics given, in chain_statistic_names() order
+  std::vector<std::vector<double>> values, sigma;   // per name: one per load (sigma empty: none given)
+};
+// chains, mean_length, max_length, mean_orientation_deg, branching, load_share, strong_contacts,
+// strong_load_share, bulb_depth_mm, bulb_half_width_mm
+const std::vector<std::string>& chain_statistic_names();
+// nullptr when the file has no /chains; InputError naming the dataset for an unknown or misshapen one
+std::shared_ptr<const ChainStatistics> read_chain_statistics(const std::string& file);
+// A run's statistic at a load: its analyzer report of that load step (its last when the run ended
+// before it). InputError naming the file when it has no chain reports.
+double run_chain_statistic(const std::string& results_h5, double load_kPa, const std::string& name);
 
 }  // namespace demlab::gap

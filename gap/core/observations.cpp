@@ -13,6 +13,7 @@
 
 #include "core/fields.hpp"
 #include "core/gap.hpp"
+#include "h5/reader.hpp"
 #include "util/errors.hpp"
 #include "util/json_read.hpp"
 
@@ -176,7 +177,23 @@ Observations read_observations(const std::string& dir) {
   } else {
     o.source = "observations";
   }
-  if (const fs::path fh = fs::path(dir) / "fields.h5"; fs::exists(fh)) o.fields = read_strain_fields(fh.string());
+  if (const fs::path fh = fs::path(dir) / "fields.h5"; fs::exists(fh)) {
+    o.chains = read_chain_statistics(fh.string());
+    const bool strain = h5::Reader(fh.string()).exists("/strain");
+    if (strain) o.fields = read_strain_fields(fh.string());
+    if (!strain && !o.chains) throw InputError(fh.string() + ": neither /strain (strain fields) nor /chains (chain statistics)");
+    // every field at a load step of the observations (the model is compared at its own load steps)
+    const auto is_step = [&](double p) {
+      return std::any_of(o.curve.load_kPa.begin(), o.curve.load_kPa.end(), [&](double q) { return std::fabs(q - p) <= 1e-3; });
+    };
+    for (const auto& fl : o.fields)
+      if (!is_step(fl->load_kPa))
+        throw InputError(fh.string() + ": /strain/" + fl->name + ": load_kPa = " + std::to_string(fl->load_kPa) +
+                         " is not a load step of load_settlement.csv");
+    if (o.chains)
+      for (double p : o.chains->load_kPa)
+        if (!is_step(p)) throw InputError(fh.string() + ": /chains/load_kPa: " + std::to_string(p) + " is not a load step of load_settlement.csv");
+  }
   const fs::path csv = fs::path(dir) / "load_settlement.csv";
   for (std::size_t k : plunge_steps(o.curve)) {
     char b[400];
@@ -250,10 +267,11 @@ Holdout parse_holdout(const std::string& spec) {
     } else if (item.rfind("above=", 0) == 0) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
-    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load" || item == "shear_strain") {
+    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load" || item == "shear_strain" ||
+               item == "chain_statistic") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load, shear_strain or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load, shear_strain, chain_statistic or none");
     }
   }
   return h;
@@ -357,6 +375,22 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       x.sigma_obs = region_sigma(*field, r);
       f.push_back(x);
     }
+  }
+  if (obs.chains) {
+    const ChainStatistics& cs = *obs.chains;
+    for (std::size_t n = 0; n < cs.names.size(); ++n)
+      for (std::size_t k = 0; k < cs.load_kPa.size(); ++k) {
+        if (!std::isfinite(cs.values[n][k])) continue;
+        Feature x;
+        x.observable = "chain_statistic";
+        x.statistic = cs.names[n];
+        x.load_kPa = cs.load_kPa[k];
+        x.stage = stage_of(x.load_kPa);
+        x.held_out = held("chain_statistic") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
+        x.observed = cs.values[n][k];
+        x.sigma_obs = cs.sigma[n].empty() ? 0.0 : cs.sigma[n][k];
+        f.push_back(x);
+      }
   }
   if (obs.failure.known) {
     Feature x;
@@ -495,19 +529,27 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
     } else if (f[k].observable == "early_share") {
       y[static_cast<Eigen::Index>(k)] = early_share(f[k], run);
+    } else if (f[k].observable == "chain_statistic") {
+      y[static_cast<Eigen::Index>(k)] = run_chain_statistic((fs::path(run.dir) / "results.h5").string(), f[k].load_kPa, f[k].statistic);
     } else if (f[k].observable == "shear_strain") {
       // the run's field on the observation's cells, once per field; the region's mean over the cells
       // where both have a value
       const StrainField& obs = *f[k].field;
       auto it = grids.find(&obs);
       if (it == grids.end()) it = grids.emplace(&obs, run_strain_field((fs::path(run.dir) / "results.h5").string(), obs)).first;
+      // Both sides over the same cells: where the run lacks a value (too few grains: a shallower bed's
+      // bottom row), the observation's mean over the shared cells stands in for it, so the residual is
+      // the shared cells' observed mean less the run's
       const Region* r = find_region(f[k].region);
-      int cells = 0;
-      const double v = r ? region_mean(it->second, obs, *r, &obs.strain, &cells) : std::nan("");
-      if (!std::isfinite(v))
-        throw InputError("the run " + run.dir + " has no strain in the region " + f[k].region + " of the field " + obs.name + " (" +
-                         obs.file + "): too few grains there");
-      y[static_cast<Eigen::Index>(k)] = v;
+      int shared = 0, observed_cells = 0;
+      const double run_mean = r ? region_mean(it->second, obs, *r, &obs.strain, &shared) : std::nan("");
+      const double obs_shared = r ? region_mean(obs.strain, obs, *r, &it->second) : std::nan("");
+      if (r) region_mean(obs.strain, obs, *r, nullptr, &observed_cells);
+      if (!std::isfinite(run_mean) || 2 * shared < observed_cells)
+        throw InputError("the run " + run.dir + " has a strain value in " + std::to_string(shared) + " of the " + std::to_string(observed_cells) +
+                         " observed cells of the region " + f[k].region + " of the field " + obs.name + " (" + obs.file +
+                         "): too few grains there to compare (at least half are needed)");
+      y[static_cast<Eigen::Index>(k)] = run_mean + (f[k].observed - obs_shared);
     } else {
       y[static_cast<Eigen::Index>(k)] =
           run.failure.detected ? 0.5 * (run.failure.min_kPa + run.failure.max_kPa) : run.last_load_kPa;
@@ -571,6 +613,7 @@ NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::V
                          : x.observable == "hold_time"   ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
                          : x.observable == "early_share" ? 0.02
                          : x.observable == "shear_strain" ? 0.05 + 0.05 * std::fabs(x.observed)
+                         : x.observable == "chain_statistic" ? 1e-3 + 0.05 * std::fabs(x.observed)
                                                          : 0.5 * ladder_step_kPa;
     p.rest[k] = x.sigma_obs * x.sigma_obs + floor * floor;
   }

@@ -23,6 +23,7 @@
 
 #include "util/json_read.hpp"
 
+#include "core/gap.hpp"
 #include "support/cli_run.hpp"
 
 namespace {
@@ -315,6 +316,44 @@ TEST_F(Gap, SelftestWritesItsTrials) {
       EXPECT_GT(sb, 0.0) << "the hidden cause moves its own packings' held-out rows";
       EXPECT_GE(sa, 0.0);
       EXPECT_NEAR(t.number_or("truth.signature_shrink", -9), 1.0 - sa / sb, 1e-12);
+      // recomputed from the trial's predictions.csv and noise.csv: the truth's runs' mean less the
+      // baseline's, over the held-out columns, in the diagnosis's noise
+      const demlab::JsonValue tg = demlab::read_json_file((out / "trial-0" / "gap.json").string());
+      std::set<std::string> truth_runs;
+      for (const auto& id : tg.find("hypotheses")->items[0].find("runs")->items) truth_runs.insert(id.string);
+      const auto cells = [](const std::string& line) {
+        std::vector<std::string> c;
+        std::stringstream ss(line);
+        for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+        return c;
+      };
+      std::ifstream pc(out / "trial-0" / "predictions.csv");
+      std::string line;
+      std::getline(pc, line);
+      const std::vector<std::string> head = cells(line);
+      const std::size_t n = head.size() - 4;
+      Eigen::VectorXd truth = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n)), base = truth;
+      int nt = 0, nb = 0;
+      while (std::getline(pc, line)) {
+        const std::vector<std::string> c = cells(line);
+        const bool is_truth = truth_runs.count(c[0]) > 0, is_base = c[1] == "baseline";
+        if (!is_truth && !is_base) continue;
+        for (std::size_t k = 0; k < n; ++k) (is_truth ? truth : base)[static_cast<Eigen::Index>(k)] += std::stod(c[4 + k]);
+        (is_truth ? nt : nb) += 1;
+      }
+      ASSERT_EQ(nt, 2);
+      ASSERT_EQ(nb, 2);
+      std::ifstream nz(out / "trial-0" / "noise.csv");
+      std::getline(nz, line);
+      Eigen::MatrixXd cov(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+      for (std::size_t i = 0; i < n && std::getline(nz, line); ++i) {
+        const std::vector<std::string> c = cells(line);
+        for (std::size_t j = 0; j < n; ++j) cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = std::stod(c[j]);
+      }
+      std::vector<bool> test(n);
+      for (std::size_t k = 0; k < n; ++k) test[k] = head[4 + k].find("(held out)") != std::string::npos;
+      const demlab::gap::Noise noise(cov.diagonal().cwiseSqrt(), cov);
+      EXPECT_NEAR(demlab::gap::rms_z(truth / nt - base / nb, noise, test), sb, 1e-5 * sb) << "the signature is the truth's mean less the baseline's";
       if (t.bool_or("correct", false))
         EXPECT_NEAR(s.number_or("summary.median_signature_shrink", -9), 1.0 - sa / sb, 1e-12);
       else

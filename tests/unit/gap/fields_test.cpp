@@ -242,6 +242,159 @@ TEST(Fields, AFieldFileIsReadBackAndItsRowsArePredictedFromARunsSnapshots) {
   fs::remove_all(d);
 }
 
+// a results file whose second snapshot has the grains above depth B (20 mm) on the right of the
+// footing's centre line sheared by gamma (u_x = gamma (z - z_B)), and every other grain at rest; the
+// footing off the box's centre (x 40 mm in a 100 mm box), its base settled 15 mm by then, and chain
+// reports at both loads
+void write_localised(const fs::path& file, double gamma) {
+  const double base0 = 0.06, xc = 0.04, zb = base0 - 0.02;
+  const GrainDisplacements g = lattice(0.1, 0.06, 0.0035, [&](double x, double z, double& ux, double& uz) {
+    ux = (x > xc && z > zb) ? gamma * (z - zb) : 0.0;
+    uz = 0;
+  });
+  h5::ResultsFile w(file.string(), h5::ResultsFile::Mode::kCreate);
+  const std::size_t n = g.ref_x.size();
+  for (int k = 0; k < 2; ++k) {
+    const std::string fr = "/snapshots/frame_00000" + std::to_string(k);
+    std::vector<double> pos(3 * n), disp(3 * n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double ux = k ? g.ux[i] : 0;
+      pos[3 * i] = g.ref_x[i] + ux, pos[3 * i + 1] = 0.01, pos[3 * i + 2] = g.ref_z[i];
+      disp[3 * i] = ux;
+    }
+    w.write_array(fr + "/position", pos.data(), static_cast<long long>(n), 3);
+    w.write_array(fr + "/displacement", disp.data(), static_cast<long long>(n), 3);
+    w.set_attr(fr, "load_kPa", k ? 20.0 : 5.0);
+    w.set_attr(fr, "step", static_cast<long long>(1000 * (k + 1)));
+    w.set_attr(fr, "foundation_z_m", k ? base0 - 0.015 : base0);
+    w.set_attr(fr, "foundation_x_center_m", xc);
+    w.set_attr(fr, "foundation_width_m", 0.02);
+    w.set_attr(fr, "box_width_m", 0.1);
+    const std::string ch = "/chains/frame_00000" + std::to_string(k);
+    w.set_attr(ch, "frame_id", static_cast<long long>(k));
+    w.set_attr(ch, "load_kPa", k ? 20.0 : 5.0);
+    for (const auto& name : chain_statistic_names()) {
+      const bool mm = name == "bulb_depth_mm" || name == "bulb_half_width_mm";
+      w.set_attr(ch, mm ? name.substr(0, name.size() - 3) + "_m" : name, (k + 1) * (mm ? 0.01 : 3.0));
+    }
+  }
+}
+
+TEST(Fields, TheRunsFieldIsOnTheFootingsFrameAtTheFirstLoadStep) {
+  const fs::path d = temp_dir("frame");
+  fs::create_directories(d / "run");
+  write_localised(d / "run" / "results.h5", 0.02);
+  StrainField like;
+  like.cell_mm = 5;
+  like.foundation_width_mm = 20;
+  like.load_kPa = 20;
+  like.x_mm = {-12.5, 12.5};      // from the footing's centre line (x 40 mm), not the box's (50 mm)
+  like.depth_mm = {7.5, 42.5};    // below its base at the first load step (z 60 mm), not its settled one
+  const Eigen::MatrixXd e = run_strain_field((d / "run" / "results.h5").string(), like);
+  // each window (+-7.5 mm) lies wholly in the sheared part or wholly at rest
+  EXPECT_NEAR(e(0, 1), 2.0, 1e-9) << "right of the centre line, above depth B: sheared by 2 %";
+  EXPECT_NEAR(e(0, 0), 0.0, 1e-9) << "left of the centre line";
+  EXPECT_NEAR(e(1, 1), 0.0, 1e-9) << "below depth B";
+  EXPECT_NEAR(e(1, 0), 0.0, 1e-9);
+  // a load that is not one of the run's load steps is named, not taken from another snapshot
+  like.load_kPa = 12;
+  EXPECT_NE(error_of([&] { run_strain_field((d / "run" / "results.h5").string(), like); }).find("not one of the run's load steps"), std::string::npos);
+  // the chain statistics: the report of the load step, the bulb in mm
+  EXPECT_DOUBLE_EQ(run_chain_statistic((d / "run" / "results.h5").string(), 20.0, "mean_length"), 6.0);
+  EXPECT_DOUBLE_EQ(run_chain_statistic((d / "run" / "results.h5").string(), 5.0, "bulb_depth_mm"), 10.0);
+  EXPECT_DOUBLE_EQ(run_chain_statistic((d / "run" / "results.h5").string(), 30.0, "chains"), 6.0) << "ended before 30 kPa: its last report";
+  EXPECT_NE(error_of([&] { run_chain_statistic((d / "run" / "results.h5").string(), 12.0, "chains"); }).find("not one of the run's load steps"),
+            std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(Fields, ChainStatisticsAreRowsAtTheirLoads) {
+  const fs::path d = temp_dir("chains");
+  fs::create_directories(d / "run");
+  write_localised(d / "run" / "results.h5", 0.02);
+  write_strain_fields((d / "run").string(), {20.0, 5.0}, 5.0, 0.05, (d / "fields.h5").string());
+  const auto cs = read_chain_statistics((d / "fields.h5").string());
+  ASSERT_TRUE(cs);
+  EXPECT_EQ(cs->load_kPa, (std::vector<double>{5.0, 20.0})) << "the loads sorted";
+  EXPECT_EQ(cs->names, chain_statistic_names());
+  Observations obs;
+  obs.curve.load_kPa = {5, 10, 15, 20, 25, 30};
+  obs.curve.settlement_mm = {0, 0.1, 0.2, 0.3, 0.4, 0.5};
+  obs.chains = cs;
+  std::vector<Feature> f = make_features(obs, Holdout{});
+  RunResult run;
+  run.dir = (d / "run").string();
+  run.curve = obs.curve;
+  const Eigen::VectorXd y = predict(f, run, 5);
+  int rows = 0;
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    if (f[k].observable != "chain_statistic") continue;
+    ++rows;
+    EXPECT_NEAR(y[static_cast<Eigen::Index>(k)], f[k].observed, 1e-12) << f[k].statistic << " at " << f[k].load_kPa;
+  }
+  EXPECT_EQ(rows, 2 * static_cast<int>(chain_statistic_names().size()));
+  // an unknown statistic, and a sigma without its statistic, are named
+  const auto bad = [&](const std::string& name, const std::function<void(h5::ResultsFile&)>& edit) {
+    const fs::path p = d / (name + ".h5");
+    {
+      h5::ResultsFile w(p.string(), h5::ResultsFile::Mode::kCreate);
+      const std::vector<double> l = {5, 20}, v = {1, 2};
+      w.write_array("/chains/load_kPa", l.data(), 2, 1);
+      w.write_array("/chains/mean_length", v.data(), 2, 1);
+      edit(w);
+    }
+    return error_of([&] { read_chain_statistics(p.string()); });
+  };
+  const std::vector<double> two = {1, 2};
+  EXPECT_EQ(bad("ok", [](h5::ResultsFile&) {}), "");
+  EXPECT_NE(bad("unknown", [&](h5::ResultsFile& w) { w.write_array("/chains/mean_lenght", two.data(), 2, 1); }).find("mean_lenght is not a chain statistic"),
+            std::string::npos);
+  EXPECT_NE(bad("orphan", [&](h5::ResultsFile& w) { w.write_array("/chains/chains_sigma", two.data(), 2, 1); }).find("has no statistic chains"),
+            std::string::npos);
+  EXPECT_NE(bad("short", [&](h5::ResultsFile& w) { w.write_array("/chains/chains", two.data(), 1, 1); }).find("has 1 values for 2 loads"),
+            std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(Fields, ARunIsComparedOverTheCellsItShares) {
+  const fs::path d = temp_dir("shared");
+  fs::create_directories(d / "run");
+  write_results(d / "run" / "results.h5", 20.0, 0.01);   // 1 % everywhere in a 60 mm deep bed
+  auto f = std::make_shared<StrainField>();
+  f->file = "hand-made";
+  f->name = "a";
+  f->load_kPa = 20;
+  f->foundation_width_mm = 400;   // every cell below is under the foundation
+  f->cell_mm = 5;
+  f->x_mm = {-2.5, 2.5};
+  f->depth_mm = {7.5, 200};   // the second row lies below the bed: the run has no value there
+  f->strain.resize(2, 2);
+  f->strain << 1.0, 1.0, 5.0, 5.0;
+  Observations obs;
+  obs.curve.load_kPa = {5, 10, 15, 20, 25, 30};
+  obs.curve.settlement_mm = {0, 0.1, 0.2, 0.3, 0.4, 0.5};
+  obs.fields = {f};
+  RunResult run;
+  run.dir = (d / "run").string();
+  run.curve = obs.curve;
+  std::vector<Feature> rows = make_features(obs, Holdout{});
+  std::size_t k = 0;
+  while (k < rows.size() && rows[k].region != "under_foundation") ++k;
+  ASSERT_LT(k, rows.size());
+  EXPECT_DOUBLE_EQ(rows[k].observed, 3.0) << "the observed mean over its 4 cells";
+  const Eigen::VectorXd y = predict(rows, run, 5);
+  EXPECT_NEAR(y[static_cast<Eigen::Index>(k)], 3.0, 1e-9) << "the shared cells agree (1 %), so the residual is 0";
+  // fewer than half the observed cells shared: named
+  auto g = std::make_shared<StrainField>(*f);
+  g->depth_mm = {7.5, 200, 300};
+  g->strain.resize(3, 2);
+  g->strain << 1.0, 1.0, 5.0, 5.0, 5.0, 5.0;
+  obs.fields = {g};
+  rows = make_features(obs, Holdout{});
+  EXPECT_NE(error_of([&] { predict(rows, run, 5); }).find("in 2 of the 6 observed cells"), std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST(Fields, ABadFieldFileIsNamedWithItsGroupAndDataset) {
   const fs::path d = temp_dir("bad");
   const auto make = [&](const std::string& name, const std::function<void(h5::ResultsFile&)>& edit) {
@@ -257,7 +410,21 @@ TEST(Fields, ABadFieldFileIsNamedWithItsGroupAndDataset) {
     edit(w);
     return p.string();
   };
-  EXPECT_EQ(read_strain_fields(make("good", [](h5::ResultsFile&) {})).size(), 1u);
+  {
+    const auto good = read_strain_fields(make("good", [](h5::ResultsFile&) {}));
+    ASSERT_EQ(good.size(), 1u);
+    // row-major (depth, x): the value 3 is at the first depth and the third x, 4 at the second depth and the first x
+    EXPECT_EQ(good[0]->strain(0, 2), 3.0);
+    EXPECT_EQ(good[0]->strain(1, 0), 4.0);
+    EXPECT_EQ(good[0]->cell_mm, 5.0) << "the spacing of x_mm";
+  }
+  const std::string uneven = error_of([&] {
+    read_strain_fields(make("uneven", [](h5::ResultsFile& w) {
+      const std::vector<double> x = {-5, 0, 7};
+      w.write_array("/strain/a/x_mm", x.data(), 3, 1);
+    }));
+  });
+  EXPECT_NE(uneven.find("not evenly spaced"), std::string::npos) << uneven;
   const std::string shape = error_of([&] {
     read_strain_fields(make("shape", [](h5::ResultsFile& w) {
       const std::vector<double> e = {1, 2, 3, 4};

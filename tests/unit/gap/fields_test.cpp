@@ -138,11 +138,10 @@ TEST(Fields, RegionsAreInUnitsOfTheFoundationWidth) {
   EXPECT_NEAR(region_sigma(f, *find_region("under_foundation")), 0.2 / 4, 1e-12);
 }
 
-// a results file with two snapshots: the first load step (no displacement yet) and one at `load`,
-// with the grains displaced by simple shear gamma
-void write_results(const fs::path& file, double load, double gamma) {
-  const GrainDisplacements g = lattice(0.1, 0.06, 0.0035, [&](double, double z, double& ux, double& uz) { ux = gamma * (z - 0.06); uz = 0; });
-  h5::ResultsFile w(file.string(), h5::ResultsFile::Mode::kCreate);
+// Two snapshots into a results file: the first load step at 5 kPa (no displacement yet) and one at
+// `load` with the grains of `g` displaced; the footing's centre line at `xc`, its base at 60 mm at
+// the first step and `base1` at the second.
+void write_snapshots(h5::ResultsFile& w, const GrainDisplacements& g, double load, double xc, double base1) {
   const std::size_t n = g.ref_x.size();
   for (int k = 0; k < 2; ++k) {
     const std::string fr = "/snapshots/frame_00000" + std::to_string(k);
@@ -156,11 +155,18 @@ void write_results(const fs::path& file, double load, double gamma) {
     w.write_array(fr + "/displacement", disp.data(), static_cast<long long>(n), 3);
     w.set_attr(fr, "load_kPa", k ? load : 5.0);
     w.set_attr(fr, "step", static_cast<long long>(1000 * (k + 1)));
-    w.set_attr(fr, "foundation_z_m", 0.06);
-    w.set_attr(fr, "foundation_x_center_m", 0.05);
+    w.set_attr(fr, "foundation_z_m", k ? base1 : 0.06);
+    w.set_attr(fr, "foundation_x_center_m", xc);
     w.set_attr(fr, "foundation_width_m", 0.02);
     w.set_attr(fr, "box_width_m", 0.1);
   }
+}
+
+// a results file whose grains are displaced by simple shear gamma at `load`
+void write_results(const fs::path& file, double load, double gamma) {
+  const GrainDisplacements g = lattice(0.1, 0.06, 0.0035, [&](double, double z, double& ux, double& uz) { ux = gamma * (z - 0.06); uz = 0; });
+  h5::ResultsFile w(file.string(), h5::ResultsFile::Mode::kCreate);
+  write_snapshots(w, g, load, 0.05, 0.06);
 }
 
 TEST(Fields, AFieldFileIsReadBackAndItsRowsArePredictedFromARunsSnapshots) {
@@ -253,23 +259,8 @@ void write_localised(const fs::path& file, double gamma) {
     uz = 0;
   });
   h5::ResultsFile w(file.string(), h5::ResultsFile::Mode::kCreate);
-  const std::size_t n = g.ref_x.size();
+  write_snapshots(w, g, 20.0, xc, base0 - 0.015);
   for (int k = 0; k < 2; ++k) {
-    const std::string fr = "/snapshots/frame_00000" + std::to_string(k);
-    std::vector<double> pos(3 * n), disp(3 * n, 0.0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double ux = k ? g.ux[i] : 0;
-      pos[3 * i] = g.ref_x[i] + ux, pos[3 * i + 1] = 0.01, pos[3 * i + 2] = g.ref_z[i];
-      disp[3 * i] = ux;
-    }
-    w.write_array(fr + "/position", pos.data(), static_cast<long long>(n), 3);
-    w.write_array(fr + "/displacement", disp.data(), static_cast<long long>(n), 3);
-    w.set_attr(fr, "load_kPa", k ? 20.0 : 5.0);
-    w.set_attr(fr, "step", static_cast<long long>(1000 * (k + 1)));
-    w.set_attr(fr, "foundation_z_m", k ? base0 - 0.015 : base0);
-    w.set_attr(fr, "foundation_x_center_m", xc);
-    w.set_attr(fr, "foundation_width_m", 0.02);
-    w.set_attr(fr, "box_width_m", 0.1);
     const std::string ch = "/chains/frame_00000" + std::to_string(k);
     w.set_attr(ch, "frame_id", static_cast<long long>(k));
     w.set_attr(ch, "load_kPa", k ? 20.0 : 5.0);

@@ -1332,6 +1332,19 @@ ExecConfig exec_config(const Args& a, const std::string& self) {
 void print_diagnosis(const Diagnosis& d, const fs::path& out) {
   std::printf("demlab gap: baseline chi2 %.1f on %zu rows (p = %.3g; with the largest |z|, p = %.3g); held-out gap %.2f (rms z)\n", d.x2_all,
               d.features.size(), d.p_all, d.p_noise, d.gap_before);
+  // the field observations' regions, when there are any: where in the box the baseline misses
+  std::string regions;
+  for (const gap::Region& reg : gap::regions()) {
+    std::vector<bool> m(d.features.size());
+    int cnt = 0;
+    for (std::size_t k = 0; k < d.features.size(); ++k) cnt += (m[k] = d.features[k].observable == "shear_strain" && d.features[k].region == reg.name);
+    if (!cnt) continue;
+    char b[96];
+    std::snprintf(b, sizeof b, "%s %s %.2f (%d row%s)", regions.empty() ? "" : ",", reg.name, gap::rms_z(d.observed - d.base_mean, d.noise, m), cnt,
+                  cnt == 1 ? "" : "s");
+    regions += b;
+  }
+  if (!regions.empty()) std::printf("demlab gap: by region of the box (shear strain, the baseline's rms z):%s\n", regions.c_str());
   std::printf("  %-20s %9s %9s %12s %10s %10s %12s %9s\n", "candidate", "LM", "p", "fitted", "fit chi2", "out chi2", "held-out z", "shrink");
   for (const auto& x : d.cands) {
     if (!x.refit) continue;

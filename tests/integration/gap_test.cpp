@@ -122,6 +122,8 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
     for (const auto& reg : g.at("where.regions")->items)
       EXPECT_EQ(reg.number_or("rows", -1), per_region[reg.string_or("region", "?")]) << reg.string_or("region", "?");
     EXPECT_NE(g.string_or("where.regions_note", "").find("fields.h5"), std::string::npos);
+    EXPECT_NE(read(dir_ / "gap.log").find("by region of the box (shear strain, the baseline's rms z): under_foundation"), std::string::npos)
+        << "the printed summary names the regions";
     EXPECT_TRUE(fs::exists(dir_ / "gap" / "regions.png"));
     EXPECT_NE(read(dir_ / "gap" / "report.html").find("residual map: the baseline"), std::string::npos) << "the residual map is in the report";
   }

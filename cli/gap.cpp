@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <map>
 #include <optional>
@@ -1006,29 +1007,39 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   // chi2 with the covariance does not split by rows
   const gap::Noise marginal(d.noise.sigma);
   const double x2_marginal = gap::chi2(d.observed - d.base_mean, marginal, std::vector<bool>(d.features.size(), true));
+  // one group of rows (a stage and observable, or a region): its count, mean residual, rms z,
+  // largest |z| and share of the marginal chi2
+  const VectorXd resid = d.observed - d.base_mean;
+  const auto group_fields = [&](const std::vector<bool>& m) {
+    int cnt = 0;
+    double mean = 0, maxz = 0;
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      if (!m[k]) continue;
+      const auto i = static_cast<Eigen::Index>(k);
+      ++cnt;
+      mean += resid[i];
+      maxz = std::max(maxz, std::fabs(resid[i] / d.noise.sigma[i]));
+    }
+    j.field("rows", cnt);
+    j.field("mean_residual", mean / cnt);
+    j.field("rms_z", gap::rms_z(resid, d.noise, m));
+    j.field("max_abs_z", maxz);
+    j.field("chi2_share", x2_marginal > 0 ? gap::chi2(resid, marginal, m) / x2_marginal : 0.0);
+  };
+  const auto mask = [&](const std::function<bool(const gap::Feature&)>& in) {
+    std::vector<bool> m(d.features.size());
+    for (std::size_t k = 0; k < m.size(); ++k) m[k] = in(d.features[k]);
+    return m;
+  };
   for (const std::string stage : {"elastic", "approach", "failure"}) {
     for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain", "chain_statistic"}) {
-      std::vector<bool> m(d.features.size());
-      int cnt = 0;
-      double mean = 0, maxz = 0;
-      for (std::size_t k = 0; k < d.features.size(); ++k) {
-        m[k] = d.features[k].stage == stage && d.features[k].observable == obsname;
-        if (!m[k]) continue;
-        const auto i = static_cast<Eigen::Index>(k);
-        ++cnt;
-        mean += d.observed[i] - d.base_mean[i];
-        maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.noise.sigma[i]));
-      }
-      if (!cnt) continue;
+      const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.stage == stage && f.observable == obsname; });
+      if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
       j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "chain_statistic" ? "-" : "kPa"));
-      j.field("rows", cnt);
-      j.field("mean_residual", mean / cnt);
-      j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
-      j.field("max_abs_z", maxz);
-      j.field("chi2_share", x2_marginal > 0 ? gap::chi2(d.observed - d.base_mean, marginal, m) / x2_marginal : 0.0);
+      group_fields(m);
       j.end_object();
     }
   }
@@ -1036,31 +1047,17 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   // by region of the box: the field observations' rows (core/fields.hpp), over all their loads
   j.key("regions").begin_array();
   for (const gap::Region& reg : gap::regions()) {
-    std::vector<bool> m(d.features.size());
-    int cnt = 0, out_rows = 0;
-    double mean = 0, maxz = 0;
-    for (std::size_t k = 0; k < d.features.size(); ++k) {
-      m[k] = d.features[k].observable == "shear_strain" && d.features[k].region == reg.name;
-      if (!m[k]) continue;
-      const auto i = static_cast<Eigen::Index>(k);
-      ++cnt;
-      out_rows += d.features[k].held_out;
-      mean += d.observed[i] - d.base_mean[i];
-      maxz = std::max(maxz, std::fabs((d.observed[i] - d.base_mean[i]) / d.noise.sigma[i]));
-    }
-    if (!cnt) continue;
+    const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.observable == "shear_strain" && f.region == reg.name; });
+    const std::vector<bool> out = mask([&](const gap::Feature& f) { return f.observable == "shear_strain" && f.region == reg.name && f.held_out; });
+    if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
     j.begin_object();
     j.field("region", std::string(reg.name));
     j.key("x_over_B").begin_array().value(reg.x_from).value(reg.x_to).end_array();
     j.key("depth_over_B").begin_array().value(reg.depth_from).value(reg.depth_to).end_array();
     j.field("observable", std::string("shear_strain"));
     j.field("unit", std::string("%"));
-    j.field("rows", cnt);
-    j.field("held_out_rows", out_rows);
-    j.field("mean_residual", mean / cnt);
-    j.field("rms_z", gap::rms_z(d.observed - d.base_mean, d.noise, m));
-    j.field("max_abs_z", maxz);
-    j.field("chi2_share", x2_marginal > 0 ? gap::chi2(d.observed - d.base_mean, marginal, m) / x2_marginal : 0.0);
+    j.field("held_out_rows", static_cast<int>(std::count(out.begin(), out.end(), true)));
+    group_fields(m);
     j.end_object();
   }
   j.end_array();

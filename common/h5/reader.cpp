@@ -5,23 +5,15 @@
 
 #include <hdf5.h>
 
+#include "h5/links.hpp"
+
 #include "util/errors.hpp"
 
 namespace demlab::h5 {
 
 struct Reader::Impl {
   hid_t file = -1;
-  bool link_exists(const std::string& name) const {
-    // every component, since H5Lexists fails on a missing intermediate
-    std::string cur;
-    std::stringstream ss(name);
-    for (std::string part; std::getline(ss, part, '/');) {
-      if (part.empty()) continue;
-      cur += "/" + part;
-      if (H5Lexists(file, cur.c_str(), H5P_DEFAULT) <= 0) return false;
-    }
-    return true;
-  }
+  bool link_exists(const std::string& name) const { return detail::link_exists(file, name); }
 };
 
 Reader::Reader(const std::string& path) : impl_(std::make_unique<Impl>()), path_(path) {

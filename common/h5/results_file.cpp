@@ -8,6 +8,8 @@
 
 #include <hdf5.h>
 
+#include "h5/links.hpp"
+
 namespace demlab::h5 {
 
 namespace {
@@ -29,17 +31,7 @@ struct ResultsFile::Impl {
   hid_t file = -1;
   std::string path;
 
-  bool link_exists(const std::string& name) const {
-    // check every component, since H5Lexists fails on a missing intermediate
-    std::string cur;
-    std::stringstream ss(name);
-    for (std::string part; std::getline(ss, part, '/');) {
-      if (part.empty()) continue;
-      cur += "/" + part;
-      if (H5Lexists(file, cur.c_str(), H5P_DEFAULT) <= 0) return false;
-    }
-    return true;
-  }
+  bool link_exists(const std::string& name) const { return detail::link_exists(file, name); }
   hid_t open_or_create_group(const std::string& name) {
     if (name == "/") return H5Gopen2(file, "/", H5P_DEFAULT);
     if (link_exists(name)) return H5Oopen(file, name.c_str(), H5P_DEFAULT);

@@ -14,6 +14,7 @@
 
 #include "core/fields.hpp"
 #include "core/gap.hpp"
+#include "support/input_errors.hpp"
 #include "h5/results_file.hpp"
 #include "util/errors.hpp"
 
@@ -22,21 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("demlab-fields-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return test::fresh_dir("fields", name); }
+using test::error_of;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // grains on a jittered square lattice of `h` in a box [0, W] x [0, H] (z up), displaced by u(x, z)
 GrainDisplacements lattice(double W, double H, double h, const std::function<void(double, double, double&, double&)>& u) {

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "core/gap.hpp"
+#include "support/input_errors.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -26,23 +27,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("demlab-gap-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return test::fresh_dir("gap", name); }
+using test::error_of;
 
 void write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(Observations, ReadsColumnsByNameAndTheFailureInterval) {
   const fs::path d = temp_dir("obs");

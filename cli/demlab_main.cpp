@@ -46,8 +46,9 @@ constexpr CommandHelp kCommands[] = {
      "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--fields F1,F2] [--field-noise S] [--max-kPa P|none] [--no-truth] [--cache DIR] "
      "[the diagnosis options of `gap`] [-j N] --out DIR",
      "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json"},
-    {"gap fields", "gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] --out FILE.h5",
-     "a field observation (fields.h5: the DIC-like maximum shear strain at the given loads) from a demlab results folder"},
+    {"gap fields", "gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] [--fringe-kPa F|auto] [--pixel-mm P] --out FILE.h5",
+     "field observations (fields.h5: the DIC-like maximum shear strain, the chain statistics and, with --fringe-kPa, a synthetic "
+     "photoelastic image at the given loads) from a demlab results folder"},
     {"plot", "plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]",
      "figures (PNG) from a results or sweep folder"},
     {"report", "report DIR [--out FILE]", "a self-contained HTML report: scenario, figures, tables, the paper's findings beside demlab's"},

@@ -29,6 +29,7 @@
 #include "cli/executor.hpp"
 #include "core/fields.hpp"
 #include "core/gap.hpp"
+#include "core/photoelastic.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -1032,45 +1033,55 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     return m;
   };
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain", "chain_statistic"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain", "g2_share", "chain_statistic"}) {
       const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.stage == stage && f.observable == obsname; });
       if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "chain_statistic" ? "-" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "g2_share" ? "1" : obsname == "chain_statistic" ? "-" : "kPa"));
       group_fields(m);
       j.end_object();
     }
   }
   j.end_array();
-  // by region of the box: the field observations' rows (core/fields.hpp), over all their loads
+  // by region of the box: the field observations' rows (core/fields.hpp, core/photoelastic.hpp), over
+  // all their loads, one entry per region and observable
   j.key("regions").begin_array();
-  for (const gap::Region& reg : gap::regions()) {
-    const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.observable == "shear_strain" && f.region == reg.name; });
-    const std::vector<bool> out = mask([&](const gap::Feature& f) { return f.observable == "shear_strain" && f.region == reg.name && f.held_out; });
-    if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
-    j.begin_object();
-    j.field("region", std::string(reg.name));
-    j.key("x_over_B").begin_array().value(reg.x_from).value(reg.x_to).end_array();
-    j.key("depth_over_B").begin_array().value(reg.depth_from).value(reg.depth_to).end_array();
-    j.field("observable", std::string("shear_strain"));
-    j.field("unit", std::string("%"));
-    j.field("held_out_rows", static_cast<int>(std::count(out.begin(), out.end(), true)));
-    group_fields(m);
-    j.end_object();
-  }
-  j.end_array();
-  if (obs.fields.empty()) {
-    j.field("regions_note", std::string("no field observations (fields.h5: strain grids) were given; residuals are by stage and observable only"));
-  } else {
-    std::string note = "regions from the maximum shear strain of " + std::to_string(obs.fields.size()) + " field observation(s) at";
-    for (const auto& f : obs.fields) {
-      char b[32];
-      std::snprintf(b, sizeof b, " %.4g", f->load_kPa);
-      note += b;
+  for (const std::string obsname : {"shear_strain", "g2_share"})
+    for (const gap::Region& reg : gap::regions()) {
+      const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.observable == obsname && f.region == reg.name; });
+      const std::vector<bool> out = mask([&](const gap::Feature& f) { return f.observable == obsname && f.region == reg.name && f.held_out; });
+      if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
+      j.begin_object();
+      j.field("region", std::string(reg.name));
+      j.key("x_over_B").begin_array().value(reg.x_from).value(reg.x_to).end_array();
+      j.key("depth_over_B").begin_array().value(reg.depth_from).value(reg.depth_to).end_array();
+      j.field("observable", obsname);
+      j.field("unit", std::string(obsname == "shear_strain" ? "%" : "1"));
+      j.field("held_out_rows", static_cast<int>(std::count(out.begin(), out.end(), true)));
+      group_fields(m);
+      j.end_object();
     }
-    j.field("regions_note", note + " kPa (" + obs.fields.front()->file + "); photoelastic images are not read");
+  j.end_array();
+  if (obs.fields.empty() && obs.images.empty()) {
+    j.field("regions_note", std::string("no field observations (fields.h5: strain grids or photoelastic images) were given; residuals are by stage and observable only"));
+  } else {
+    const auto at_loads = [](const auto& list) {
+      std::string s;
+      for (const auto& f : list) {
+        char b[32];
+        std::snprintf(b, sizeof b, " %.4g", f->load_kPa);
+        s += b;
+      }
+      return s;
+    };
+    std::string note = "regions from";
+    if (!obs.fields.empty()) note += " the maximum shear strain of " + std::to_string(obs.fields.size()) + " field observation(s) at" + at_loads(obs.fields) + " kPa";
+    if (!obs.images.empty())
+      note += std::string(obs.fields.empty() ? "" : " and") + " the G² shares of " + std::to_string(obs.images.size()) + " photoelastic image(s) at" +
+              at_loads(obs.images) + " kPa";
+    j.field("regions_note", note + " (" + (obs.fields.empty() ? obs.images.front()->file : obs.fields.front()->file) + ")");
   }
   j.key("rows").begin_array();
   for (std::size_t k = 0; k < d.features.size(); ++k) {
@@ -1081,6 +1092,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.field("load_kPa", f.load_kPa);
     if (f.observable == "hold_time" || f.observable == "early_share") j.field("load_from_kPa", f.load_from_kPa);
     if (f.observable == "shear_strain") j.field("region", f.region).field("field", f.field->name);
+    if (f.observable == "g2_share") j.field("region", f.region).field("image", f.image->name);
     if (f.observable == "chain_statistic") j.field("statistic", f.statistic);
     j.field("stage", f.stage);
     j.field("held_out", f.held_out);
@@ -1330,18 +1342,22 @@ void print_diagnosis(const Diagnosis& d, const fs::path& out) {
   std::printf("demlab gap: baseline chi2 %.1f on %zu rows (p = %.3g; with the largest |z|, p = %.3g); held-out gap %.2f (rms z)\n", d.x2_all,
               d.features.size(), d.p_all, d.p_noise, d.gap_before);
   // the field observations' regions, when there are any: where in the box the baseline misses
-  std::string regions;
-  for (const gap::Region& reg : gap::regions()) {
-    std::vector<bool> m(d.features.size());
-    int cnt = 0;
-    for (std::size_t k = 0; k < d.features.size(); ++k) cnt += (m[k] = d.features[k].observable == "shear_strain" && d.features[k].region == reg.name);
-    if (!cnt) continue;
-    char b[96];
-    std::snprintf(b, sizeof b, "%s %s %.2f (%d row%s)", regions.empty() ? "" : ",", reg.name, gap::rms_z(d.observed - d.base_mean, d.noise, m), cnt,
-                  cnt == 1 ? "" : "s");
-    regions += b;
+  for (const std::string obsname : {"shear_strain", "g2_share"}) {
+    std::string regions;
+    for (const gap::Region& reg : gap::regions()) {
+      std::vector<bool> m(d.features.size());
+      int cnt = 0;
+      for (std::size_t k = 0; k < d.features.size(); ++k) cnt += (m[k] = d.features[k].observable == obsname && d.features[k].region == reg.name);
+      if (!cnt) continue;
+      char b[96];
+      std::snprintf(b, sizeof b, "%s %s %.2f (%d row%s)", regions.empty() ? "" : ",", reg.name, gap::rms_z(d.observed - d.base_mean, d.noise, m), cnt,
+                    cnt == 1 ? "" : "s");
+      regions += b;
+    }
+    if (!regions.empty())
+      std::printf("demlab gap: by region of the box (%s, the baseline's rms z):%s\n", obsname == "shear_strain" ? "shear strain" : "G² share of the photoelastic images",
+                  regions.c_str());
   }
-  if (!regions.empty()) std::printf("demlab gap: by region of the box (shear strain, the baseline's rms z):%s\n", regions.c_str());
   std::printf("  %-20s %9s %9s %12s %10s %10s %12s %9s\n", "candidate", "LM", "p", "fitted", "fit chi2", "out chi2", "held-out z", "shrink");
   for (const auto& x : d.cands) {
     if (!x.refit) continue;
@@ -1679,7 +1695,12 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
         if (at > 0 && std::find(loads.begin(), loads.end(), at) == loads.end()) loads.push_back(at);
       }
       if (!loads.empty())
-        gap::write_strain_fields(h.dir, loads, 5.0, field_noise, (x.dir / "observed" / "fields.h5").string(), &rng);
+      {
+        gap::FieldsSpec spec;   // 5 mm strain cells, photoelastic images of 0.25 mm pixels at the auto fringe value
+        spec.sigma_percent = field_noise;
+        spec.fringe_kPa = -1;
+        gap::write_fields(h.dir, loads, spec, (x.dir / "observed" / "fields.h5").string(), &rng);
+      }
       else
         std::printf("demlab gap selftest: trial %d: no load step at rest at or below %s of the hidden run's %.4g kPa: no field observations\n", t,
                     fields_spec.c_str(), ref);
@@ -1752,16 +1773,28 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   return 0;
 }
 
-// `demlab gap fields RUN_DIR --loads P1,P2 --out FILE.h5`: a field observation from a demlab run
+// `demlab gap fields RUN_DIR --loads P1,P2 [--fringe-kPa F|auto] --out FILE.h5`: field observations
+// from a demlab run
 int cmd_gap_fields(const Args& a) {
   if (a.positional_count() < 2) throw InputError("demlab gap fields: needs RUN_DIR, a demlab results folder");
   const std::string run = a.positional(1, "RUN_DIR");
   const std::string loads_spec = a.option("--loads", "");
   const std::string out = a.option("--out", "");
-  const double cell = number_option(a, "--cell-mm", 5.0);
-  const double sigma = number_option(a, "--sigma", 0.05);
+  gap::FieldsSpec spec;
+  spec.cell_mm = number_option(a, "--cell-mm", 5.0);
+  spec.sigma_percent = number_option(a, "--sigma", 0.05);
+  const std::string fringe = a.option("--fringe-kPa", "");
+  spec.pixel_mm = number_option(a, "--pixel-mm", 0.25);
   a.reject_unknown();
   if (out.empty()) throw InputError("demlab gap fields: --out FILE.h5 is required (an observation folder's fields.h5)");
+  if (fringe == "auto") {
+    spec.fringe_kPa = -1;
+  } else if (!fringe.empty()) {
+    char* e = nullptr;
+    spec.fringe_kPa = std::strtod(fringe.c_str(), &e);
+    if (*e != '\0' || !(spec.fringe_kPa > 0) || !std::isfinite(spec.fringe_kPa))
+      throw InputError("demlab gap fields: --fringe-kPa " + fringe + ": needs the grains' fringe value in kPa (> 0), or auto");
+  }
   std::vector<double> loads;
   std::stringstream ss(loads_spec);
   for (std::string item; std::getline(ss, item, ',');) {
@@ -1770,7 +1803,7 @@ int cmd_gap_fields(const Args& a) {
     if (item.empty() || *e != '\0' || !(p > 0)) throw InputError("demlab gap fields: --loads " + loads_spec + ": '" + item + "' is not a load in kPa");
     loads.push_back(p);
   }
-  gap::write_strain_fields(run, loads, cell, sigma, out);
+  gap::write_fields(run, loads, spec, out);
   const auto fields = gap::read_strain_fields(out);
   for (const auto& f : fields) {
     int with = 0;
@@ -1781,6 +1814,16 @@ int cmd_gap_fields(const Args& a) {
       int cells = 0;
       const double m = gap::region_mean(f->strain, *f, r, nullptr, &cells);
       if (cells) std::printf("; %s %.3g %%", r.name, m);
+    }
+    std::printf("\n");
+  }
+  for (const auto& im : gap::read_photoelastic_images(out)) {
+    std::printf("demlab gap fields: %s: photoelastic %s at %.4g kPa, %zu x %zu pixels of %.3g mm, fringe value %.4g kPa; G² shares", out.c_str(),
+                im->name.c_str(), im->load_kPa, im->depth_mm.size(), im->x_mm.size(), im->pixel_mm, im->fringe_kPa);
+    for (const gap::Region& r : gap::regions()) {
+      int px = 0;
+      const double sh = gap::g2_share(im->g2, *im, r, nullptr, &px);
+      if (px) std::printf("; %s %.3f", r.name, sh);
     }
     std::printf("\n");
   }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 
+#include "core/photoelastic.hpp"
 #include "h5/reader.hpp"
 #include "h5/results_file.hpp"
 #include "util/errors.hpp"
@@ -110,15 +111,13 @@ const Region* find_region(const std::string& name) {
   return nullptr;
 }
 
-namespace {
-bool in_region(const StrainField& f, const Region& r, std::size_t iz, std::size_t ix) {
+bool in_region(const FieldGrid& f, const Region& r, std::size_t iz, std::size_t ix) {
   const double b = f.foundation_width_mm;
   const double ax = std::fabs(f.x_mm[ix]) / b, d = f.depth_mm[iz] / b;
   return ax >= r.x_from && ax < r.x_to && d >= r.depth_from && d < r.depth_to;
 }
-}  // namespace
 
-double region_mean(const Eigen::MatrixXd& grid, const StrainField& f, const Region& region, const Eigen::MatrixXd* only_where,
+double region_mean(const Eigen::MatrixXd& grid, const FieldGrid& f, const Region& region, const Eigen::MatrixXd* only_where,
                    int* cells) {
   double sum = 0;
   int n = 0;
@@ -204,10 +203,10 @@ Eigen::MatrixXd max_shear_strain(const GrainDisplacements& g, const std::vector<
   return out;
 }
 
-GrainDisplacements read_displacements(const std::string& results_h5, double load_kPa) {
-  const h5::Reader r(results_h5);
+SnapshotPick pick_snapshot(const h5::Reader& r, double load_kPa) {
+  const std::string& results_h5 = r.path();
   const std::vector<std::string> frames = r.members("/snapshots");
-  if (frames.empty()) throw InputError(results_h5 + ": no snapshots (/snapshots): the run wrote none, so it gives no strain field");
+  if (frames.empty()) throw InputError(results_h5 + ": no snapshots (/snapshots): the run wrote none, so it gives no field");
   const auto num = [&](const std::string& g, const char* key) {
     const auto v = r.attr(g, key);
     if (!v) throw InputError(results_h5 + ": " + g + " lacks the attribute " + key);
@@ -215,7 +214,7 @@ GrainDisplacements read_displacements(const std::string& results_h5, double load
   };
   // the load step's own snapshot: the last frame at that load (a periodic one during the hold comes
   // before it); the run's last frame when it ended before that load
-  std::string pick, first;
+  SnapshotPick s;
   double first_step = std::numeric_limits<double>::infinity(), best_step = -1, last_step = -1;
   std::string last;
   const double tol = 1e-3;
@@ -224,18 +223,30 @@ GrainDisplacements read_displacements(const std::string& results_h5, double load
     const std::string g = "/snapshots/" + name;
     const double step = num(g, "step"), p = num(g, "load_kPa");
     top = std::max(top, p);
-    if (step < first_step) first_step = step, first = g;
+    if (step < first_step) first_step = step, s.first = g;
     if (step > last_step) last_step = step, last = g;
-    if (std::fabs(p - load_kPa) <= tol && step > best_step) best_step = step, pick = g;
+    if (std::fabs(p - load_kPa) <= tol && step > best_step) best_step = step, s.at = g;
   }
-  if (pick.empty()) {
+  if (s.at.empty()) {
     if (top >= load_kPa) {
       char b[160];
       std::snprintf(b, sizeof b, ": no snapshot at %.6g kPa, which is not one of the run's load steps (a field is compared at a load step of both)", load_kPa);
       throw InputError(results_h5 + b);
     }
-    pick = last;   // it ended (failed) before that load
+    s.at = last;   // it ended (failed) before that load
   }
+  return s;
+}
+
+GrainDisplacements read_displacements(const std::string& results_h5, double load_kPa) {
+  const h5::Reader r(results_h5);
+  const auto num = [&](const std::string& g, const char* key) {
+    const auto v = r.attr(g, key);
+    if (!v) throw InputError(results_h5 + ": " + g + " lacks the attribute " + key);
+    return *v;
+  };
+  const SnapshotPick s = pick_snapshot(r, load_kPa);
+  const std::string &pick = s.at, &first = s.first;
   GrainDisplacements d;
   d.base0_m = num(first, "foundation_z_m");
   d.x_center_m = num(pick, "foundation_x_center_m");
@@ -354,24 +365,40 @@ Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainFiel
 }
 
 namespace {
-void write_sorted(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
-                  const std::string& out_file, std::mt19937_64* noise);
+void write_sorted(const std::string& run_dir, const std::vector<double>& loads_kPa, const FieldsSpec& spec, const std::string& out_file,
+                  std::mt19937_64* noise);
 }
 
-void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
-                         const std::string& out_file, std::mt19937_64* noise) {
-  if (!(cell_mm > 0)) throw InputError("demlab gap fields: --cell-mm must be > 0");
-  if (!(sigma_percent >= 0)) throw InputError("demlab gap fields: --sigma must be >= 0");
+void write_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, const FieldsSpec& spec, const std::string& out_file,
+                  std::mt19937_64* noise) {
+  if (!(spec.cell_mm > 0)) throw InputError("demlab gap fields: --cell-mm must be > 0");
+  if (!(spec.sigma_percent >= 0)) throw InputError("demlab gap fields: --sigma must be >= 0");
+  if (spec.fringe_kPa != 0 && !(spec.pixel_mm > 0)) throw InputError("demlab gap fields: --pixel-mm must be > 0");
+  if (!(spec.intensity_noise >= 0)) throw InputError("demlab gap fields: the intensity noise must be >= 0");
   if (loads_kPa.empty()) throw InputError("demlab gap fields: --loads needs at least one load");
   std::vector<double> sorted = loads_kPa;
   std::sort(sorted.begin(), sorted.end());
   sorted.erase(std::unique(sorted.begin(), sorted.end(), [](double a, double b) { return std::fabs(a - b) <= 1e-3; }), sorted.end());
-  return write_sorted(run_dir, sorted, cell_mm, sigma_percent, out_file, noise);
+  return write_sorted(run_dir, sorted, spec, out_file, noise);
 }
 
 namespace {
-void write_sorted(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm, double sigma_percent,
-                  const std::string& out_file, std::mt19937_64* noise) {
+// centres of cells of size c over [from, to], or symmetric about 0 over [-half, half]
+std::vector<double> symmetric_centres(double half, double c) {
+  std::vector<double> xs, out;
+  for (double x = 0.5 * c; x + 0.5 * c <= half + 1e-9; x += c) xs.push_back(x);
+  for (auto it = xs.rbegin(); it != xs.rend(); ++it) out.push_back(-*it);
+  out.insert(out.end(), xs.begin(), xs.end());
+  return out;
+}
+std::vector<double> depth_centres(double depth_max, double c) {
+  std::vector<double> ds;
+  for (double d = 0.5 * c; d <= depth_max; d += c) ds.push_back(d);
+  return ds;
+}
+
+void write_sorted(const std::string& run_dir, const std::vector<double>& loads_kPa, const FieldsSpec& spec, const std::string& out_file,
+                  std::mt19937_64* noise) {
   const std::string h5p = (fs::path(run_dir) / "results.h5").string();
   std::vector<GrainDisplacements> at;
   {
@@ -385,17 +412,16 @@ void write_sorted(const std::string& run_dir, const std::vector<double>& loads_k
     }
   }
   for (double p : loads_kPa) at.push_back(read_displacements(h5p, p));
+  std::vector<GrainStresses> stress;
+  if (spec.fringe_kPa != 0)
+    for (double p : loads_kPa) stress.push_back(read_grain_stresses(h5p, p));
+  const double fringe = spec.fringe_kPa > 0 ? spec.fringe_kPa : spec.fringe_kPa < 0 ? auto_fringe_kPa(stress.back()) : 0.0;
   // cells symmetric about the centre line, across the box, and down to the bed's bottom
   const GrainDisplacements& g0 = at.front();
   double depth_max = 0;
   for (double z : g0.ref_z) depth_max = std::max(depth_max, g0.base0_m - z);
-  const double c = cell_mm;
-  std::vector<double> xs, ds;
-  for (double x = 0.5 * c; x + 0.5 * c <= 0.5 * g0.box_width_m * 1e3 + 1e-9; x += c) xs.push_back(x);
-  std::vector<double> x_mm;
-  for (auto it = xs.rbegin(); it != xs.rend(); ++it) x_mm.push_back(-*it);
-  x_mm.insert(x_mm.end(), xs.begin(), xs.end());
-  for (double d = 0.5 * c; d <= depth_max * 1e3; d += c) ds.push_back(d);
+  const double c = spec.cell_mm;
+  const std::vector<double> x_mm = symmetric_centres(0.5 * g0.box_width_m * 1e3, c), ds = depth_centres(depth_max * 1e3, c);
   if (x_mm.empty() || ds.empty()) throw InputError("demlab gap fields: --cell-mm " + std::to_string(c) + " is larger than the bed");
   if (fs::exists(out_file)) throw InputError("demlab gap fields: " + out_file + " exists; it is not overwritten");
   const std::string tmp = out_file + ".tmp";
@@ -406,20 +432,24 @@ void write_sorted(const std::string& run_dir, const std::vector<double>& loads_k
       if (!keep) fs::remove(path);
     }
   } guard{tmp};
+  const auto flat_of = [](const Eigen::MatrixXd& e) {
+    std::vector<double> flat(static_cast<std::size_t>(e.size()));
+    for (Eigen::Index i = 0; i < e.rows(); ++i)
+      for (Eigen::Index j = 0; j < e.cols(); ++j) flat[static_cast<std::size_t>(i * e.cols() + j)] = e(i, j);
+    return flat;
+  };
   {
     h5::ResultsFile w(tmp, h5::ResultsFile::Mode::kCreate);
     for (std::size_t k = 0; k < loads_kPa.size(); ++k) {
       char name[64];
       std::snprintf(name, sizeof name, "/strain/at_%.3f_kPa", loads_kPa[k]);
       Eigen::MatrixXd e = max_shear_strain(at[k], x_mm, ds, c);
-      if (noise && sigma_percent > 0) {
-        std::normal_distribution<double> nd(0.0, sigma_percent);
+      if (noise && spec.sigma_percent > 0) {
+        std::normal_distribution<double> nd(0.0, spec.sigma_percent);
         for (Eigen::Index i = 0; i < e.size(); ++i)
           if (std::isfinite(e(i))) e(i) += nd(*noise);
       }
-      std::vector<double> flat(static_cast<std::size_t>(e.size()));
-      for (Eigen::Index i = 0; i < e.rows(); ++i)
-        for (Eigen::Index j = 0; j < e.cols(); ++j) flat[static_cast<std::size_t>(i * e.cols() + j)] = e(i, j);
+      const std::vector<double> flat = flat_of(e);
       const std::string g = name;
       w.write_array(g + "/x_mm", x_mm.data(), static_cast<long long>(x_mm.size()), 1);
       w.write_array(g + "/depth_mm", ds.data(), static_cast<long long>(ds.size()), 1);
@@ -427,7 +457,32 @@ void write_sorted(const std::string& run_dir, const std::vector<double>& loads_k
       w.set_attr(g, "load_kPa", at[k].load_kPa);
       w.set_attr(g, "foundation_width_mm", at[k].foundation_width_m * 1e3);
       w.set_attr(g, "cell_mm", c);
-      w.set_attr(g, "sigma_percent", sigma_percent);
+      w.set_attr(g, "sigma_percent", spec.sigma_percent);
+      w.set_attr(g, "source", run_dir);
+    }
+    // photoelastic images on square pixels, from the foundation's base down to the bed's bottom
+    for (std::size_t k = 0; k < stress.size(); ++k) {
+      const GrainStresses& s = stress[k];
+      double bottom = 0;
+      for (std::size_t p = 0; p < s.depth_mm.size(); ++p) bottom = std::max(bottom, s.depth_mm[p] + s.radius_mm[p]);
+      const std::vector<double> px = symmetric_centres(0.5 * s.box_width_mm, spec.pixel_mm), pd = depth_centres(bottom, spec.pixel_mm);
+      if (px.size() < 3 || pd.size() < 3) throw InputError("demlab gap fields: --pixel-mm " + std::to_string(spec.pixel_mm) + " is too coarse for the bed");
+      Eigen::MatrixXd img = synthesize_image(s, px, pd, fringe);
+      if (noise && spec.intensity_noise > 0) {
+        std::normal_distribution<double> nd(0.0, spec.intensity_noise);
+        for (Eigen::Index i = 0; i < img.size(); ++i) img(i) += nd(*noise);
+      }
+      char name[64];
+      std::snprintf(name, sizeof name, "/photoelastic/at_%.3f_kPa", loads_kPa[k]);
+      const std::string g = name;
+      const std::vector<double> flat = flat_of(img);
+      w.write_array(g + "/x_mm", px.data(), static_cast<long long>(px.size()), 1);
+      w.write_array(g + "/depth_mm", pd.data(), static_cast<long long>(pd.size()), 1);
+      w.write_array(g + "/intensity", flat.data(), img.rows(), static_cast<int>(img.cols()));
+      w.set_attr(g, "load_kPa", s.load_kPa);
+      w.set_attr(g, "foundation_width_mm", s.foundation_width_mm);
+      w.set_attr(g, "fringe_kPa", fringe);
+      w.set_attr(g, "intensity_noise", noise ? spec.intensity_noise : 0.0);
       w.set_attr(g, "source", run_dir);
     }
     // the chain statistics at the same loads, from the analyzer's reports

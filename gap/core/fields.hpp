@@ -5,6 +5,7 @@
 // grains' displacements, science.md §3), so an observation and a run are compared cell for cell.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <random>
 #include <string>
@@ -12,18 +13,26 @@
 
 #include <Eigen/Core>
 
+namespace demlab::h5 {
+class Reader;
+}
+
 namespace demlab::gap {
 
-// One field observation: e1 - e2 [%] on cells of the vertical mid-plane, x across the box from the
-// foundation's centre line and depth below the foundation's base at the first load step (when the
-// strain's reference configuration was taken).
-struct StrainField {
-  std::string file, name;              // fields.h5 and the group /strain/<name>, for messages
+// The cells (or pixels) of a field observation on the vertical mid-plane: x across the box from the
+// foundation's centre line and depth below the foundation's base at the first load step.
+struct FieldGrid {
+  std::string file, name;              // fields.h5 and its group, for messages
   double load_kPa = 0;
   double foundation_width_mm = 0;      // B: the regions are in units of it
-  double cell_mm = 0;                  // the cells' size: each cell's strain is fitted over the grains within 1.5 cells
   std::vector<double> x_mm;            // nx cell centres
   std::vector<double> depth_mm;        // nz cell centres
+};
+
+// One strain field observation: e1 - e2 [%] since the first load step (when the strain's reference
+// configuration was taken), on its cells.
+struct StrainField : FieldGrid {
+  double cell_mm = 0;                  // the cells' size: each cell's strain is fitted over the grains within 1.5 cells
   Eigen::MatrixXd strain;              // nz x nx [%]; NaN: no value in that cell
   Eigen::MatrixXd sigma;               // nz x nx [%] or empty (then sigma_percent for every cell)
   double sigma_percent = 0;
@@ -43,10 +52,12 @@ struct Region {
 };
 const std::vector<Region>& regions();
 const Region* find_region(const std::string& name);   // nullptr if unknown
+// Whether the cell (iz, ix) of a grid has its centre in a region.
+bool in_region(const FieldGrid& grid, const Region& region, std::size_t iz, std::size_t ix);
 
 // The mean of a grid over the cells of `geometry` whose centres are in `region` and whose values are
 // finite (and, when `only_where` is given, finite in it too); `cells` gets their count. NaN for none.
-double region_mean(const Eigen::MatrixXd& grid, const StrainField& geometry, const Region& region,
+double region_mean(const Eigen::MatrixXd& grid, const FieldGrid& geometry, const Region& region,
                    const Eigen::MatrixXd* only_where = nullptr, int* cells = nullptr);
 // The measurement sigma of a region mean: the rms cell sigma over sqrt(cells) (cells independent).
 double region_sigma(const StrainField& f, const Region& region);
@@ -65,6 +76,14 @@ struct GrainDisplacements {
 Eigen::MatrixXd max_shear_strain(const GrainDisplacements& g, const std::vector<double>& x_mm,
                                  const std::vector<double>& depth_mm, double cell_mm);
 
+// The snapshot of a results file at a load step (the last frame at that load), or its last when the
+// run ended (failed) before it, and its first. InputError naming the file when it has no snapshots, or
+// when the load is below the run's last but not one of its load steps.
+struct SnapshotPick {
+  std::string at, first;   // groups /snapshots/frame_NNNNNN
+};
+SnapshotPick pick_snapshot(const h5::Reader& results, double load_kPa);
+
 // A demlab results file's grain displacements at a load: the snapshot of that load step, or its last
 // when the run ended (failed) before it. InputError naming the file when it has no snapshots.
 GrainDisplacements read_displacements(const std::string& results_h5, double load_kPa);
@@ -72,14 +91,26 @@ GrainDisplacements read_displacements(const std::string& results_h5, double load
 // The field of a run on an observation's cells.
 Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainField& like);
 
+// What an observation fields.h5 written from a run holds (`demlab gap fields`).
+struct FieldsSpec {
+  double cell_mm = 5.0;            // the strain grids' cells
+  double sigma_percent = 0.05;     // their sigma_percent, and with a noise source each cell's Gaussian error
+  // photoelastic images (photoelastic.hpp): none when 0; > 0 the grains' fringe value [kPa]; < 0 "auto",
+  // auto_fringe_kPa() of the run at the highest of the loads
+  double fringe_kPa = 0;
+  double pixel_mm = 0.25;
+  double intensity_noise = 0.01;   // with a noise source, each pixel's Gaussian error [of full scale 1]
+};
+
 // Writes an observation fields.h5 from a demlab results folder: one /strain group per load (a load
-// step of the run, within 1e-3 kPa), on cells of `cell_mm` across the box and down to the bed's
-// bottom, with sigma_percent; and the /chains table of the run's chain statistics at those loads
-// (when the run has chain reports; no measurement error is added to them). With `noise`, each cell with a value gets a Gaussian measurement error of
-// sigma_percent (a pseudo-observation's). InputError when a load is not one of the run's steps, or
-// the file exists.
-void write_strain_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, double cell_mm,
-                         double sigma_percent, const std::string& out_file, std::mt19937_64* noise = nullptr);
+// step of the run, within 1e-3 kPa), on cells across the box and down to the bed's bottom; with a
+// fringe value, one /photoelastic group per load, on pixels across the box and from the foundation's
+// base down; and the /chains table of the run's chain statistics at those loads (when the run has
+// chain reports; no measurement error is added to them). With `noise`, each strain cell with a value
+// gets a Gaussian error of sigma_percent and each pixel one of intensity_noise (a pseudo-observation's).
+// InputError when a load is not one of the run's steps, or the file exists; nothing is left behind then.
+void write_fields(const std::string& run_dir, const std::vector<double>& loads_kPa, const FieldsSpec& spec, const std::string& out_file,
+                  std::mt19937_64* noise = nullptr);
 
 // Force-chain statistics at named loads (fields.h5 group /chains): a dataset load_kPa (n) and one
 // dataset (n) per statistic, each of chain_statistic_names(), in the analyzer's definitions

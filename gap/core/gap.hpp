@@ -22,6 +22,7 @@ namespace demlab::gap {
 
 struct StrainField;       // core/fields.hpp
 struct ChainStatistics;   // core/fields.hpp
+struct PhotoelasticImage; // core/photoelastic.hpp
 
 // ---------------------------------------------------------------------------------------------
 // Observations and runs
@@ -61,6 +62,7 @@ struct Observations {
   // box with enough cells (core/fields.hpp)
   std::vector<std::shared_ptr<const StrainField>> fields;
   std::shared_ptr<const ChainStatistics> chains;   // fields.h5's /chains: a row per statistic and load
+  std::vector<std::shared_ptr<const PhotoelasticImage>> images;   // fields.h5's /photoelastic: a row per region
   // What looks wrong but is not an error, one sentence each naming the file and line: the CLI prints
   // them and gap.json keeps them (observed_warnings)
   std::vector<std::string> warnings;
@@ -97,13 +99,14 @@ std::string missing_run_columns(const std::string& dir);
 // The observable vector
 
 struct Feature {
-  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "failure_load" [kPa] | "shear_strain" [%] | "chain_statistic" [its own]
+  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "failure_load" [kPa] | "shear_strain" [%] | "g2_share" [1] | "chain_statistic" [its own]
   double load_kPa = 0;      // settlement: the load; hold_time, early_share: the group's last load; failure_load: the interval's midpoint
   double load_from_kPa = 0; // hold_time, early_share: the group's first load
   std::vector<double> step_loads_kPa;   // early_share: the loads of the steps it is taken over
   double window_s = 0;                  // early_share: the observations' first window [s]
-  std::string region;                   // shear_strain: the region of the box (fields.hpp regions())
+  std::string region;                   // shear_strain, g2_share: the region of the box (fields.hpp regions())
   std::shared_ptr<const StrainField> field;   // shear_strain: the field observation it is a region mean of
+  std::shared_ptr<const PhotoelasticImage> image;   // g2_share: the photoelastic image it is a region's share of
   std::string statistic;                // chain_statistic: its name (fields.hpp chain_statistic_names())
   std::string stage;        // "elastic" | "approach" | "failure"
   bool held_out = false;
@@ -122,12 +125,14 @@ struct Feature {
 // window, over the steps whose settlement increment is at least 0.02 mm and twice its measurement
 // sigma (below that the share is noise); the failure load when an interval is known; and for every
 // field observation, one shear_strain row per region of the box with at least 3 observed cells (the
-// cells' mean; held out when its load is among the held-out steps' or above); and a chain_statistic
-// row per statistic and load of fields.h5's /chains (held out by the same rule).
+// cells' mean; held out when its load is among the held-out steps' or above); for every photoelastic
+// image, one g2_share row per region with at least 3 pixels (the share of the image's G² in it; held
+// out by the same rule); and a chain_statistic row per statistic and load of fields.h5's /chains (held
+// out by the same rule).
 //
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
-// an observable name (settlement, hold_time, early_share, failure_load, shear_strain, chain_statistic), or none.
+// an observable name (settlement, hold_time, early_share, failure_load, shear_strain, g2_share, chain_statistic), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "core/fields.hpp"
+#include "core/photoelastic.hpp"
 #include "core/gap.hpp"
 #include "h5/reader.hpp"
 #include "util/errors.hpp"
@@ -181,7 +182,9 @@ Observations read_observations(const std::string& dir) {
     o.chains = read_chain_statistics(fh.string());
     const bool strain = h5::Reader(fh.string()).exists("/strain");
     if (strain) o.fields = read_strain_fields(fh.string());
-    if (!strain && !o.chains) throw InputError(fh.string() + ": neither /strain (strain fields) nor /chains (chain statistics)");
+    o.images = read_photoelastic_images(fh.string());
+    if (!strain && !o.chains && o.images.empty())
+      throw InputError(fh.string() + ": none of /strain (strain fields), /photoelastic (photoelastic images) and /chains (chain statistics)");
     // every field at a load step of the observations (the model is compared at its own load steps)
     const auto is_step = [&](double p) {
       return std::any_of(o.curve.load_kPa.begin(), o.curve.load_kPa.end(), [&](double q) { return std::fabs(q - p) <= 1e-3; });
@@ -189,6 +192,10 @@ Observations read_observations(const std::string& dir) {
     for (const auto& fl : o.fields)
       if (!is_step(fl->load_kPa))
         throw InputError(fh.string() + ": /strain/" + fl->name + ": load_kPa = " + std::to_string(fl->load_kPa) +
+                         " is not a load step of load_settlement.csv");
+    for (const auto& im : o.images)
+      if (!is_step(im->load_kPa))
+        throw InputError(fh.string() + ": /photoelastic/" + im->name + ": load_kPa = " + std::to_string(im->load_kPa) +
                          " is not a load step of load_settlement.csv");
     if (o.chains)
       for (double p : o.chains->load_kPa)
@@ -268,10 +275,10 @@ Holdout parse_holdout(const std::string& spec) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
     } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load" || item == "shear_strain" ||
-               item == "chain_statistic") {
+               item == "g2_share" || item == "chain_statistic") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load, shear_strain, chain_statistic or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load, shear_strain, g2_share, chain_statistic or none");
     }
   }
   return h;
@@ -373,6 +380,24 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       x.held_out = held("shear_strain") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
       x.observed = mean;
       x.sigma_obs = region_sigma(*field, r);
+      f.push_back(x);
+    }
+  }
+  for (const auto& image : obs.images) {
+    const double sigma_floor = image->sigma_share;
+    for (const Region& r : regions()) {
+      int pixels = 0;
+      const double share = g2_share(image->g2, *image, r, nullptr, &pixels);
+      if (pixels < 3) continue;
+      Feature x;
+      x.observable = "g2_share";
+      x.region = r.name;
+      x.image = image;
+      x.load_kPa = image->load_kPa;
+      x.stage = stage_of(x.load_kPa);
+      x.held_out = held("g2_share") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
+      x.observed = share;
+      x.sigma_obs = sigma_floor;
       f.push_back(x);
     }
   }
@@ -508,6 +533,7 @@ double early_share(const Feature& row, const RunResult& run) {
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
   Eigen::VectorXd y(static_cast<Eigen::Index>(f.size()));
   std::map<const StrainField*, Eigen::MatrixXd> grids;
+  std::map<const PhotoelasticImage*, Eigen::MatrixXd> g2s;
   const Curve rest = at_rest_curve(run.curve);
   const double zero = settlement_at(rest, first_load_kPa);
   const Curve& c = run.curve;
@@ -531,6 +557,14 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       y[static_cast<Eigen::Index>(k)] = early_share(f[k], run);
     } else if (f[k].observable == "chain_statistic") {
       y[static_cast<Eigen::Index>(k)] = run_chain_statistic((fs::path(run.dir) / "results.h5").string(), f[k].load_kPa, f[k].statistic);
+    } else if (f[k].observable == "g2_share") {
+      // the run's synthetic image on the observation's pixels, once per image; the region's share of its
+      // G² over the pixels where the observation's G² has a value
+      const PhotoelasticImage& obs = *f[k].image;
+      auto it = g2s.find(&obs);
+      if (it == g2s.end()) it = g2s.emplace(&obs, run_g2_map((fs::path(run.dir) / "results.h5").string(), obs)).first;
+      const Region* r = find_region(f[k].region);
+      y[static_cast<Eigen::Index>(k)] = r ? g2_share(it->second, obs, *r, &obs.g2) : std::nan("");
     } else if (f[k].observable == "shear_strain") {
       // the run's field on the observation's cells, once per field; the region's mean over the cells
       // where both have a value
@@ -613,6 +647,7 @@ NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::V
                          : x.observable == "hold_time"   ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
                          : x.observable == "early_share" ? 0.02
                          : x.observable == "shear_strain" ? 0.05 + 0.05 * std::fabs(x.observed)
+                         : x.observable == "g2_share" ? 0.005 + 0.05 * std::fabs(x.observed)
                          : x.observable == "chain_statistic" ? 1e-3 + 0.05 * std::fabs(x.observed)
                                                          : 0.5 * ladder_step_kPa;
     p.rest[k] = x.sigma_obs * x.sigma_obs + floor * floor;

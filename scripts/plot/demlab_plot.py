@@ -203,8 +203,9 @@ def fig_photoelastic(run, out, step=None, fringe_kpa=None, px_per_mm=4):
     H = max(fr["pos"][:, 2].max() * 1e3 + 5, fr["zf"] * 1e3 + 12)
     nx, nz = int(W * px_per_mm), int(H * px_per_mm)
     img = np.zeros((nz, nx))
-    xs, zs, rs = fr["pos"][:, 0] * 1e3, fr["pos"][:, 2] * 1e3, fr["radius"] * 1e3
-    for x, z, r, d in zip(xs, zs, rs, dsig):
+    front = np.full((nz, nx), np.inf)   # each pixel shows the grain whose surface is nearest the camera (y = 0), as demlab gap does
+    xs, ys, zs, rs = fr["pos"][:, 0] * 1e3, fr["pos"][:, 1] * 1e3, fr["pos"][:, 2] * 1e3, fr["radius"] * 1e3
+    for x, y, z, r, d in zip(xs, ys, zs, rs, dsig):
         i0, i1 = int((x - r) * px_per_mm), int((x + r) * px_per_mm) + 1
         j0, j1 = int((z - r) * px_per_mm), int((z + r) * px_per_mm) + 1
         ii, jj = np.meshgrid(np.arange(max(i0, 0), min(i1, nx)), np.arange(max(j0, 0), min(j1, nz)))
@@ -213,7 +214,9 @@ def fig_photoelastic(run, out, step=None, fringe_kpa=None, px_per_mm=4):
         # sphere: the optical path is the local chord 2 sqrt(R^2 - r^2) (reference/science.md 2.3)
         chord = np.sqrt(np.clip(1 - rr2 / (r * r), 0, 1))
         val = np.sin(math.pi * d * chord / fs) ** 2
-        img[jj[inside], ii[inside]] = val[inside]
+        seen = inside & (y - r * chord < front[jj, ii])
+        front[jj[seen], ii[seen]] = (y - r * chord)[seen]
+        img[jj[seen], ii[seen]] = val[seen]
     # G^2 (reference/science.md 2.4)
     g = np.zeros_like(img)
     c = img
@@ -515,28 +518,29 @@ def gap_figures(gap_dir):
 
 
 def region_map(g, gap_dir):
-    """regions.png: per field observation, the observed strain grid with each region of the box outlined and
-    coloured by the baseline's z-score there (observed - baseline) / sigma; the best candidate's z beside it."""
-    rows = [r for r in g["where"]["rows"] if r["observable"] == "shear_strain"]
+    """regions.png: per field observation (a strain grid or a photoelastic image), the observed field with each
+    region of the box outlined and coloured by the baseline's z-score there (observed - baseline) / sigma; the best
+    candidate's z beside it."""
+    rows = [r for r in g["where"]["rows"] if r["observable"] in ("shear_strain", "g2_share")]
     if not rows:
         return
     geo = {r["region"]: r for r in g["where"]["regions"]}
-    fields = sorted({(r["field"], r["load_kPa"]) for r in rows}, key=lambda f: f[1])
+    key = lambda r: (r["observable"], r.get("field") or r.get("image"))
+    panels = sorted({key(r) + (r["load_kPa"],) for r in rows}, key=lambda f: (f[2], f[0]))
     path = os.path.join(g["observed"], "fields.h5")
-    fig, axes = plt.subplots(1, len(fields), figsize=(5.2 * len(fields), 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), squeeze=False)
     cmap = plt.get_cmap("RdBu_r")
-    for ax, (name, load) in zip(axes[0], fields):
-        B = None
+    for ax, (kind, name, load) in zip(axes[0], panels):
         if os.path.exists(path):
             with h5py.File(path, "r") as h:
-                grp = h["strain"][name]
+                grp = h["strain" if kind == "shear_strain" else "photoelastic"][name]
                 B = float(grp.attrs["foundation_width_mm"])
-                x, d, e = grp["x_mm"][()] / B, grp["depth_mm"][()] / B, grp["max_shear_strain"][()]
-                im = ax.pcolormesh(x, d, e, cmap="Greys", shading="nearest")
-                fig.colorbar(im, ax=ax, label="observed e1 - e2 [%]")
-        for r in rows:
-            if r["field"] != name:
-                continue
+                x, d = grp["x_mm"][()] / B, grp["depth_mm"][()] / B
+                v = grp["max_shear_strain" if kind == "shear_strain" else "intensity"][()]
+                im = ax.pcolormesh(x, d, v, cmap="Greys" if kind == "shear_strain" else "gray", shading="nearest")
+                fig.colorbar(im, ax=ax, label="observed e1 - e2 [%]" if kind == "shear_strain" else "observed intensity")
+        mine = [r for r in rows if key(r) == (kind, name)]
+        for r in mine:
             (x0, x1), (d0, d1) = geo[r["region"]]["x_over_B"], geo[r["region"]]["depth_over_B"]
             z = (r["observed"] - r["baseline"]) / r["sigma"]
             colour = cmap(0.5 + max(-3.0, min(3.0, z)) / 6.0)
@@ -552,8 +556,9 @@ def region_map(g, gap_dir):
         ax.set_ylim(3.2, 0)
         ax.set_xlabel("x / B from the foundation's centre line")
         ax.set_ylabel("depth / B below its base")
-        ax.set_title("%.4g kPa%s: baseline z by region (below: after the best candidate)" % (load, " (held out)" if rows and any(
-            r["held_out"] for r in rows if r["field"] == name) else ""), fontsize=8)
+        ax.set_title("%s at %.4g kPa%s: baseline z by region (below: after the best candidate)" % (
+            "shear strain" if kind == "shear_strain" else "G\u00b2 share", load, " (held out)" if any(r["held_out"] for r in mine) else ""),
+            fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(gap_dir, "regions.png"), dpi=110)
     plt.close(fig)
@@ -603,11 +608,11 @@ def gap_report(gap_dir, out):
             e(w["stage"]), e(w["observable"]), w["rows"], w["mean_residual"], e(w["unit"]), w["rms_z"], w["max_abs_z"], 100 * w["chi2_share"]))
     html.append("</table><p>%s</p>" % e(g["where"]["regions_note"]))
     if g["where"].get("regions"):
-        html.append("<table><tr><th>region</th><th>|x| / B</th><th>depth / B</th><th>rows (held out)</th><th>mean residual</th>"
+        html.append("<table><tr><th>region</th><th>observable</th><th>|x| / B</th><th>depth / B</th><th>rows (held out)</th><th>mean residual</th>"
                     "<th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>")
         for w in g["where"]["regions"]:
-            html.append("<tr><td>%s</td><td>%g-%g</td><td>%g-%g</td><td>%d (%d)</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (
-                e(w["region"]), w["x_over_B"][0], w["x_over_B"][1], w["depth_over_B"][0], w["depth_over_B"][1], w["rows"], w["held_out_rows"],
+            html.append("<tr><td>%s</td><td>%s</td><td>%g-%g</td><td>%g-%g</td><td>%d (%d)</td><td>%.3g %s</td><td>%.2f</td><td>%.2f</td><td>%.0f %%</td></tr>" % (
+                e(w["region"]), e(w.get("observable", "shear_strain")), w["x_over_B"][0], w["x_over_B"][1], w["depth_over_B"][0], w["depth_over_B"][1], w["rows"], w["held_out_rows"],
                 w["mean_residual"], e(w["unit"]), w["rms_z"], w["max_abs_z"], 100 * w["chi2_share"]))
         html.append("</table>")
         html.append(img_tag(os.path.join(gap_dir, "regions.png"), "residual map: the baseline's z-score in each region of the box"))

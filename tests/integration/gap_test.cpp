@@ -75,9 +75,15 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   ASSERT_GT(field_load, 10.0);
   char loads[32];
   std::snprintf(loads, sizeof loads, "%.3f", field_load);
-  ASSERT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads " + loads + " --out " + (dir_ / "obs" / "fields.h5").string(), dir_ / "fields.log"), 0)
+  ASSERT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads " + loads + " --fringe-kPa auto --out " + (dir_ / "obs" / "fields.h5").string(),
+                   dir_ / "fields.log"),
+            0)
       << read(dir_ / "fields.log");
   EXPECT_NE(read(dir_ / "fields.log").find("under_foundation"), std::string::npos) << read(dir_ / "fields.log");
+  EXPECT_NE(read(dir_ / "fields.log").find("photoelastic at_"), std::string::npos) << "--fringe-kPa adds a photoelastic image: " << read(dir_ / "fields.log");
+  EXPECT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads " + loads + " --fringe-kPa -3 --out " + (dir_ / "f3.h5").string(), dir_ / "fields3.log"), 2);
+  EXPECT_NE(read(dir_ / "fields3.log").find("--fringe-kPa -3"), std::string::npos) << read(dir_ / "fields3.log");
+  EXPECT_FALSE(fs::exists(dir_ / "f3.h5"));
   EXPECT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads 7.5 --out " + (dir_ / "f2.h5").string(), dir_ / "fields2.log"), 2);
   EXPECT_NE(read(dir_ / "fields2.log").find("no snapshot at 7.5"), std::string::npos) << read(dir_ / "fields2.log");
   EXPECT_FALSE(fs::exists(dir_ / "f2.h5"));
@@ -106,24 +112,40 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_EQ(hold_rows, 2);
   EXPECT_EQ(held_out_holds, 1);
   {
-    // the field's rows: one per region with cells, at its load, fitted; where.regions sums them up
+    // the field's rows: one per region with cells (strain) or pixels (G² share), at its load, fitted;
+    // where.regions sums them up, one entry per region and observable
     std::map<std::string, int> per_region;
+    double share_sum = 0;
     for (const auto& r : g.at("where.rows")->items) {
-      if (r.string_or("observable", "") != "shear_strain") continue;
-      ++per_region[r.string_or("region", "?")];
+      const std::string o = r.string_or("observable", "");
+      if (o != "shear_strain" && o != "g2_share") continue;
+      ++per_region[o + ":" + r.string_or("region", "?")];
       EXPECT_NEAR(r.number_or("load_kPa", 0), field_load, 1e-3);
       EXPECT_FALSE(r.bool_or("held_out", true));
-      EXPECT_GT(r.number_or("observed", 0), 0.0) << "the strain under a loaded footing";
+      EXPECT_GT(r.number_or("observed", 0), 0.0) << "the strain, and the photoelastic gradient, under a loaded footing";
       EXPECT_GT(r.number_or("sigma", 0), 0.0);
+      if (o == "g2_share") {
+        share_sum += r.number_or("observed", 0);
+        EXPECT_LE(r.number_or("observed", 2), 1.0);
+        EXPECT_GE(r.number_or("baseline", -1), 0.0);
+      }
     }
-    EXPECT_TRUE(per_region.count("under_foundation")) << "the footing is 12 mm wide, the cells 5 mm";
+    EXPECT_TRUE(per_region.count("shear_strain:under_foundation")) << "the footing is 12 mm wide, the cells 5 mm";
+    EXPECT_TRUE(per_region.count("g2_share:under_foundation")) << "the pixels 0.25 mm";
+    EXPECT_LE(share_sum, 1.0 + 1e-9) << "the regions do not overlap";
     ASSERT_TRUE(g.at("where.regions") && g.at("where.regions")->is_array());
     EXPECT_EQ(g.at("where.regions")->items.size(), per_region.size());
-    for (const auto& reg : g.at("where.regions")->items)
-      EXPECT_EQ(reg.number_or("rows", -1), per_region[reg.string_or("region", "?")]) << reg.string_or("region", "?");
+    for (const auto& reg : g.at("where.regions")->items) {
+      const std::string k = reg.string_or("observable", "?") + ":" + reg.string_or("region", "?");
+      EXPECT_EQ(reg.number_or("rows", -1), per_region[k]) << k;
+    }
     EXPECT_NE(g.string_or("where.regions_note", "").find("fields.h5"), std::string::npos);
+    EXPECT_NE(g.string_or("where.regions_note", "").find("photoelastic image"), std::string::npos) << g.string_or("where.regions_note", "");
     EXPECT_NE(read(dir_ / "gap.log").find("by region of the box (shear strain, the baseline's rms z): under_foundation"), std::string::npos)
         << "the printed summary names the regions";
+    EXPECT_NE(read(dir_ / "gap.log").find("by region of the box (G² share of the photoelastic images, the baseline's rms z): under_foundation"),
+              std::string::npos)
+        << read(dir_ / "gap.log");
     EXPECT_TRUE(fs::exists(dir_ / "gap" / "regions.png"));
     EXPECT_NE(read(dir_ / "gap" / "report.html").find("residual map: the baseline"), std::string::npos) << "the residual map is in the report";
   }
@@ -292,6 +314,9 @@ TEST_F(Gap, SelftestWritesItsTrials) {
         EXPECT_LE(r.number_or("load_kPa", 1e9), 0.5 * fail_min + 1e-6);
       }
     EXPECT_GE(strain_rows, 1);
+    int share_rows = 0;
+    for (const auto& r : tg.at("where.rows")->items) share_rows += r.string_or("observable", "") == "g2_share";
+    EXPECT_GE(share_rows, 1) << "and a photoelastic image at the same load";
     EXPECT_FALSE(tg.at("where.regions")->items.empty());
   }
   ASSERT_TRUE(s.find("trials") && s.find("trials")->items.size() == 1u);

@@ -163,11 +163,11 @@ TEST(Fields, AFieldFileIsReadBackAndItsRowsArePredictedFromARunsSnapshots) {
   fs::create_directories(d / "run");
   write_results(d / "run" / "results.h5", 20.0, 0.01);
   // the observation: the same run's field, written by `demlab gap fields`
-  write_strain_fields((d / "run").string(), {20.0}, 5.0, 0.05, (d / "fields.h5").string());
-  EXPECT_NE(error_of([&] { write_strain_fields((d / "run").string(), {20.0}, 5.0, 0.05, (d / "fields.h5").string()); }).find("exists"),
+  write_fields((d / "run").string(), {20.0}, FieldsSpec{}, (d / "fields.h5").string());
+  EXPECT_NE(error_of([&] { write_fields((d / "run").string(), {20.0}, FieldsSpec{}, (d / "fields.h5").string()); }).find("exists"),
             std::string::npos)
       << "an existing file is not overwritten";
-  EXPECT_NE(error_of([&] { write_strain_fields((d / "run").string(), {30.0}, 5.0, 0.05, (d / "f2.h5").string()); }).find("no snapshot at 30"),
+  EXPECT_NE(error_of([&] { write_fields((d / "run").string(), {30.0}, FieldsSpec{}, (d / "f2.h5").string()); }).find("no snapshot at 30"),
             std::string::npos);
   const auto fields = read_strain_fields((d / "fields.h5").string());
   ASSERT_EQ(fields.size(), 1u);
@@ -292,7 +292,7 @@ TEST(Fields, ChainStatisticsAreRowsAtTheirLoads) {
   const fs::path d = temp_dir("chains");
   fs::create_directories(d / "run");
   write_localised(d / "run" / "results.h5", 0.02);
-  write_strain_fields((d / "run").string(), {20.0, 5.0}, 5.0, 0.05, (d / "fields.h5").string());
+  write_fields((d / "run").string(), {20.0, 5.0}, FieldsSpec{}, (d / "fields.h5").string());
   const auto cs = read_chain_statistics((d / "fields.h5").string());
   ASSERT_TRUE(cs);
   EXPECT_EQ(cs->load_kPa, (std::vector<double>{5.0, 20.0})) << "the loads sorted";

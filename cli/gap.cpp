@@ -1698,7 +1698,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
       {
         gap::FieldsSpec spec;   // 5 mm strain cells, photoelastic images of 0.25 mm pixels at the auto fringe value
         spec.sigma_percent = field_noise;
-        spec.fringe_kPa = -1;
+        spec.photoelastic = true;
         gap::write_fields(h.dir, loads, spec, (x.dir / "observed" / "fields.h5").string(), &rng);
       }
       else
@@ -1787,13 +1787,13 @@ int cmd_gap_fields(const Args& a) {
   spec.pixel_mm = number_option(a, "--pixel-mm", 0.25);
   a.reject_unknown();
   if (out.empty()) throw InputError("demlab gap fields: --out FILE.h5 is required (an observation folder's fields.h5)");
-  if (fringe == "auto") {
-    spec.fringe_kPa = -1;
-  } else if (!fringe.empty()) {
+  spec.photoelastic = !fringe.empty();
+  if (!fringe.empty() && fringe != "auto") {
     char* e = nullptr;
-    spec.fringe_kPa = std::strtod(fringe.c_str(), &e);
-    if (*e != '\0' || !(spec.fringe_kPa > 0) || !std::isfinite(spec.fringe_kPa))
+    const double f = std::strtod(fringe.c_str(), &e);
+    if (*e != '\0' || !(f > 0) || !std::isfinite(f))
       throw InputError("demlab gap fields: --fringe-kPa " + fringe + ": needs the grains' fringe value in kPa (> 0), or auto");
+    spec.fringe_kPa = f;
   }
   std::vector<double> loads;
   std::stringstream ss(loads_spec);

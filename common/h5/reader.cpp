@@ -106,4 +106,10 @@ std::optional<double> Reader::attr(const std::string& object, const std::string&
   return out;
 }
 
+double Reader::require_attr(const std::string& object, const std::string& name) const {
+  const auto v = attr(object, name);
+  if (!v) throw InputError(path_ + ": " + object + " lacks the attribute " + name);
+  return *v;
+}
+
 }  // namespace demlab::h5

@@ -32,6 +32,8 @@ class Reader {
   Array read(const std::string& dataset) const;   // InputError if absent or not numeric
   // A numeric scalar attribute of a group or dataset; nullopt when the attribute is absent.
   std::optional<double> attr(const std::string& object, const std::string& name) const;
+  // The same attribute when it must be there: InputError "<file>: <object> lacks the attribute <name>".
+  double require_attr(const std::string& object, const std::string& name) const;
 
  private:
   struct Impl;

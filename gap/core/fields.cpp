@@ -207,11 +207,7 @@ SnapshotPick pick_snapshot(const h5::Reader& r, double load_kPa) {
   const std::string& results_h5 = r.path();
   const std::vector<std::string> frames = r.members("/snapshots");
   if (frames.empty()) throw InputError(results_h5 + ": no snapshots (/snapshots): the run wrote none, so it gives no field");
-  const auto num = [&](const std::string& g, const char* key) {
-    const auto v = r.attr(g, key);
-    if (!v) throw InputError(results_h5 + ": " + g + " lacks the attribute " + key);
-    return *v;
-  };
+  const auto num = [&](const std::string& g, const char* key) { return r.require_attr(g, key); };
   // the load step's own snapshot: the last frame at that load (a periodic one during the hold comes
   // before it); the run's last frame when it ended before that load
   SnapshotPick s;
@@ -240,11 +236,7 @@ SnapshotPick pick_snapshot(const h5::Reader& r, double load_kPa) {
 
 GrainDisplacements read_displacements(const std::string& results_h5, double load_kPa) {
   const h5::Reader r(results_h5);
-  const auto num = [&](const std::string& g, const char* key) {
-    const auto v = r.attr(g, key);
-    if (!v) throw InputError(results_h5 + ": " + g + " lacks the attribute " + key);
-    return *v;
-  };
+  const auto num = [&](const std::string& g, const char* key) { return r.require_attr(g, key); };
   const SnapshotPick s = pick_snapshot(r, load_kPa);
   const std::string &pick = s.at, &first = s.first;
   GrainDisplacements d;
@@ -349,9 +341,8 @@ std::string chain_frame(const h5::Reader& r, double load_kPa) {
 double frame_statistic(const h5::Reader& r, const std::string& g, const std::string& name) {
   const bool mm = name == "bulb_depth_mm" || name == "bulb_half_width_mm";
   const std::string key = mm ? name.substr(0, name.size() - 3) + "_m" : name;
-  const auto v = r.attr(g, key);
-  if (!v) throw InputError(r.path() + ": " + g + " lacks the attribute " + key);
-  return mm ? *v * 1e3 : *v;
+  const double v = r.require_attr(g, key);
+  return mm ? v * 1e3 : v;
 }
 }  // namespace
 
@@ -373,7 +364,9 @@ void write_fields(const std::string& run_dir, const std::vector<double>& loads_k
                   std::mt19937_64* noise) {
   if (!(spec.cell_mm > 0)) throw InputError("demlab gap fields: --cell-mm must be > 0");
   if (!(spec.sigma_percent >= 0)) throw InputError("demlab gap fields: --sigma must be >= 0");
-  if (spec.fringe_kPa != 0 && !(spec.pixel_mm > 0)) throw InputError("demlab gap fields: --pixel-mm must be > 0");
+  if (!(spec.pixel_mm > 0) || !std::isfinite(spec.pixel_mm)) throw InputError("demlab gap fields: --pixel-mm must be > 0");
+  if (spec.fringe_kPa && !(*spec.fringe_kPa > 0 && std::isfinite(*spec.fringe_kPa)))
+    throw InputError("demlab gap fields: --fringe-kPa must be a fringe value > 0 in kPa, or auto");
   if (!(spec.intensity_noise >= 0)) throw InputError("demlab gap fields: the intensity noise must be >= 0");
   if (loads_kPa.empty()) throw InputError("demlab gap fields: --loads needs at least one load");
   std::vector<double> sorted = loads_kPa;
@@ -383,7 +376,7 @@ void write_fields(const std::string& run_dir, const std::vector<double>& loads_k
 }
 
 namespace {
-// centres of cells of size c over [from, to], or symmetric about 0 over [-half, half]
+// centres of cells of size c, symmetric about 0, within [-half, half]
 std::vector<double> symmetric_centres(double half, double c) {
   std::vector<double> xs, out;
   for (double x = 0.5 * c; x + 0.5 * c <= half + 1e-9; x += c) xs.push_back(x);
@@ -413,9 +406,9 @@ void write_sorted(const std::string& run_dir, const std::vector<double>& loads_k
   }
   for (double p : loads_kPa) at.push_back(read_displacements(h5p, p));
   std::vector<GrainStresses> stress;
-  if (spec.fringe_kPa != 0)
+  if (spec.photoelastic)
     for (double p : loads_kPa) stress.push_back(read_grain_stresses(h5p, p));
-  const double fringe = spec.fringe_kPa > 0 ? spec.fringe_kPa : spec.fringe_kPa < 0 ? auto_fringe_kPa(stress.back()) : 0.0;
+  const double fringe = !spec.photoelastic ? 0.0 : spec.fringe_kPa ? *spec.fringe_kPa : auto_fringe_kPa(stress.back());
   // cells symmetric about the centre line, across the box, and down to the bed's bottom
   const GrainDisplacements& g0 = at.front();
   double depth_max = 0;
@@ -468,6 +461,12 @@ void write_sorted(const std::string& run_dir, const std::vector<double>& loads_k
       const std::vector<double> px = symmetric_centres(0.5 * s.box_width_mm, spec.pixel_mm), pd = depth_centres(bottom, spec.pixel_mm);
       if (px.size() < 3 || pd.size() < 3) throw InputError("demlab gap fields: --pixel-mm " + std::to_string(spec.pixel_mm) + " is too coarse for the bed");
       Eigen::MatrixXd img = synthesize_image(s, px, pd, fringe);
+      {
+        const Eigen::MatrixXd g2 = g2_map(img);
+        if (!(g2.array().isFinite().select(g2.array(), 0.0).sum() > 0))
+          throw InputError("demlab gap fields: " + h5p + ": the photoelastic image at " + std::to_string(s.load_kPa) +
+                           " kPa has no gradient anywhere (no grain carries a stress): it gives no G² shares");
+      }
       if (noise && spec.intensity_noise > 0) {
         std::normal_distribution<double> nd(0.0, spec.intensity_noise);
         for (Eigen::Index i = 0; i < img.size(); ++i) img(i) += nd(*noise);

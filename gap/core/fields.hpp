@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -95,11 +96,12 @@ Eigen::MatrixXd run_strain_field(const std::string& results_h5, const StrainFiel
 struct FieldsSpec {
   double cell_mm = 5.0;            // the strain grids' cells
   double sigma_percent = 0.05;     // their sigma_percent, and with a noise source each cell's Gaussian error
-  // photoelastic images (photoelastic.hpp): none when 0; > 0 the grains' fringe value [kPa]; < 0 "auto",
-  // auto_fringe_kPa() of the run at the highest of the loads
-  double fringe_kPa = 0;
+  // photoelastic images (photoelastic.hpp) at the same loads, with the grains' fringe value [kPa], or
+  // without one auto_fringe_kPa() of the run at the highest of the loads
+  bool photoelastic = false;
+  std::optional<double> fringe_kPa;
   double pixel_mm = 0.25;
-  double intensity_noise = 0.01;   // with a noise source, each pixel's Gaussian error [of full scale 1]
+  double intensity_noise = 0.01;   // with a noise source, each pixel's Gaussian error [of a fringe's peak, 1]
 };
 
 // Writes an observation fields.h5 from a demlab results folder: one /strain group per load (a load

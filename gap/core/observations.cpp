@@ -384,7 +384,6 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
     }
   }
   for (const auto& image : obs.images) {
-    const double sigma_floor = image->sigma_share;
     for (const Region& r : regions()) {
       int pixels = 0;
       const double share = g2_share(image->g2, *image, r, nullptr, &pixels);
@@ -397,7 +396,7 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       x.stage = stage_of(x.load_kPa);
       x.held_out = held("g2_share") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
       x.observed = share;
-      x.sigma_obs = sigma_floor;
+      x.sigma_obs = image->sigma_share;
       f.push_back(x);
     }
   }

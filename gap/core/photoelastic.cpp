@@ -40,13 +40,15 @@ std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(c
     im->load_kPa = need("load_kPa");
     im->foundation_width_mm = need("foundation_width_mm");
     im->fringe_kPa = need("fringe_kPa");
-    if (!(im->load_kPa > 0)) throw InputError(where("load_kPa = " + std::to_string(im->load_kPa) + ": needs a load > 0"));
-    if (!(im->foundation_width_mm > 0)) throw InputError(where("foundation_width_mm must be > 0"));
+    if (!(im->load_kPa > 0) || !std::isfinite(im->load_kPa)) throw InputError(where("load_kPa = " + std::to_string(im->load_kPa) + ": needs a load > 0"));
+    if (!(im->foundation_width_mm > 0) || !std::isfinite(im->foundation_width_mm)) throw InputError(where("foundation_width_mm must be finite and > 0"));
     if (!(im->fringe_kPa > 0) || !std::isfinite(im->fringe_kPa))
       throw InputError(where("fringe_kPa = " + std::to_string(im->fringe_kPa) +
                              ": needs the grains' fringe value > 0 (sigma1 - sigma2 of one fringe through a grain's diameter)"));
     im->sigma_share = r.attr(g, "sigma_share").value_or(0.0);
     if (!(im->sigma_share >= 0) || !std::isfinite(im->sigma_share)) throw InputError(where("sigma_share must be finite and >= 0"));
+    im->intensity_noise = r.attr(g, "intensity_noise").value_or(0.0);
+    if (!(im->intensity_noise >= 0) || !std::isfinite(im->intensity_noise)) throw InputError(where("intensity_noise must be finite and >= 0"));
     const auto axis = [&](const std::string& ds) {
       const h5::Array a = r.read(g + "/" + ds);
       if (a.shape.size() != 1 || a.values.size() < 3) throw InputError(where(ds + " must be a 1-D dataset of at least 3 pixel centres"));
@@ -86,11 +88,7 @@ std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(c
 GrainStresses read_grain_stresses(const std::string& results_h5, double load_kPa) {
   const h5::Reader r(results_h5);
   const SnapshotPick s = pick_snapshot(r, load_kPa);
-  const auto num = [&](const std::string& g, const char* key) {
-    const auto v = r.attr(g, key);
-    if (!v) throw InputError(results_h5 + ": " + g + " lacks the attribute " + key);
-    return *v;
-  };
+  const auto num = [&](const std::string& g, const char* key) { return r.require_attr(g, key); };
   const double base0 = num(s.first, "foundation_z_m"), xc = num(s.at, "foundation_x_center_m");
   GrainStresses g;
   g.load_kPa = num(s.at, "load_kPa");
@@ -205,7 +203,9 @@ double g2_share(const Eigen::MatrixXd& g2, const FieldGrid& grid, const Region& 
 }
 
 Eigen::MatrixXd run_g2_map(const std::string& results_h5, const PhotoelasticImage& like) {
-  return g2_map(synthesize_image(read_grain_stresses(results_h5, like.load_kPa), like.x_mm, like.depth_mm, like.fringe_kPa));
+  Eigen::MatrixXd g = g2_map(synthesize_image(read_grain_stresses(results_h5, like.load_kPa), like.x_mm, like.depth_mm, like.fringe_kPa));
+  // the noise's expected G²: each of the four differences has variance sigma^2/2, sigma^2/2, sigma^2/4, sigma^2/4
+  return (g.array() + 0.375 * like.intensity_noise * like.intensity_noise).matrix();
 }
 
 double auto_fringe_kPa(const GrainStresses& g) {

@@ -23,12 +23,13 @@ struct PhotoelasticImage : FieldGrid {
   double pixel_mm = 0;          // the pixels' size (the spacing of x_mm and depth_mm)
   double fringe_kPa = 0;        // f_σ: the stress difference σ1 − σ2 of one fringe through a grain's diameter
   double sigma_share = 0;       // one measurement σ for every region's share [1] (0: none given)
+  double intensity_noise = 0;   // the pixels' noise σ_I as a fraction of a fringe's peak intensity (0: none given)
   Eigen::MatrixXd intensity;    // nz x nx, any scale; NaN where masked (the foundation, outside the bed)
   Eigen::MatrixXd g2;           // its gradient squared (g2_map)
 };
 
 // Reads every group of /photoelastic in an observation's fields.h5: attributes load_kPa,
-// foundation_width_mm, fringe_kPa and optionally sigma_share; datasets x_mm (nx), depth_mm (nz), both
+// foundation_width_mm, fringe_kPa and optionally sigma_share and intensity_noise; datasets x_mm (nx), depth_mm (nz), both
 // evenly spaced by the same pixel size, and intensity (nz x nx, NaN where masked). Empty when the file
 // has no /photoelastic; InputError naming the file, group and dataset or attribute at fault.
 std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(const std::string& file);
@@ -58,7 +59,9 @@ Eigen::MatrixXd g2_map(const Eigen::MatrixXd& image);
 double g2_share(const Eigen::MatrixXd& g2, const FieldGrid& grid, const Region& region, const Eigen::MatrixXd* only_where = nullptr,
                 int* pixels = nullptr);
 
-// A run's G² map on an observation's pixels: its image at the observation's load and fringe value.
+// A run's G² map on an observation's pixels: its image at the observation's load and fringe value, plus
+// the G² that the observation's pixel noise adds in expectation (0.375 σ_I² per pixel, for independent
+// Gaussian errors), so that a noisy image and a noise-free synthesis are compared like with like.
 Eigen::MatrixXd run_g2_map(const std::string& results_h5, const PhotoelasticImage& like);
 
 // The fringe value at which the strongest 1 % of the grains (the 99th percentile of σ1 − σ2) show one

@@ -203,7 +203,7 @@ def fig_photoelastic(run, out, step=None, fringe_kpa=None, px_per_mm=4):
     H = max(fr["pos"][:, 2].max() * 1e3 + 5, fr["zf"] * 1e3 + 12)
     nx, nz = int(W * px_per_mm), int(H * px_per_mm)
     img = np.zeros((nz, nx))
-    front = np.full((nz, nx), np.inf)   # each pixel shows the grain whose surface is nearest the camera (y = 0), as demlab gap does
+    front = np.full((nz, nx), np.inf)   # each pixel shows the grain whose surface is nearest the camera (y = 0), as demlab gap does (its fringe value is its own: --fringe-kPa, else p99/1.5)
     xs, ys, zs, rs = fr["pos"][:, 0] * 1e3, fr["pos"][:, 1] * 1e3, fr["pos"][:, 2] * 1e3, fr["radius"] * 1e3
     for x, y, z, r, d in zip(xs, ys, zs, rs, dsig):
         i0, i1 = int((x - r) * px_per_mm), int((x + r) * px_per_mm) + 1

@@ -440,7 +440,9 @@ struct Client {
   demlab::bus::Stamper stamp{"load-controller", "test"};
   explicit Client(const std::string& ep) {
     demlab::bus::configure(s);
-    s.set(zmq::sockopt::rcvtimeo, 10000);
+    // a guard against a hang, not a timing assertion: preparing the bed or holding a load can take
+    // tens of seconds when the 2 cores are shared (CI runs two tests at a time); 10 s failed once there
+    s.set(zmq::sockopt::rcvtimeo, 120000);
     s.connect(ep);
   }
   void raw(const std::string& bytes) { demlab::bus::send_frames(s, {bytes}); }

@@ -83,7 +83,13 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
   EXPECT_NE(read(dir_ / "fields.log").find("photoelastic at_"), std::string::npos) << "--fringe-kPa adds a photoelastic image: " << read(dir_ / "fields.log");
   EXPECT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads " + loads + " --fringe-kPa -3 --out " + (dir_ / "f3.h5").string(), dir_ / "fields3.log"), 2);
   EXPECT_NE(read(dir_ / "fields3.log").find("--fringe-kPa -3"), std::string::npos) << read(dir_ / "fields3.log");
+  // an error found while the file is being written (pixels coarser than the bed) leaves nothing behind
+  EXPECT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads " + loads + " --fringe-kPa auto --pixel-mm 1000 --out " + (dir_ / "f3.h5").string(),
+                   dir_ / "fields4.log"),
+            2);
+  EXPECT_NE(read(dir_ / "fields4.log").find("--pixel-mm"), std::string::npos) << read(dir_ / "fields4.log");
   EXPECT_FALSE(fs::exists(dir_ / "f3.h5"));
+  EXPECT_FALSE(fs::exists(dir_ / "f3.h5.tmp"));
   EXPECT_EQ(demlab("gap fields " + (dir_ / "obs").string() + " --loads 7.5 --out " + (dir_ / "f2.h5").string(), dir_ / "fields2.log"), 2);
   EXPECT_NE(read(dir_ / "fields2.log").find("no snapshot at 7.5"), std::string::npos) << read(dir_ / "fields2.log");
   EXPECT_FALSE(fs::exists(dir_ / "f2.h5"));

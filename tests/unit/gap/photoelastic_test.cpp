@@ -189,7 +189,7 @@ TEST(Photoelastic, ImagesAreRowsPredictedFromARunsSnapshots) {
   write_run(d / "a" / "results.h5", bed(bulb), 20.0);
   write_run(d / "b" / "results.h5", bed([](double, double) { return 0.2; }), 20.0);
   FieldsSpec spec;
-  spec.fringe_kPa = -1;   // auto
+  spec.photoelastic = true;   // at the auto fringe value
   spec.pixel_mm = 0.5;
   write_fields((d / "a").string(), {20.0}, spec, (d / "fields.h5").string());
   const auto images = read_photoelastic_images((d / "fields.h5").string());
@@ -222,10 +222,55 @@ TEST(Photoelastic, ImagesAreRowsPredictedFromARunsSnapshots) {
     }
   }
   EXPECT_EQ(rows, 5);
+  int held = 0;
   for (const auto& x : make_features(obs, parse_holdout("last=0.333,g2_share")))
     if (x.observable == "g2_share") {
       EXPECT_TRUE(x.held_out);
+      ++held;
     }
+  EXPECT_EQ(held, 5);
+
+  // a masked part of the photograph (the left 30 mm of the box, NaN) leaves both sides' totals alike:
+  // the run still predicts its own image, and the shares differ from the unmasked ones
+  {
+    auto masked = std::make_shared<PhotoelasticImage>(im);
+    for (Eigen::Index i = 0; i < masked->intensity.rows(); ++i)
+      for (std::size_t j = 0; j < masked->x_mm.size(); ++j)
+        if (masked->x_mm[j] < -20) masked->intensity(i, static_cast<Eigen::Index>(j)) = std::nan("");
+    masked->g2 = g2_map(masked->intensity);
+    Observations om = obs;
+    om.images = {masked};
+    const std::vector<Feature> fm = make_features(om, Holdout{});
+    const Eigen::VectorXd ym = predict(fm, ra, 5);
+    int n = 0;
+    for (std::size_t k = 0; k < fm.size(); ++k) {
+      if (fm[k].observable != "g2_share") continue;
+      ++n;
+      EXPECT_NEAR(ym[static_cast<Eigen::Index>(k)], fm[k].observed, 1e-12) << fm[k].region;
+      if (fm[k].region == "under_foundation") {
+        for (const auto& x : f)
+          if (x.observable == "g2_share" && x.region == "under_foundation") {
+            EXPECT_GT(fm[k].observed, x.observed + 1e-3) << "a smaller total: a larger share";
+          }
+      }
+    }
+    EXPECT_EQ(n, 5);
+  }
+  // an observation's pixel noise adds its expected G² to the run's: 0.375 sigma^2 per pixel
+  {
+    auto noisy = std::make_shared<PhotoelasticImage>(im);
+    noisy->intensity_noise = 0.1;
+    const Eigen::MatrixXd clean = run_g2_map((d / "a" / "results.h5").string(), im);
+    const Eigen::MatrixXd biased = run_g2_map((d / "a" / "results.h5").string(), *noisy);
+    EXPECT_NEAR(biased(10, 10) - clean(10, 10), 0.375 * 0.01, 1e-15);
+    // and that is what noise does on average: a flat image with Gaussian pixel errors of 0.1
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> nd(0.0, 0.1);
+    Eigen::MatrixXd flat(200, 200);
+    for (Eigen::Index i = 0; i < flat.size(); ++i) flat(i) = 0.5 + nd(rng);
+    const Eigen::MatrixXd gn = g2_map(flat);
+    EXPECT_NEAR(gn.block(1, 1, 198, 198).mean(), 0.375 * 0.01, 0.05 * 0.375 * 0.01);
+  }
   // a results folder without contacts is named
   fs::create_directories(d / "c");
   {

@@ -49,6 +49,8 @@ constexpr CommandHelp kCommands[] = {
     {"gap fields", "gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] [--fringe-kPa F|auto] [--pixel-mm P] --out FILE.h5",
      "field observations (fields.h5: the DIC-like maximum shear strain, the chain statistics and, with --fringe-kPa, a synthetic "
      "photoelastic image at the given loads) from a demlab results folder"},
+    {"gap observations", "gap observations OBS [--holdout SPEC]",
+     "the rows an observation folder gives `demlab gap` (settlements, holds, fields, images, chain statistics), checked, without running anything"},
     {"plot", "plot settlement|chains|photoelastic|strain|all|sweep DIR [--step K] [--fringe-kPa F] [--out FILE]",
      "figures (PNG) from a results or sweep folder"},
     {"report", "report DIR [--out FILE]", "a self-contained HTML report: scenario, figures, tables, the paper's findings beside demlab's"},
@@ -76,7 +78,8 @@ bool command_help(int argc, char** argv) {
   for (int k = 2; k < argc; ++k) asked = asked || std::string(argv[k]) == "--help" || std::string(argv[k]) == "-h";
   if (!asked) return false;
   std::string name = argv[1];
-  if (name == "gap" && argc > 2 && (std::string(argv[2]) == "selftest" || std::string(argv[2]) == "fields")) name = "gap " + std::string(argv[2]);
+  if (name == "gap" && argc > 2 && (std::string(argv[2]) == "selftest" || std::string(argv[2]) == "fields" ||
+                                      std::string(argv[2]) == "observations")) name = "gap " + std::string(argv[2]);
   for (const CommandHelp& c : kCommands) {
     if (name != c.name) continue;
     std::printf("usage: demlab %s\n  %s\n", c.synopsis, c.summary);

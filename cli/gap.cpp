@@ -1830,6 +1830,26 @@ int cmd_gap_fields(const Args& a) {
   return 0;
 }
 
+// `demlab gap observations OBS [--holdout SPEC]`: the rows an observation folder gives the diagnosis,
+// read and checked as `demlab gap` reads them, without running anything
+int cmd_gap_observations(const Args& a) {
+  if (a.positional_count() < 2) throw InputError("demlab gap observations: needs OBS, an observation folder");
+  const std::string dir = a.positional(1, "OBS");
+  const std::string spec = a.option("--holdout", "last=0.333");
+  a.reject_unknown();
+  const gap::Observations obs = gap::read_observations(dir);
+  for (const auto& w : obs.warnings) std::fprintf(stderr, "demlab gap observations: warning: %s\n", w.c_str());
+  const std::vector<gap::Feature> f = gap::make_features(obs, gap::parse_holdout(spec));
+  std::printf("demlab gap observations: %s (%s): %zu load steps, %zu field(s), %zu photoelastic image(s), %s; %zu rows, --holdout %s\n",
+              dir.c_str(), obs.source.c_str(), obs.curve.load_kPa.size(), obs.fields.size(), obs.images.size(),
+              obs.chains ? "chain statistics" : "no chain statistics", f.size(), spec.c_str());
+  std::printf("  %-16s %-22s %10s %12s %10s  %s\n", "observable", "region / statistic", "load kPa", "observed", "sigma_obs", "use");
+  for (const auto& x : f)
+    std::printf("  %-16s %-22s %10.4g %12.5g %10.3g  %s\n", x.observable.c_str(), !x.region.empty() ? x.region.c_str() : x.statistic.c_str(),
+                x.load_kPa, x.observed, x.sigma_obs, x.held_out ? "held out" : "fitted");
+  return 0;
+}
+
 }  // namespace
 
 int cmd_gap(const Args& a) {
@@ -1837,7 +1857,8 @@ int cmd_gap(const Args& a) {
   if (a.positional_count() > 0) {
     const std::string sub = a.positional(0, "selftest");
     if (sub == "fields") return cmd_gap_fields(a);
-    if (sub != "selftest") throw InputError("demlab gap: unknown subcommand '" + sub + "'; use selftest or fields");
+    if (sub == "observations") return cmd_gap_observations(a);
+    if (sub != "selftest") throw InputError("demlab gap: unknown subcommand '" + sub + "'; use selftest, fields or observations");
     return cmd_gap_selftest(a, self);
   }
   const std::string observed = a.option("--observed", "");

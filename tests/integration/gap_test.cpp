@@ -492,7 +492,15 @@ TEST_F(Gap, BadInputIsNamed) {
   std::ofstream(dir_ / "o" / "fields.h5") << "not an HDF5 file\n";
   EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --out " + (dir_ / "x").string(), dir_ / "e10.log"), 2);
   EXPECT_NE(read(dir_ / "e10.log").find("fields.h5: not an HDF5 file"), std::string::npos) << read(dir_ / "e10.log");
+  // and by the check that runs nothing; without it the folder's rows are listed
+  EXPECT_EQ(demlab("gap observations " + (dir_ / "o").string(), dir_ / "e10b.log"), 2);
+  EXPECT_NE(read(dir_ / "e10b.log").find("fields.h5: not an HDF5 file"), std::string::npos) << read(dir_ / "e10b.log");
   fs::remove(dir_ / "o" / "fields.h5");
+  EXPECT_EQ(demlab("gap observations " + (dir_ / "o").string() + " --holdout above=10", dir_ / "e10c.log"), 0) << read(dir_ / "e10c.log");
+  EXPECT_NE(read(dir_ / "e10c.log").find("held out"), std::string::npos) << read(dir_ / "e10c.log");
+  EXPECT_NE(read(dir_ / "e10c.log").find("settlement"), std::string::npos) << read(dir_ / "e10c.log");
+  EXPECT_EQ(demlab("gap observations " + (dir_ / "o").string() + " --holdout bogus", dir_ / "e10d.log"), 2);
+  EXPECT_NE(read(dir_ / "e10d.log").find("bogus"), std::string::npos) << read(dir_ / "e10d.log");
   EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
   // a selftest trial that was not drawn is named, and nothing runs (--cache is an option of the selftest too)
   EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --only 1,2 --max-kPa 50 --cache " + (dir_ / "stc").string() +

@@ -64,11 +64,15 @@ add_test(NAME LiggghtsObservationsScript.CaseAAndBadInput
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/liggghts_observations_test.py
                  ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/../shared)
 set_tests_properties(LiggghtsObservationsScript.CaseAAndBadInput PROPERTIES LABELS unit)
-# A photoelastic photograph into an observation's fields.h5 (scripts/photo-to-fields.py), read back by
+# A photoelastic photograph and a DIC export into an observation's fields.h5 (scripts/photo-to-fields.py,
+# scripts/dic-to-fields.py), read back by
 # `demlab gap observations`. Debian's interpreter, where python3-h5py lives (scripts/install-deps.sh).
 add_test(NAME PhotoToFieldsScript.PixelsRegionsAndBadInput
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/photo_to_fields_test.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:demlab>)
 set_tests_properties(PhotoToFieldsScript.PixelsRegionsAndBadInput PROPERTIES LABELS integration)
+add_test(NAME DicToFieldsScript.CellsComponentsAndBadInput
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/dic_to_fields_test.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:demlab>)
+set_tests_properties(DicToFieldsScript.CellsComponentsAndBadInput PROPERTIES LABELS integration)
 
 # Fuzzing: the seed-corpus writer is built always; the libFuzzer target only with clang and
 # -DDEMLAB_FUZZ=ON (scripts/fuzz.sh, run by scripts/test.sh).

@@ -18,6 +18,13 @@ if(DEMLAB_UNIT_CORE_TESTS)
   demlab_add_test(unit_dem_core SOURCES ${DEMLAB_UNIT_CORE_TESTS} LIBS dem_core LABELS unit)
 endif()
 
+# No heap allocation in a step once the buffers have grown (core/step.hpp): its own executable, since
+# it replaces the global operator new to count.
+demlab_add_test(alloc_tests SOURCES alloc/no_allocation_test.cpp LIBS dem_core LABELS unit)
+target_include_directories(alloc_tests PRIVATE ${CMAKE_SOURCE_DIR})
+# the replaced operator delete frees with free(): GCC cannot see that the replaced new is malloc()
+target_compile_options(alloc_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
+
 file(GLOB DEMLAB_PHYSICS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/physics/*_test.cpp)
 if(DEMLAB_PHYSICS_TESTS)
   demlab_add_test(physics_tests SOURCES ${DEMLAB_PHYSICS_TESTS} LIBS dem_core LABELS physics)

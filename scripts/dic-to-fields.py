@@ -29,18 +29,17 @@ Only the points below the base (depth > 0) are kept. Needs Debian's python3-h5py
 import csv
 import math
 import os
-import shutil
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fields_h5 import Tool  # noqa: E402
 
-def fail(msg):
-    sys.stderr.write("dic-to-fields: " + msg + "\n")
-    sys.exit(2)
-
+tool = Tool("dic-to-fields")
+fail = tool.fail
 
 try:
     import numpy as np
-    import h5py
+    import h5py  # noqa: F401 - fields_h5 writes with it
 except ImportError as e:  # pragma: no cover - depends on the machine
     fail("needs python3-numpy and python3-h5py (scripts/install-deps.sh): %s" % e)
 
@@ -48,51 +47,18 @@ except ImportError as e:  # pragma: no cover - depends on the machine
 def main(argv):
     opts = {"--load-kPa": None, "--foundation-width-mm": None, "--origin-mm": None, "--x-col": "x_mm", "--y-col": "y_mm",
             "--value-col": None, "--components": None, "--sigma-percent": None, "--cell-mm": None, "--name": None}
-    flags = {"--y-down": False, "--fraction": False, "--engineering-shear": False}
-    pos = []
-    i = 1
-    while i < len(argv):
-        a = argv[i]
-        if a in opts:
-            if i + 1 >= len(argv):
-                fail(a + " needs a value")
-            opts[a] = argv[i + 1]
-            i += 2
-        elif a in flags:
-            flags[a] = True
-            i += 1
-        elif a.startswith("-"):
-            fail("unknown option '%s' (see the usage at the top of %s)" % (a, argv[0]))
-        else:
-            pos.append(a)
-            i += 1
+    flags, pos = tool.parse(argv, opts, ("--y-down", "--fraction", "--engineering-shear"))
     if len(pos) != 2:
         fail("needs DIC.csv and FIELDS.h5 (usage: DIC.csv FIELDS.h5 --load-kPa P --foundation-width-mm B --origin-mm X0,Y0)")
     src, out = pos
 
     def number(key, positive=True, required=True):
-        v = opts[key]
-        if v is None:
-            if required:
-                fail(key + " is required")
-            return None
-        try:
-            x = float(v)
-        except ValueError:
-            fail("%s = '%s' is not a number" % (key, v))
-        if not math.isfinite(x) or (x <= 0 if positive else x < 0):
-            fail("%s = %s must be %s" % (key, v, "> 0" if positive else ">= 0"))
-        return x
+        return tool.number(opts, key, positive, required)
 
     load, width = number("--load-kPa"), number("--foundation-width-mm")
     sigma = number("--sigma-percent", positive=False, required=False)
     cell = number("--cell-mm", required=False)
-    if opts["--origin-mm"] is None:
-        fail("--origin-mm X0,Y0 is required")
-    try:
-        x0, y0 = (float(v) for v in opts["--origin-mm"].split(","))
-    except ValueError:
-        fail("--origin-mm %s: needs X0,Y0 in mm" % opts["--origin-mm"])
+    x0, y0 = tool.pair(opts, "--origin-mm", "X0,Y0 in mm")
     if opts["--value-col"] and opts["--components"]:
         fail("give --value-col or --components, not both")
     comps = opts["--components"].split(",") if opts["--components"] else None
@@ -127,12 +93,12 @@ def main(argv):
             x, y = val(opts["--x-col"], False), val(opts["--y-col"], False)
             if comps:
                 exx, eyy, exy = (val(c, True) for c in comps)
-                if flags["--engineering-shear"]:
+                if "--engineering-shear" in flags:
                     exy *= 0.5
                 e = math.sqrt((exx - eyy) ** 2 + 4 * exy ** 2)
             else:
                 e = val(value_col, True)
-            pts.append((x - x0, (y - y0) if flags["--y-down"] else (y0 - y), e * (100.0 if flags["--fraction"] else 1.0)))
+            pts.append((x - x0, (y - y0) if "--y-down" in flags else (y0 - y), e * (100.0 if "--fraction" in flags else 1.0)))
     pts = [p for p in pts if p[1] > 0]
     if not pts:
         fail("%s: no point below the base (depth > 0); check --origin-mm and --y-down" % src)
@@ -158,35 +124,20 @@ def main(argv):
     if cell is None and len(xs) < 2 and len(ds) < 2:
         fail("%s: a single point has no spacing; give --cell-mm" % src)
     name = opts["--name"] or "at_%.3f_kPa" % load
-    if "/" in name:
-        fail("--name '%s' is not a group name" % name)
 
-    tmp = out + ".tmp"
-    try:
-        if os.path.exists(out):
-            try:
-                with h5py.File(out, "r") as h:
-                    if "strain" in h and name in h["strain"]:
-                        fail("%s: /strain/%s exists; give another --name" % (out, name))
-            except OSError as e:
-                fail("%s: not an HDF5 file (%s)" % (out, e))
-            shutil.copyfile(out, tmp)
-        with h5py.File(tmp, "a") as h:
-            g = h.require_group("strain").create_group(name)
-            g.create_dataset("x_mm", data=xs)
-            g.create_dataset("depth_mm", data=ds)
-            g.create_dataset("max_shear_strain", data=grid)
-            g.attrs["load_kPa"] = load
-            g.attrs["foundation_width_mm"] = width
-            if cell is not None:
-                g.attrs["cell_mm"] = cell
-            if sigma is not None:
-                g.attrs["sigma_percent"] = sigma
-            g.attrs["source"] = os.path.abspath(src)
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    def fill(g):
+        g.create_dataset("x_mm", data=xs)
+        g.create_dataset("depth_mm", data=ds)
+        g.create_dataset("max_shear_strain", data=grid)
+        g.attrs["load_kPa"] = load
+        g.attrs["foundation_width_mm"] = width
+        if cell is not None:
+            g.attrs["cell_mm"] = cell
+        if sigma is not None:
+            g.attrs["sigma_percent"] = sigma
+        g.attrs["source"] = os.path.abspath(src)
+
+    tool.add_group(out, "strain", name, fill)
     print("dic-to-fields: %s: /strain/%s, %d x %d cells, x %.4g to %.4g mm, depth %.4g to %.4g mm, %d with a value"
           % (out, name, len(ds), len(xs), xs[0], xs[-1], ds[0], ds[-1], int(np.isfinite(grid).sum())))
     return 0

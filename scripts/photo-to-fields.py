@@ -29,18 +29,17 @@ python3-numpy and python3-matplotlib (scripts/install-deps.sh); check the result
 `demlab gap observations OBS_DIR`.
 """
 import os
-import shutil
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fields_h5 import Tool  # noqa: E402
 
-def fail(msg):
-    sys.stderr.write("photo-to-fields: " + msg + "\n")
-    sys.exit(2)
-
+tool = Tool("photo-to-fields")
+fail = tool.fail
 
 try:
     import numpy as np
-    import h5py
+    import h5py  # noqa: F401 - fields_h5 writes with it
     import matplotlib.image as mpimg
 except ImportError as e:  # pragma: no cover - depends on the machine
     fail("needs python3-numpy, python3-h5py and python3-matplotlib (scripts/install-deps.sh): %s" % e)
@@ -72,38 +71,14 @@ def read_image(path, channel, what):
 def main(argv):
     opts = {"--load-kPa": None, "--foundation-width-mm": None, "--fringe-kPa": None, "--centre-px": None, "--mm-per-px": None,
             "--channel": "gray", "--mask": None, "--peak": None, "--intensity-noise": None, "--sigma-share": None, "--name": None}
-    pos = []
-    i = 1
-    while i < len(argv):
-        a = argv[i]
-        if a in opts:
-            if i + 1 >= len(argv):
-                fail(a + " needs a value")
-            opts[a] = argv[i + 1]
-            i += 2
-        elif a.startswith("-"):
-            fail("unknown option '%s' (see the usage at the top of %s)" % (a, argv[0]))
-        else:
-            pos.append(a)
-            i += 1
+    _, pos = tool.parse(argv, opts)
     if len(pos) != 2:
         fail("needs IMAGE and FIELDS.h5 (usage: IMAGE FIELDS.h5 --load-kPa P --foundation-width-mm B --fringe-kPa F "
              "--centre-px COL,ROW --mm-per-px S)")
     image_path, out = pos
 
     def number(key, positive=True, required=True):
-        v = opts[key]
-        if v is None:
-            if required:
-                fail(key + " is required")
-            return None
-        try:
-            x = float(v)
-        except ValueError:
-            fail("%s = '%s' is not a number" % (key, v))
-        if not np.isfinite(x) or (x <= 0 if positive else x < 0):
-            fail("%s = %s must be %s" % (key, v, "> 0" if positive else ">= 0"))
-        return x
+        return tool.number(opts, key, positive, required)
 
     load, width, fringe, mmpx = number("--load-kPa"), number("--foundation-width-mm"), number("--fringe-kPa"), number("--mm-per-px")
     peak = number("--peak", required=False)
@@ -113,12 +88,7 @@ def main(argv):
         fail("--intensity-noise needs --peak (the noise is stored as a fraction of a fringe's peak)")
     if opts["--channel"] not in ("gray", "r", "g", "b"):
         fail("--channel %s: use gray, r, g or b" % opts["--channel"])
-    if opts["--centre-px"] is None:
-        fail("--centre-px COL,ROW is required")
-    try:
-        col0, row0 = (float(v) for v in opts["--centre-px"].split(","))
-    except ValueError:
-        fail("--centre-px %s: needs COL,ROW in pixels" % opts["--centre-px"])
+    col0, row0 = tool.pair(opts, "--centre-px", "COL,ROW in pixels")
 
     img = read_image(image_path, opts["--channel"], "IMAGE")
     nz_all, nx = img.shape
@@ -139,36 +109,21 @@ def main(argv):
     if peak is not None:
         img = img / peak
     name = opts["--name"] or "at_%.3f_kPa" % load
-    if "/" in name or not name:
-        fail("--name '%s' is not a group name" % name)
 
-    tmp = out + ".tmp"
-    try:
-        if os.path.exists(out):
-            try:
-                with h5py.File(out, "r") as h:
-                    if "photoelastic" in h and name in h["photoelastic"]:
-                        fail("%s: /photoelastic/%s exists; give another --name" % (out, name))
-            except OSError as e:
-                fail("%s: not an HDF5 file (%s)" % (out, e))
-            shutil.copyfile(out, tmp)
-        with h5py.File(tmp, "a") as h:
-            g = h.require_group("photoelastic").create_group(name)
-            g.create_dataset("x_mm", data=x_mm)
-            g.create_dataset("depth_mm", data=depth_mm)
-            g.create_dataset("intensity", data=img, compression="gzip", compression_opts=1, shuffle=True)
-            g.attrs["load_kPa"] = load
-            g.attrs["foundation_width_mm"] = width
-            g.attrs["fringe_kPa"] = fringe
-            if noise is not None:
-                g.attrs["intensity_noise"] = noise / peak
-            if sigma_share is not None:
-                g.attrs["sigma_share"] = sigma_share
-            g.attrs["source"] = os.path.abspath(image_path)
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    def fill(g):
+        g.create_dataset("x_mm", data=x_mm)
+        g.create_dataset("depth_mm", data=depth_mm)
+        g.create_dataset("intensity", data=img, compression="gzip", compression_opts=1, shuffle=True)
+        g.attrs["load_kPa"] = load
+        g.attrs["foundation_width_mm"] = width
+        g.attrs["fringe_kPa"] = fringe
+        if noise is not None:
+            g.attrs["intensity_noise"] = noise / peak
+        if sigma_share is not None:
+            g.attrs["sigma_share"] = sigma_share
+        g.attrs["source"] = os.path.abspath(image_path)
+
+    tool.add_group(out, "photoelastic", name, fill)
     print("photo-to-fields: %s: /photoelastic/%s, %d x %d pixels of %.4g mm, x %.4g to %.4g mm, depth %.4g to %.4g mm, %d masked"
           % (out, name, len(depth_mm), nx, mmpx, x_mm[0], x_mm[-1], depth_mm[0], depth_mm[-1], int(np.isnan(img).sum())))
     return 0

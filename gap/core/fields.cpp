@@ -19,12 +19,48 @@ namespace fs = std::filesystem;
 namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The spacing of sorted, evenly spaced cell centres (0 for fewer than 2).
+// The spacing of sorted cell centres (0 for fewer than 2).
 double spacing(const std::vector<double>& v) {
   if (v.size() < 2) return 0;
   return (v.back() - v.front()) / static_cast<double>(v.size() - 1);
 }
 }  // namespace
+
+double even_spacing(const std::vector<double>& v) {
+  const double h = spacing(v);
+  for (std::size_t k = 1; k < v.size(); ++k)
+    if (std::fabs(v[k] - v[k - 1] - h) > 1e-6 * std::max(1.0, std::fabs(h))) return 0;
+  return h;
+}
+
+void read_field_grid(const h5::Reader& r, const std::string& top, const std::string& name, std::size_t min_points, FieldGrid& grid) {
+  const std::string g = top + "/" + name;
+  const auto where = [&](const std::string& what) { return r.path() + ": " + g + ": " + what; };
+  grid.file = r.path();
+  grid.name = name;
+  const auto need = [&](const char* key) {
+    const auto v = r.attr(g, key);
+    if (!v) throw InputError(where(std::string("needs the attribute ") + key));
+    return *v;
+  };
+  grid.load_kPa = need("load_kPa");
+  grid.foundation_width_mm = need("foundation_width_mm");
+  if (!(grid.load_kPa > 0) || !std::isfinite(grid.load_kPa))
+    throw InputError(where("load_kPa = " + std::to_string(grid.load_kPa) + ": needs a load > 0"));
+  if (!(grid.foundation_width_mm > 0) || !std::isfinite(grid.foundation_width_mm))
+    throw InputError(where("foundation_width_mm = " + std::to_string(grid.foundation_width_mm) + ": needs a width > 0"));
+  const auto axis = [&](const std::string& ds) {
+    const h5::Array a = r.read(g + "/" + ds);
+    if (a.shape.size() != 1 || a.values.size() < min_points)
+      throw InputError(where(ds + " must be a 1-D dataset of at least " + std::to_string(min_points) + " centre" + (min_points == 1 ? "" : "s")));
+    for (std::size_t k = 0; k < a.values.size(); ++k)
+      if (!std::isfinite(a.values[k]) || (k && !(a.values[k] > a.values[k - 1])))
+        throw InputError(where(ds + " must be finite and increasing (element " + std::to_string(k) + ")"));
+    return a.values;
+  };
+  grid.x_mm = axis("x_mm");
+  grid.depth_mm = axis("depth_mm");
+}
 
 std::vector<std::shared_ptr<const StrainField>> read_strain_fields(const std::string& file) {
   const h5::Reader r(file);
@@ -35,28 +71,7 @@ std::vector<std::shared_ptr<const StrainField>> read_strain_fields(const std::st
     const std::string g = "/strain/" + name;
     const auto where = [&](const std::string& what) { return file + ": " + g + ": " + what; };
     auto f = std::make_shared<StrainField>();
-    f->file = file;
-    f->name = name;
-    const auto need = [&](const char* key) {
-      const auto v = r.attr(g, key);
-      if (!v) throw InputError(where(std::string("needs the attribute ") + key));
-      return *v;
-    };
-    f->load_kPa = need("load_kPa");
-    f->foundation_width_mm = need("foundation_width_mm");
-    if (!(f->load_kPa > 0)) throw InputError(where("load_kPa = " + std::to_string(f->load_kPa) + ": needs a load > 0"));
-    if (!(f->foundation_width_mm > 0))
-      throw InputError(where("foundation_width_mm = " + std::to_string(f->foundation_width_mm) + ": needs a width > 0"));
-    const auto vector_of = [&](const std::string& ds) {
-      const h5::Array a = r.read(g + "/" + ds);
-      if (a.shape.size() != 1 || a.values.empty()) throw InputError(where(ds + " must be a non-empty 1-D dataset"));
-      for (std::size_t k = 0; k < a.values.size(); ++k)
-        if (!std::isfinite(a.values[k]) || (k && !(a.values[k] > a.values[k - 1])))
-          throw InputError(where(ds + " must be finite and increasing (element " + std::to_string(k) + ")"));
-      return a.values;
-    };
-    f->x_mm = vector_of("x_mm");
-    f->depth_mm = vector_of("depth_mm");
+    read_field_grid(r, "/strain", name, 1, *f);
     const auto grid_of = [&](const std::string& ds) {
       const h5::Array a = r.read(g + "/" + ds);
       if (a.shape.size() != 2 || a.shape[0] != f->depth_mm.size() || a.shape[1] != f->x_mm.size())
@@ -69,12 +84,7 @@ std::vector<std::shared_ptr<const StrainField>> read_strain_fields(const std::st
     };
     f->strain = grid_of("max_shear_strain");
     if (f->strain.array().isInf().any()) throw InputError(where("max_shear_strain has infinite values (use NaN for no value)"));
-    const auto even = [](const std::vector<double>& v) {
-      const double h = spacing(v);
-      for (std::size_t k = 1; k < v.size(); ++k)
-        if (std::fabs(v[k] - v[k - 1] - h) > 1e-6 * std::max(1.0, std::fabs(h))) return false;
-      return true;
-    };
+    const auto even = [](const std::vector<double>& v) { return v.size() < 2 || even_spacing(v) > 0; };
     if (r.exists(g + "/sigma")) {
       f->sigma = grid_of("sigma");
       for (Eigen::Index i = 0; i < f->sigma.size(); ++i)

@@ -30,6 +30,13 @@ struct FieldGrid {
   std::vector<double> depth_mm;        // nz cell centres
 };
 
+// Reads a field group's grid, /<top>/<name>: the attributes load_kPa and foundation_width_mm (finite,
+// > 0) and the datasets x_mm and depth_mm (finite, increasing, at least `min_points` each), with the
+// file and the group's name. InputError naming the file, group and dataset or attribute at fault.
+void read_field_grid(const h5::Reader& r, const std::string& top, const std::string& name, std::size_t min_points, FieldGrid& grid);
+// The spacing of evenly spaced centres; 0 when they are not evenly spaced, or fewer than 2.
+double even_spacing(const std::vector<double>& v);
+
 // One strain field observation: e1 - e2 [%] since the first load step (when the strain's reference
 // configuration was taken), on its cells.
 struct StrainField : FieldGrid {

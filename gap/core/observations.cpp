@@ -366,40 +366,34 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
   double first_out = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < m; ++i)
     if (held_by_place(i)) first_out = std::min(first_out, c.load_kPa[steps[i]]);
-  for (const auto& field : obs.fields) {
+  // a region's row of a field or an image, held out with the steps at or above the first held-out one
+  const auto region_row = [&](const char* observable, const Region& r, double load_kPa, double observed, double sigma_obs) {
+    Feature x;
+    x.observable = observable;
+    x.region = r.name;
+    x.load_kPa = load_kPa;
+    x.stage = stage_of(load_kPa);
+    x.held_out = held(observable) || load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && load_kPa > h.above_kPa);
+    x.observed = observed;
+    x.sigma_obs = sigma_obs;
+    return x;
+  };
+  for (const auto& field : obs.fields)
     for (const Region& r : regions()) {
       int cells = 0;
       const double mean = region_mean(field->strain, *field, r, nullptr, &cells);
       if (cells < 3) continue;
-      Feature x;
-      x.observable = "shear_strain";
-      x.region = r.name;
-      x.field = field;
-      x.load_kPa = field->load_kPa;
-      x.stage = stage_of(x.load_kPa);
-      x.held_out = held("shear_strain") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
-      x.observed = mean;
-      x.sigma_obs = region_sigma(*field, r);
-      f.push_back(x);
+      f.push_back(region_row("shear_strain", r, field->load_kPa, mean, region_sigma(*field, r)));
+      f.back().field = field;
     }
-  }
-  for (const auto& image : obs.images) {
+  for (const auto& image : obs.images)
     for (const Region& r : regions()) {
       int pixels = 0;
       const double share = g2_share(image->g2, *image, r, nullptr, &pixels);
       if (pixels < 3) continue;
-      Feature x;
-      x.observable = "g2_share";
-      x.region = r.name;
-      x.image = image;
-      x.load_kPa = image->load_kPa;
-      x.stage = stage_of(x.load_kPa);
-      x.held_out = held("g2_share") || x.load_kPa >= first_out - 1e-9 || (h.above_kPa > 0 && x.load_kPa > h.above_kPa);
-      x.observed = share;
-      x.sigma_obs = image->sigma_share;
-      f.push_back(x);
+      f.push_back(region_row("g2_share", r, image->load_kPa, share, image->sigma_share));
+      f.back().image = image;
     }
-  }
   if (obs.chains) {
     const ChainStatistics& cs = *obs.chains;
     for (std::size_t n = 0; n < cs.names.size(); ++n)

@@ -12,15 +12,6 @@ namespace demlab::gap {
 namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
-
-// The spacing of evenly spaced centres, or 0 when they are not (or fewer than 2).
-double even_spacing(const std::vector<double>& v) {
-  if (v.size() < 2) return 0;
-  const double h = (v.back() - v.front()) / static_cast<double>(v.size() - 1);
-  for (std::size_t k = 1; k < v.size(); ++k)
-    if (std::fabs(v[k] - v[k - 1] - h) > 1e-6 * std::max(1.0, std::fabs(h))) return 0;
-  return h;
-}
 }  // namespace
 
 std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(const std::string& file) {
@@ -30,18 +21,10 @@ std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(c
     const std::string g = "/photoelastic/" + name;
     const auto where = [&](const std::string& what) { return file + ": " + g + ": " + what; };
     auto im = std::make_shared<PhotoelasticImage>();
-    im->file = file;
-    im->name = name;
-    const auto need = [&](const char* key) {
-      const auto v = r.attr(g, key);
-      if (!v) throw InputError(where(std::string("needs the attribute ") + key));
-      return *v;
-    };
-    im->load_kPa = need("load_kPa");
-    im->foundation_width_mm = need("foundation_width_mm");
-    im->fringe_kPa = need("fringe_kPa");
-    if (!(im->load_kPa > 0) || !std::isfinite(im->load_kPa)) throw InputError(where("load_kPa = " + std::to_string(im->load_kPa) + ": needs a load > 0"));
-    if (!(im->foundation_width_mm > 0) || !std::isfinite(im->foundation_width_mm)) throw InputError(where("foundation_width_mm must be finite and > 0"));
+    read_field_grid(r, "/photoelastic", name, 3, *im);
+    const auto fringe = r.attr(g, "fringe_kPa");
+    if (!fringe) throw InputError(where("needs the attribute fringe_kPa"));
+    im->fringe_kPa = *fringe;
     if (!(im->fringe_kPa > 0) || !std::isfinite(im->fringe_kPa))
       throw InputError(where("fringe_kPa = " + std::to_string(im->fringe_kPa) +
                              ": needs the grains' fringe value > 0 (sigma1 - sigma2 of one fringe through a grain's diameter)"));
@@ -49,16 +32,6 @@ std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(c
     if (!(im->sigma_share >= 0) || !std::isfinite(im->sigma_share)) throw InputError(where("sigma_share must be finite and >= 0"));
     im->intensity_noise = r.attr(g, "intensity_noise").value_or(0.0);
     if (!(im->intensity_noise >= 0) || !std::isfinite(im->intensity_noise)) throw InputError(where("intensity_noise must be finite and >= 0"));
-    const auto axis = [&](const std::string& ds) {
-      const h5::Array a = r.read(g + "/" + ds);
-      if (a.shape.size() != 1 || a.values.size() < 3) throw InputError(where(ds + " must be a 1-D dataset of at least 3 pixel centres"));
-      for (std::size_t k = 0; k < a.values.size(); ++k)
-        if (!std::isfinite(a.values[k]) || (k && !(a.values[k] > a.values[k - 1])))
-          throw InputError(where(ds + " must be finite and increasing (element " + std::to_string(k) + ")"));
-      return a.values;
-    };
-    im->x_mm = axis("x_mm");
-    im->depth_mm = axis("depth_mm");
     const double hx = even_spacing(im->x_mm), hz = even_spacing(im->depth_mm);
     if (!(hx > 0) || !(hz > 0) || std::fabs(hx - hz) > 1e-6 * hx)
       throw InputError(where("x_mm and depth_mm must be evenly spaced by the same pixel size (square pixels): G² is a pixel gradient"));

@@ -6,8 +6,6 @@ existing fields.h5 as it was.
 
 usage: dic_to_fields_test.py SOURCE_DIR DEMLAB   (exit 0 = pass)"""
 import csv
-import hashlib
-import math
 import os
 import shutil
 import subprocess
@@ -17,24 +15,12 @@ import tempfile
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from script_check import Checks, digest  # noqa: E402
+
 src_dir, demlab = sys.argv[1], sys.argv[2]
-script = os.path.join(src_dir, "scripts", "dic-to-fields.py")
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-
-
-def run(*args):
-    p = subprocess.run([sys.executable, script, *args], capture_output=True, text=True)
-    return p.returncode, p.stdout + p.stderr
-
-
-def digest(path):
-    with open(path, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()
+checks = Checks(os.path.join(src_dir, "scripts", "dic-to-fields.py"))
+check, run = checks.check, checks.run
 
 
 def strain(x, d):
@@ -139,7 +125,4 @@ try:
 finally:
     shutil.rmtree(tmp)
 
-if failures:
-    print("FAILED:\n  " + "\n  ".join(failures))
-    sys.exit(1)
-print("dic-to-fields: all checks passed")
+checks.finish()

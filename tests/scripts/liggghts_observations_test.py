@@ -9,24 +9,17 @@ import csv
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from script_check import Checks  # noqa: E402
 
 src_dir, shared = sys.argv[1], sys.argv[2]
 script = os.path.join(src_dir, "scripts", "liggghts-observations.py")
 detail = os.path.join(shared, "reference", "liggghts", "results", "case_a_detail.csv")
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-
-
-def run(*args):
-    p = subprocess.run([sys.executable, script, *args], capture_output=True, text=True)
-    return p.returncode, p.stdout + p.stderr
+checks = Checks(script)
+check, run = checks.check, checks.run
 
 
 def rows(path):
@@ -90,7 +83,4 @@ try:
 finally:
     shutil.rmtree(tmp)
 
-for f in failures:
-    print("FAIL:", f)
-print("%d checks failed" % len(failures) if failures else "all checks passed")
-sys.exit(1 if failures else 0)
+checks.finish()

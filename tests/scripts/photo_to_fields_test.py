@@ -4,7 +4,6 @@ orientation, with its mask; `demlab gap observations` reads the result as g2_sha
 named and leaves an existing fields.h5 as it was.
 
 usage: photo_to_fields_test.py SOURCE_DIR DEMLAB   (exit 0 = pass)"""
-import hashlib
 import os
 import shutil
 import subprocess
@@ -15,24 +14,12 @@ import h5py
 import matplotlib.image as mpimg
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from script_check import Checks, digest  # noqa: E402
+
 src_dir, demlab = sys.argv[1], sys.argv[2]
-script = os.path.join(src_dir, "scripts", "photo-to-fields.py")
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-
-
-def run(*args):
-    p = subprocess.run([sys.executable, script, *args], capture_output=True, text=True)
-    return p.returncode, p.stdout + p.stderr
-
-
-def digest(path):
-    with open(path, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()
+checks = Checks(os.path.join(src_dir, "scripts", "photo-to-fields.py"))
+check, run = checks.check, checks.run
 
 
 tmp = tempfile.mkdtemp(prefix="demlab-photo-")
@@ -122,7 +109,4 @@ try:
 finally:
     shutil.rmtree(tmp)
 
-if failures:
-    print("FAILED:\n  " + "\n  ".join(failures))
-    sys.exit(1)
-print("photo-to-fields: all checks passed")
+checks.finish()

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <functional>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <optional>
 #include <random>
@@ -194,7 +195,7 @@ struct Settings {
   int confirm = 3;   // --confirm, default --leaders
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   int mean_steps = 1;   // --mean-steps: rounds of the seed-mean step after the confirmation (0: none)
-  int leader_steps = 1;   // --leader-steps: rounds of the leader's response-model step (0: the model is not used)
+  int leader_steps = 2;   // --leader-steps: rounds of the leader's response-model step or bracket (0: the model is not used)
   std::vector<std::pair<std::string, double>> hypotheses;   // --evaluate NAME=VALUE,...: run on every seed, judged, not fitted
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
@@ -230,6 +231,7 @@ struct CandidateResult {
   struct LeaderStep {
     double magnitude = 0, promised_fit_chi2 = 0, gain = 0;
     bool run = false;
+    std::string rule = "model";   // "model" (the line's minimum) or "bracket" (one step past an unbracketed one)
   };
   bool response_model = false;
   int response_runs = 0, response_dof = 0;
@@ -738,9 +740,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // on every seed next to the current one on either side (the window). Its minimum within the window,
   // widened by half its span on either side, is run on every seed when no magnitude run on every seed
   // lies within 2 % of the range of it and the model promises a fitted-row chi2 at least 1 lower
-  // (--leader-steps rounds, default 1); the window then takes it in. The leader's magnitude is then the
-  // model's minimum within the window, its prediction the model's seed mean there and its interval the
-  // model's profile over the widened window.
+  // (--leader-steps rounds, default 2); the window then takes it in. A round that does not step runs the
+  // bracket once instead when the minimum is the outermost magnitude run on every seed (gap::bracket_step).
+  // The leader's magnitude is then the model's minimum within the window, its prediction the model's
+  // seed mean there and its interval the model's profile over the widened window.
   if (st.leader_steps > 0) {
     std::vector<int> conf_now;
     for (std::size_t c = 0; c < d.cands.size(); ++c)
@@ -772,6 +775,8 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       };
       try {
         auto [w0, w1] = window_of(x.fitted);
+        bool probed = false;
+        double edge = std::nan("");   // the unbracketed magnitude the bracket stepped past
         for (int round = 0; round < st.leader_steps; ++round) {
           const gap::ResponseModel m = model_of(w0, w1);
           const double w = w1 - w0;
@@ -779,22 +784,54 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
           const double now = gap::chi2(d.observed - m.predict(x.fitted), m.noise_at(d.noise, x.fitted), d.train);
           bool near = false;
           for (const auto& e : means[c]) near = near || std::fabs(e.first - p.best) < tol;
-          const bool go = !near && now - p.chi2_min >= 1.0;
-          x.leader_steps.push_back({p.best, p.chi2_min, now - p.chi2_min, go});
+          bool go = !near && now - p.chi2_min >= 1.0;
+          CandidateResult::LeaderStep ls{p.best, p.chi2_min, now - p.chi2_min, go, "model"};
+          // the bracket: a minimum at the outermost magnitude run on every seed (on the side away from
+          // the baseline) has no evidence beyond it. A line through runs below a response that bends
+          // points short there (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where
+          // the seed means fit 15.5 at 0.530 and 11.5 at 0.806), so it is run one step further, as far
+          // again as its neighbour on the baseline's side, once
+          if (!go && !probed) {
+            std::vector<double> every;
+            for (const auto& e : means[c]) every.push_back(e.first);
+            const double b = gap::bracket_step(every, p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
+            if (std::isfinite(b)) {
+              edge = *std::min_element(every.begin(), every.end(), [&](double u, double v) { return std::fabs(u - p.best) < std::fabs(v - p.best); });
+              ls.magnitude = b;
+              ls.rule = "bracket";
+              ls.run = go = probed = true;
+            }
+          }
+          x.leader_steps.push_back(ls);
           if (!go) break;
-          std::printf("demlab gap: leader's response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), x.fitted, p.best);
+          const double eta = ls.magnitude;
+          if (ls.rule == "bracket")
+            std::printf("demlab gap: leader's bracket: %s minimum at %.4g, the outermost magnitude run on every seed; running %.4g\n", x.cand.name.c_str(), p.best, eta);
+          else
+            std::printf("demlab gap: leader's response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), x.fitted, eta);
           std::fflush(stdout);
           std::vector<std::string> ids3;
-          for (int k = 0; k < st.seeds; ++k) ids3.push_back(add_run(&x.cand, p.best, k));
+          for (int k = 0; k < st.seeds; ++k) ids3.push_back(add_run(&x.cand, eta, k));
           cache.run(ids3, "leader's step, round " + std::to_string(round + 1));
           std::vector<VectorXd> ys;
           for (const auto& id : ids3) ys.push_back(rows(id)), x.runs.push_back(id);
-          if (!gap::has_magnitude(x.evaluated, p.best)) x.evaluated.push_back({p.best, ys.front()});
-          means[c].push_back({p.best, mean_of(ys)});
-          x.all_seeds.push_back(p.best);
+          if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
+          means[c].push_back({eta, mean_of(ys)});
+          x.all_seeds.push_back(eta);
+          if (ls.rule == "bracket") {
+            // the window: beyond the old edge when the step fits the fitted rows better than the edge's
+            // seed mean, else across the edge (the edge bracketed by its neighbour and the step)
+            const auto fit_of = [&](double at) {
+              for (const auto& e : means[c])
+                if (e.first == at) return gap::chi2(d.observed - e.second, d.noise, d.train);
+              return std::numeric_limits<double>::infinity();
+            };
+            std::tie(w0, w1) = window_of(fit_of(eta) < fit_of(edge) ? eta : edge);
+            continue;
+          }
           // the window takes the new magnitude in; a later round looks around it
-          w0 = std::min(w0, p.best), w1 = std::max(w1, p.best);
-          if (round + 1 < st.leader_steps) std::tie(w0, w1) = window_of(p.best);
+          w0 = std::min(w0, eta), w1 = std::max(w1, eta);
+          if (round + 1 < st.leader_steps) std::tie(w0, w1) = window_of(eta);
         }
         const gap::ResponseModel m = model_of(w0, w1);
         const double w = w1 - w0;
@@ -1167,7 +1204,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         j.key("window").begin_array().value(x.response_window.first).value(x.response_window.second).end_array();
         j.key("steps").begin_array();
         for (const auto& m : x.leader_steps)
-          j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("gain", m.gain).field("run", m.run).end_object();
+          j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("gain", m.gain).field("run", m.run).field("rule", m.rule).end_object();
         j.end_array();
         j.end_object();
       }
@@ -1309,7 +1346,7 @@ Settings read_settings(const Args& a, const std::string& default_cap) {
   s.confirm = static_cast<int>(a.integer("--confirm", s.leaders));
   s.mean_steps = static_cast<int>(a.integer("--mean-steps", 1));
   if (s.mean_steps < 0 || s.mean_steps > 5) throw InputError("demlab gap: --mean-steps " + std::to_string(s.mean_steps) + "; allowed 0-5");
-  s.leader_steps = static_cast<int>(a.integer("--leader-steps", 1));
+  s.leader_steps = static_cast<int>(a.integer("--leader-steps", 2));
   if (s.leader_steps < 0 || s.leader_steps > 5) throw InputError("demlab gap: --leader-steps " + std::to_string(s.leader_steps) + "; allowed 0-5");
   if (s.seeds < 1 || s.seeds > 50) throw InputError("demlab gap: --seeds " + std::to_string(s.seeds) + "; allowed 1-50");
   if (s.leaders < 1 || s.leaders > 20) throw InputError("demlab gap: --leaders " + std::to_string(s.leaders) + "; allowed 1-20");

@@ -421,4 +421,13 @@ ResponseModel fit_response(const std::vector<ResponseRun>& runs, int seeds, doub
 Profile response_profile(const ResponseModel& m, const Eigen::VectorXd& observed, const Noise& noise, const std::vector<bool>& mask,
                          double a, double b);
 
+// The bracket of the leader's magnitude (docs/gap.md, Method step 9): `at_every_seed` are the
+// magnitudes run on every packing seed (the baseline's included), `minimum` the response model's
+// minimum. When the magnitude run on every seed nearest the minimum is the outermost on the side away
+// from the baseline, the minimum lies at or beyond it and nothing beyond was run, so no run bounds the
+// minimum on that side: returns one step past it, as far again as its neighbour on the baseline's side,
+// clipped to [lo, hi]. NaN when the minimum is bracketed, lies at the baseline, or the range leaves no
+// room (within `tol` of the limit).
+double bracket_step(const std::vector<double>& at_every_seed, double minimum, double baseline, double lo, double hi, double tol);
+
 }  // namespace demlab::gap

@@ -201,6 +201,19 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
     EXPECT_GE(r.find("interval")->items[1].number, mag);
     ASSERT_TRUE(m->find("steps"));
     EXPECT_GE(m->find("steps")->items.size(), 1u);
+    int brackets = 0;
+    for (const auto& step : m->find("steps")->items) {
+      const std::string rule = step.string_or("rule", "?");
+      EXPECT_TRUE(rule == "model" || rule == "bracket") << rule;
+      if (rule != "bracket") continue;
+      // a bracket is made once, and its magnitude is then run on every seed
+      ++brackets;
+      EXPECT_TRUE(step.bool_or("run", false));
+      bool listed = false;
+      for (const auto& e : r.find("evaluated_all_seeds")->items) listed = listed || std::fabs(e.number - step.number_or("magnitude", -1)) < 1e-9;
+      EXPECT_TRUE(listed) << "the bracket's magnitude is among those run on every seed";
+    }
+    EXPECT_LE(brackets, 1);
   }
   EXPECT_EQ(models, 1);
   const std::string effect = g.string_or("diagnosis.effect", "?");

@@ -727,6 +727,51 @@ TEST(Stats, TheResponseModelIsALineThroughEveryRunWithSeedOffsets) {
   EXPECT_THROW(fit_response(runs, seeds, 0.0, 0.0), std::invalid_argument) << "scale 0";
 }
 
+// The leader's bracket: a minimum at the outermost magnitude run on every seed, away from the
+// baseline, gets one step beyond it (as far again as its neighbour); a minimum with a run beyond it,
+// inside towards the baseline or at the range's limit gets none. On a response that bends (settlement
+// rows that saturate, hold rows that keep growing, as drag's do) the line through the runs below
+// points short, and the line across the bracket's step lands near the truth.
+TEST(Stats, AnUnbracketedMinimumIsRunOneStepFurther) {
+  const double tol = 0.03;
+  EXPECT_NEAR(bracket_step({0.0, 0.254, 0.53}, 0.52, 0.0, 0.0, 1.5, tol), 0.806, 1e-12);
+  EXPECT_NEAR(bracket_step({0.0, 0.3}, 0.45, 0.0, 0.0, 1.5, tol), 0.6, 1e-12) << "a minimum beyond the outermost run";
+  EXPECT_NEAR(bracket_step({0.59, 0.41}, 0.40, 0.59, 0.1, 0.9, tol), 0.23, 1e-12) << "below the baseline";
+  EXPECT_NEAR(bracket_step({0.0, 0.9}, 0.9, 0.0, 0.0, 1.5, tol), 1.5, 1e-12) << "clipped to the range";
+  EXPECT_TRUE(std::isnan(bracket_step({0.0, 0.254, 0.53, 0.806}, 0.52, 0.0, 0.0, 1.5, tol))) << "a run beyond";
+  EXPECT_TRUE(std::isnan(bracket_step({0.0, 0.53}, 0.3, 0.0, 0.0, 1.5, tol))) << "inside, towards the baseline";
+  EXPECT_TRUE(std::isnan(bracket_step({0.0, 0.53}, 0.01, 0.0, 0.0, 1.5, tol))) << "at the baseline";
+  EXPECT_TRUE(std::isnan(bracket_step({0.0, 1.49}, 1.49, 0.0, 0.0, 1.5, tol))) << "no room left";
+  EXPECT_TRUE(std::isnan(bracket_step({}, 0.5, 0.0, 0.0, 1.5, tol)));
+
+  const int seeds = 3, settle = 4, holds = 2;
+  const double truth = 0.88;
+  const auto response = [&](double eta, int s) {
+    Eigen::VectorXd y(settle + holds);
+    for (int k = 0; k < settle; ++k) y[k] = 0.1 * s + (1.0 + 0.5 * k) * (1.0 - std::exp(-eta / 0.25));
+    for (int k = 0; k < holds; ++k) y[settle + k] = 0.1 * s + (0.6 + 0.2 * k) * eta;
+    return y;
+  };
+  Eigen::VectorXd observed = Eigen::VectorXd::Zero(settle + holds);
+  for (int s = 0; s < seeds; ++s) observed += response(truth, s) / seeds;
+  const Noise noise(Eigen::VectorXd::Constant(settle + holds, 0.05));
+  const std::vector<bool> all(settle + holds, true);
+  const auto minimum_on = [&](const std::vector<double>& etas) {
+    std::vector<ResponseRun> runs;
+    for (double e : etas)
+      for (int s = 0; s < seeds; ++s) runs.push_back({e, s, response(e, s)});
+    const ResponseModel m = fit_response(runs, seeds, 0.0, 1.5);
+    const double w = etas.back() - etas.front();
+    return response_profile(m, observed, noise, all, std::max(0.0, etas.front() - 0.5 * w), etas.back() + 0.5 * w).best;
+  };
+  const double chord = minimum_on({0.254, 0.53});
+  EXPECT_LT(chord, 0.7) << "the line through the runs below points short";
+  const double step = bracket_step({0.0, 0.254, 0.53}, chord, 0.0, 0.0, 1.5, tol);
+  ASSERT_TRUE(std::isfinite(step));
+  const double across = minimum_on({0.53, step});
+  EXPECT_LT(std::fabs(across - truth), 0.5 * std::fabs(chord - truth)) << "chord " << chord << ", across the bracket " << across;
+}
+
 // Trial 8 of the selftest (creep 0.235 hidden): the baseline within noise by the omnibus test, but creep
 // at 0.19 took the fitted rows from 33.0 to 8.2 on 33 rows and the held-out rows from 13.7 to 9.2.
 TEST(Stats, ACandidatesOwnEvidenceNeedsALikelihoodRatioAndTheHeldOutRows) {

@@ -229,9 +229,13 @@ struct CandidateResult {
   // the leader's response model (phase 5, gap::fit_response): per round, the model's minimum and
   // whether it was run on every seed; then the magnitude and interval it gives
   struct LeaderStep {
-    double magnitude = 0, promised_fit_chi2 = 0, gain = 0;
+    double magnitude = 0, promised_fit_chi2 = 0, gain = 0;   // for a bracket: the model's minimum's promise and gain
     bool run = false;
     std::string rule = "model";   // "model" (the line's minimum) or "bracket" (one step past an unbracketed one)
+    // a bracket's: the model's minimum, the edge it stepped past, the seed means' fitted-row chi2 at the
+    // edge and at the step, and the window the final model took ("beyond" the edge or "across" it)
+    double model_minimum = std::nan(""), edge = std::nan(""), edge_fit_chi2 = std::nan(""), fit_chi2 = std::nan("");
+    std::string window;
   };
   bool response_model = false;
   int response_runs = 0, response_dof = 0;
@@ -758,11 +762,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const auto window_of = [&](double at) {
         std::vector<double> all;
         for (const auto& e : means[c]) all.push_back(e.first);
-        std::sort(all.begin(), all.end());
-        std::size_t i = 0;
-        for (std::size_t k = 0; k < all.size(); ++k)
-          if (std::fabs(all[k] - at) < std::fabs(all[i] - at)) i = k;
-        return std::pair<double, double>{all[i > 0 ? i - 1 : i], all[i + 1 < all.size() ? i + 1 : i]};
+        return gap::window_around(all, at);
       };
       const auto model_of = [&](double w0, double w1) {
         const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
@@ -775,40 +775,46 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       };
       try {
         auto [w0, w1] = window_of(x.fitted);
-        bool probed = false;
-        double edge = std::nan("");   // the unbracketed magnitude the bracket stepped past
+        double current = x.fitted;   // the magnitude a round's promise is measured from
+        bool bracketed = false;      // the bracket is made once
         for (int round = 0; round < st.leader_steps; ++round) {
           const gap::ResponseModel m = model_of(w0, w1);
           const double w = w1 - w0;
           const gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, w0 - 0.5 * w), std::min(x.cand.hi, w1 + 0.5 * w));
-          const double now = gap::chi2(d.observed - m.predict(x.fitted), m.noise_at(d.noise, x.fitted), d.train);
+          const double now = gap::chi2(d.observed - m.predict(current), m.noise_at(d.noise, current), d.train);
           bool near = false;
           for (const auto& e : means[c]) near = near || std::fabs(e.first - p.best) < tol;
-          bool go = !near && now - p.chi2_min >= 1.0;
-          CandidateResult::LeaderStep ls{p.best, p.chi2_min, now - p.chi2_min, go, "model"};
-          // the bracket: a minimum at the outermost magnitude run on every seed (on the side away from
-          // the baseline) has no evidence beyond it. A line through runs below a response that bends
-          // points short there (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where
-          // the seed means fit 15.5 at 0.530 and 11.5 at 0.806), so it is run one step further, as far
-          // again as its neighbour on the baseline's side, once
-          if (!go && !probed) {
+          CandidateResult::LeaderStep ls;
+          ls.magnitude = p.best, ls.promised_fit_chi2 = p.chi2_min, ls.gain = now - p.chi2_min;
+          ls.run = !near && ls.gain >= 1.0;
+          // the bracket: a round that does not step, with the model's minimum at or beyond the
+          // outermost magnitude run on every seed on the side away from the baseline, has no run that
+          // bounds the minimum there. A line through runs below a response that bends points short
+          // (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where the seed means fit
+          // 15.5 at 0.530 and 11.5 at 0.806), so one magnitude further is run, once (gap::bracket_step)
+          gap::Bracket br;
+          if (!ls.run && !bracketed) {
             std::vector<double> every;
             for (const auto& e : means[c]) every.push_back(e.first);
-            const double b = gap::bracket_step(every, p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
-            if (std::isfinite(b)) {
-              edge = *std::min_element(every.begin(), every.end(), [&](double u, double v) { return std::fabs(u - p.best) < std::fabs(v - p.best); });
-              ls.magnitude = b;
+            br = gap::bracket_step(every, p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
+            if (br.made()) {
               ls.rule = "bracket";
-              ls.run = go = probed = true;
+              ls.model_minimum = p.best;
+              ls.magnitude = br.step;
+              ls.edge = br.edge;
+              ls.run = bracketed = true;
             }
           }
-          x.leader_steps.push_back(ls);
-          if (!go) break;
+          if (!ls.run) {
+            x.leader_steps.push_back(ls);
+            break;
+          }
           const double eta = ls.magnitude;
-          if (ls.rule == "bracket")
-            std::printf("demlab gap: leader's bracket: %s minimum at %.4g, the outermost magnitude run on every seed; running %.4g\n", x.cand.name.c_str(), p.best, eta);
+          if (br.made())
+            std::printf("demlab gap: leader's bracket: %s minimum at %.4g, at the outermost magnitude run on every seed (%.4g); running %.4g\n",
+                        x.cand.name.c_str(), p.best, br.edge, eta);
           else
-            std::printf("demlab gap: leader's response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), x.fitted, eta);
+            std::printf("demlab gap: leader's response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), current, eta);
           std::fflush(stdout);
           std::vector<std::string> ids3;
           for (int k = 0; k < st.seeds; ++k) ids3.push_back(add_run(&x.cand, eta, k));
@@ -818,20 +824,23 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
           if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
           means[c].push_back({eta, mean_of(ys)});
           x.all_seeds.push_back(eta);
-          if (ls.rule == "bracket") {
-            // the window: beyond the old edge when the step fits the fitted rows better than the edge's
-            // seed mean, else across the edge (the edge bracketed by its neighbour and the step)
-            const auto fit_of = [&](double at) {
-              for (const auto& e : means[c])
-                if (e.first == at) return gap::chi2(d.observed - e.second, d.noise, d.train);
-              return std::numeric_limits<double>::infinity();
-            };
-            std::tie(w0, w1) = window_of(fit_of(eta) < fit_of(edge) ? eta : edge);
-            continue;
+          if (br.made()) {
+            // the window: beyond the edge when the step's seed mean fits the fitted rows better than
+            // the edge's, else across it (the edge between its inner neighbour and the step)
+            ls.fit_chi2 = gap::chi2(d.observed - means[c].back().second, d.noise, d.train);
+            for (const auto& e : means[c])
+              if (e.first == br.edge) ls.edge_fit_chi2 = gap::chi2(d.observed - e.second, d.noise, d.train);
+            const bool beyond = ls.fit_chi2 < ls.edge_fit_chi2;
+            ls.window = beyond ? "beyond" : "across";
+            current = beyond ? eta : br.edge;
+            std::tie(w0, w1) = beyond ? window_of(eta) : std::pair<double, double>{std::min(br.inner, eta), std::max(br.inner, eta)};
+          } else {
+            // the window takes the new magnitude in; a later round looks around it
+            current = eta;
+            w0 = std::min(w0, eta), w1 = std::max(w1, eta);
+            if (round + 1 < st.leader_steps) std::tie(w0, w1) = window_of(eta);
           }
-          // the window takes the new magnitude in; a later round looks around it
-          w0 = std::min(w0, eta), w1 = std::max(w1, eta);
-          if (round + 1 < st.leader_steps) std::tie(w0, w1) = window_of(eta);
+          x.leader_steps.push_back(ls);
         }
         const gap::ResponseModel m = model_of(w0, w1);
         const double w = w1 - w0;
@@ -1204,7 +1213,12 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         j.key("window").begin_array().value(x.response_window.first).value(x.response_window.second).end_array();
         j.key("steps").begin_array();
         for (const auto& m : x.leader_steps)
-          j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("gain", m.gain).field("run", m.run).field("rule", m.rule).end_object();
+        {
+          j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("gain", m.gain).field("run", m.run).field("rule", m.rule);
+          if (m.rule == "bracket")
+            j.field("model_minimum", m.model_minimum).field("edge", m.edge).field("edge_fit_chi2", m.edge_fit_chi2).field("fit_chi2", m.fit_chi2).field("window", m.window);
+          j.end_object();
+        }
         j.end_array();
         j.end_object();
       }

@@ -4,6 +4,7 @@
 // The orchestration (running the DEM cases, caching them, the report) is cli/gap.cpp.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -421,13 +422,25 @@ ResponseModel fit_response(const std::vector<ResponseRun>& runs, int seeds, doub
 Profile response_profile(const ResponseModel& m, const Eigen::VectorXd& observed, const Noise& noise, const std::vector<bool>& mask,
                          double a, double b);
 
+// The window of the leader's response model around `at` (docs/gap.md, Method step 9): the magnitudes
+// run on every seed next to the one nearest `at`, on either side ([that one, its neighbour] at either
+// end). Throws std::invalid_argument for no magnitudes.
+std::pair<double, double> window_around(std::vector<double> at_every_seed, double at);
+
 // The bracket of the leader's magnitude (docs/gap.md, Method step 9): `at_every_seed` are the
 // magnitudes run on every packing seed (the baseline's included), `minimum` the response model's
-// minimum. When the magnitude run on every seed nearest the minimum is the outermost on the side away
-// from the baseline, the minimum lies at or beyond it and nothing beyond was run, so no run bounds the
-// minimum on that side: returns one step past it, as far again as its neighbour on the baseline's side,
-// clipped to [lo, hi]. NaN when the minimum is bracketed, lies at the baseline, or the range leaves no
-// room (within `tol` of the limit).
-double bracket_step(const std::vector<double>& at_every_seed, double minimum, double baseline, double lo, double hi, double tol);
+// minimum. When the magnitude run on every seed nearest the minimum (the edge) is the outermost on the
+// side away from the baseline and the minimum lies at or beyond it, no run bounds the minimum on that
+// side: `step` is one step past the edge, as far again as the edge's neighbour on the baseline's side
+// (`inner`), clipped to [lo, hi]. `step` is NaN when the minimum is bracketed (a run beyond the edge, or
+// the minimum more than `tol` inside it), the edge is the baseline, or the range leaves no room (within
+// `tol` of the limit).
+struct Bracket {
+  double step = std::numeric_limits<double>::quiet_NaN();
+  double edge = std::numeric_limits<double>::quiet_NaN();
+  double inner = std::numeric_limits<double>::quiet_NaN();
+  bool made() const { return std::isfinite(step); }
+};
+Bracket bracket_step(const std::vector<double>& at_every_seed, double minimum, double baseline, double lo, double hi, double tol);
 
 }  // namespace demlab::gap

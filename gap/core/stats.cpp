@@ -407,21 +407,34 @@ Profile response_profile(const ResponseModel& m, const Eigen::VectorXd& observed
   return profile_on_grid(a, b, 201, mask, [&](double eta) { return chi2(observed - m.predict(eta), m.noise_at(noise, eta), mask); });
 }
 
-double bracket_step(const std::vector<double>& at_every_seed, double minimum, double baseline, double lo, double hi, double tol) {
-  const double none = std::numeric_limits<double>::quiet_NaN();
-  if (at_every_seed.empty() || !std::isfinite(minimum)) return none;
+std::pair<double, double> window_around(std::vector<double> at_every_seed, double at) {
+  if (at_every_seed.empty()) throw std::invalid_argument("window_around: no magnitudes");
+  std::sort(at_every_seed.begin(), at_every_seed.end());
+  const auto& v = at_every_seed;
+  std::size_t i = 0;
+  for (std::size_t k = 0; k < v.size(); ++k)
+    if (std::fabs(v[k] - at) < std::fabs(v[i] - at)) i = k;
+  return {v[i > 0 ? i - 1 : i], v[i + 1 < v.size() ? i + 1 : i]};
+}
+
+Bracket bracket_step(const std::vector<double>& at_every_seed, double minimum, double baseline, double lo, double hi, double tol) {
+  Bracket b;
+  if (at_every_seed.empty() || !std::isfinite(minimum)) return b;
   const double a = *std::min_element(at_every_seed.begin(), at_every_seed.end(),
                                      [&](double u, double v) { return std::fabs(u - minimum) < std::fabs(v - minimum); });
-  if (std::fabs(a - baseline) <= tol) return none;
+  if (std::fabs(a - baseline) <= tol) return b;
   const double dir = a > baseline ? 1.0 : -1.0;
-  if ((minimum - a) * dir <= -tol) return none;   // the minimum lies inside, towards the baseline
+  if ((minimum - a) * dir <= -tol) return b;   // the minimum lies inside, towards the baseline
   double inner = baseline;   // the nearest magnitude run on every seed on the baseline's side of a
   for (double e : at_every_seed) {
-    if ((e - a) * dir > tol) return none;   // a run beyond bounds it
-    if ((a - e) * dir > tol && std::fabs(a - e) < std::fabs(a - inner)) inner = e;
+    if ((e - a) * dir > 0) return b;   // a run beyond bounds it
+    if ((a - e) * dir > 0 && std::fabs(a - e) < std::fabs(a - inner)) inner = e;
   }
-  if ((dir > 0 ? hi - a : a - lo) <= tol) return none;
-  return std::clamp(a + (a - inner), lo, hi);
+  if ((dir > 0 ? hi - a : a - lo) <= tol) return b;
+  b.step = std::clamp(a + (a - inner), lo, hi);
+  b.edge = a;
+  b.inner = inner;
+  return b;
 }
 
 }  // namespace demlab::gap

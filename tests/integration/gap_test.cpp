@@ -212,6 +212,9 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
       bool listed = false;
       for (const auto& e : r.find("evaluated_all_seeds")->items) listed = listed || std::fabs(e.number - step.number_or("magnitude", -1)) < 1e-9;
       EXPECT_TRUE(listed) << "the bracket's magnitude is among those run on every seed";
+      const std::string window = step.string_or("window", "?");
+      EXPECT_TRUE(window == "beyond" || window == "across") << window;
+      EXPECT_EQ(window == "beyond", step.number_or("fit_chi2", 0) < step.number_or("edge_fit_chi2", 0)) << "the better seed mean sets the window";
     }
     EXPECT_LE(brackets, 1);
   }

@@ -731,18 +731,39 @@ TEST(Stats, TheResponseModelIsALineThroughEveryRunWithSeedOffsets) {
 // baseline, gets one step beyond it (as far again as its neighbour); a minimum with a run beyond it,
 // inside towards the baseline or at the range's limit gets none. On a response that bends (settlement
 // rows that saturate, hold rows that keep growing, as drag's do) the line through the runs below
-// points short, and the line across the bracket's step lands near the truth.
+// points short, and the line beyond the edge, through the edge and the bracket's step, lands near the
+// truth.
 TEST(Stats, AnUnbracketedMinimumIsRunOneStepFurther) {
   const double tol = 0.03;
-  EXPECT_NEAR(bracket_step({0.0, 0.254, 0.53}, 0.52, 0.0, 0.0, 1.5, tol), 0.806, 1e-12);
-  EXPECT_NEAR(bracket_step({0.0, 0.3}, 0.45, 0.0, 0.0, 1.5, tol), 0.6, 1e-12) << "a minimum beyond the outermost run";
-  EXPECT_NEAR(bracket_step({0.59, 0.41}, 0.40, 0.59, 0.1, 0.9, tol), 0.23, 1e-12) << "below the baseline";
-  EXPECT_NEAR(bracket_step({0.0, 0.9}, 0.9, 0.0, 0.0, 1.5, tol), 1.5, 1e-12) << "clipped to the range";
-  EXPECT_TRUE(std::isnan(bracket_step({0.0, 0.254, 0.53, 0.806}, 0.52, 0.0, 0.0, 1.5, tol))) << "a run beyond";
-  EXPECT_TRUE(std::isnan(bracket_step({0.0, 0.53}, 0.3, 0.0, 0.0, 1.5, tol))) << "inside, towards the baseline";
-  EXPECT_TRUE(std::isnan(bracket_step({0.0, 0.53}, 0.01, 0.0, 0.0, 1.5, tol))) << "at the baseline";
-  EXPECT_TRUE(std::isnan(bracket_step({0.0, 1.49}, 1.49, 0.0, 0.0, 1.5, tol))) << "no room left";
-  EXPECT_TRUE(std::isnan(bracket_step({}, 0.5, 0.0, 0.0, 1.5, tol)));
+  const auto step = [&](const std::vector<double>& every, double minimum, double baseline, double lo, double hi) {
+    return bracket_step(every, minimum, baseline, lo, hi, tol).step;
+  };
+  const Bracket b = bracket_step({0.0, 0.254, 0.53}, 0.52, 0.0, 0.0, 1.5, tol);
+  EXPECT_NEAR(b.step, 0.806, 1e-12);
+  EXPECT_EQ(b.edge, 0.53);
+  EXPECT_EQ(b.inner, 0.254);
+  EXPECT_NEAR(step({0.0, 0.3}, 0.45, 0.0, 0.0, 1.5), 0.6, 1e-12) << "a minimum beyond the outermost run";
+  EXPECT_NEAR(step({0.59, 0.41}, 0.40, 0.59, 0.1, 0.9), 0.23, 1e-12) << "below the baseline";
+  EXPECT_NEAR(step({0.41, 0.59, 0.75}, 0.40, 0.59, 0.1, 0.9), 0.23, 1e-12) << "a run on the baseline's other side does not bound it";
+  EXPECT_NEAR(step({0.59, 0.41}, 0.40, 0.59, 0.3, 0.9), 0.3, 1e-12) << "clipped to the range's lower limit";
+  EXPECT_NEAR(step({0.0, 0.9}, 0.9, 0.0, 0.0, 1.5), 1.5, 1e-12) << "clipped to the range's upper limit";
+  EXPECT_NEAR(step({0.5}, 0.5, 0.0, 0.0, 1.5), 1.0, 1e-12) << "the baseline itself not in the list: it is the inner neighbour";
+  EXPECT_TRUE(std::isnan(step({0.0, 0.254, 0.53, 0.806}, 0.52, 0.0, 0.0, 1.5))) << "a run beyond";
+  EXPECT_TRUE(std::isnan(step({0.0, 0.53, 0.54}, 0.53, 0.0, 0.0, 1.5))) << "a run beyond, closer than tol";
+  EXPECT_TRUE(std::isnan(step({0.59, 0.41, 0.25}, 0.40, 0.59, 0.1, 0.9))) << "a run beyond, below the baseline";
+  EXPECT_TRUE(std::isnan(step({0.0, 0.53}, 0.3, 0.0, 0.0, 1.5))) << "inside, towards the baseline";
+  EXPECT_TRUE(std::isnan(step({0.41, 0.59}, 0.60, 0.59, 0.1, 0.9))) << "at the baseline";
+  EXPECT_TRUE(std::isnan(step({0.0, 1.49}, 1.49, 0.0, 0.0, 1.5))) << "no room left";
+  EXPECT_TRUE(std::isnan(step({}, 0.5, 0.0, 0.0, 1.5)));
+  EXPECT_TRUE(std::isnan(step({0.0, 0.5}, std::nan(""), 0.0, 0.0, 1.5)));
+  EXPECT_FALSE(Bracket{}.made());
+
+  // the window around a magnitude: its neighbours among those run on every seed
+  EXPECT_EQ(window_around({0.53, 0.0, 0.806, 0.254}, 0.8), (std::pair<double, double>{0.53, 0.806}));
+  EXPECT_EQ(window_around({0.53, 0.0, 0.806, 0.254}, 0.5), (std::pair<double, double>{0.254, 0.806}));
+  EXPECT_EQ(window_around({0.53, 0.0, 0.806, 0.254}, -1.0), (std::pair<double, double>{0.0, 0.254}));
+  EXPECT_EQ(window_around({0.4}, 0.3), (std::pair<double, double>{0.4, 0.4}));
+  EXPECT_THROW(window_around({}, 0.3), std::invalid_argument);
 
   const int seeds = 3, settle = 4, holds = 2;
   const double truth = 0.88;
@@ -766,10 +787,10 @@ TEST(Stats, AnUnbracketedMinimumIsRunOneStepFurther) {
   };
   const double chord = minimum_on({0.254, 0.53});
   EXPECT_LT(chord, 0.7) << "the line through the runs below points short";
-  const double step = bracket_step({0.0, 0.254, 0.53}, chord, 0.0, 0.0, 1.5, tol);
-  ASSERT_TRUE(std::isfinite(step));
-  const double across = minimum_on({0.53, step});
-  EXPECT_LT(std::fabs(across - truth), 0.5 * std::fabs(chord - truth)) << "chord " << chord << ", across the bracket " << across;
+  const Bracket made = bracket_step({0.0, 0.254, 0.53}, chord, 0.0, 0.0, 1.5, tol);
+  ASSERT_TRUE(made.made());
+  const double beyond = minimum_on({made.edge, made.step});
+  EXPECT_LT(std::fabs(beyond - truth), 0.5 * std::fabs(chord - truth)) << "chord " << chord << ", beyond the edge " << beyond;
 }
 
 // Trial 8 of the selftest (creep 0.235 hidden): the baseline within noise by the omnibus test, but creep

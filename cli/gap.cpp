@@ -15,7 +15,6 @@
 #include <filesystem>
 #include <functional>
 #include <iomanip>
-#include <limits>
 #include <map>
 #include <optional>
 #include <random>
@@ -759,11 +758,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       // the window: the magnitudes run on every seed next to the current one on either side (the
       // response can bend: drag's settlements saturate above about 0.25 Pa s while its holds keep
       // growing, and one line from 0 to 0.8 Pa s put trial 7's drag at 0.32-0.35 against a true 0.88)
-      const auto window_of = [&](double at) {
+      const auto magnitudes = [&] {   // those run on every seed, the baseline's included
         std::vector<double> all;
         for (const auto& e : means[c]) all.push_back(e.first);
-        return gap::window_around(all, at);
+        return all;
       };
+      const auto window_of = [&](double at) { return gap::window_around(magnitudes(), at); };
       const auto model_of = [&](double w0, double w1) {
         const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
         std::vector<gap::ResponseRun> rr;
@@ -794,9 +794,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
           // 15.5 at 0.530 and 11.5 at 0.806), so one magnitude further is run, once (gap::bracket_step)
           gap::Bracket br;
           if (!ls.run && !bracketed) {
-            std::vector<double> every;
-            for (const auto& e : means[c]) every.push_back(e.first);
-            br = gap::bracket_step(every, p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
+            br = gap::bracket_step(magnitudes(), p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
             if (br.made()) {
               ls.rule = "bracket";
               ls.model_minimum = p.best;
@@ -826,14 +824,14 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
           x.all_seeds.push_back(eta);
           if (br.made()) {
             // the window: beyond the edge when the step's seed mean fits the fitted rows better than
-            // the edge's, else across it (the edge between its inner neighbour and the step)
+            // the edge's, else across it (around the edge: its inner neighbour to the step)
             ls.fit_chi2 = gap::chi2(d.observed - means[c].back().second, d.noise, d.train);
             for (const auto& e : means[c])
               if (e.first == br.edge) ls.edge_fit_chi2 = gap::chi2(d.observed - e.second, d.noise, d.train);
             const bool beyond = ls.fit_chi2 < ls.edge_fit_chi2;
             ls.window = beyond ? "beyond" : "across";
             current = beyond ? eta : br.edge;
-            std::tie(w0, w1) = beyond ? window_of(eta) : std::pair<double, double>{std::min(br.inner, eta), std::max(br.inner, eta)};
+            std::tie(w0, w1) = window_of(current);
           } else {
             // the window takes the new magnitude in; a later round looks around it
             current = eta;
@@ -1212,8 +1210,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         j.key("response_model").begin_object().field("runs", x.response_runs).field("dof", x.response_dof).field("magnitude_before", x.before_model);
         j.key("window").begin_array().value(x.response_window.first).value(x.response_window.second).end_array();
         j.key("steps").begin_array();
-        for (const auto& m : x.leader_steps)
-        {
+        for (const auto& m : x.leader_steps) {
           j.begin_object().field("magnitude", m.magnitude).field("promised_fit_chi2", m.promised_fit_chi2).field("gain", m.gain).field("run", m.run).field("rule", m.rule);
           if (m.rule == "bracket")
             j.field("model_minimum", m.model_minimum).field("edge", m.edge).field("edge_fit_chi2", m.edge_fit_chi2).field("fit_chi2", m.fit_chi2).field("window", m.window);

@@ -38,13 +38,8 @@ void read_field_grid(const h5::Reader& r, const std::string& top, const std::str
   const auto where = [&](const std::string& what) { return r.path() + ": " + g + ": " + what; };
   grid.file = r.path();
   grid.name = name;
-  const auto need = [&](const char* key) {
-    const auto v = r.attr(g, key);
-    if (!v) throw InputError(where(std::string("needs the attribute ") + key));
-    return *v;
-  };
-  grid.load_kPa = need("load_kPa");
-  grid.foundation_width_mm = need("foundation_width_mm");
+  grid.load_kPa = r.require_attr(g, "load_kPa");
+  grid.foundation_width_mm = r.require_attr(g, "foundation_width_mm");
   if (!(grid.load_kPa > 0) || !std::isfinite(grid.load_kPa))
     throw InputError(where("load_kPa = " + std::to_string(grid.load_kPa) + ": needs a load > 0"));
   if (!(grid.foundation_width_mm > 0) || !std::isfinite(grid.foundation_width_mm))

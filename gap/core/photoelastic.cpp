@@ -22,9 +22,7 @@ std::vector<std::shared_ptr<const PhotoelasticImage>> read_photoelastic_images(c
     const auto where = [&](const std::string& what) { return file + ": " + g + ": " + what; };
     auto im = std::make_shared<PhotoelasticImage>();
     read_field_grid(r, "/photoelastic", name, 3, *im);
-    const auto fringe = r.attr(g, "fringe_kPa");
-    if (!fringe) throw InputError(where("needs the attribute fringe_kPa"));
-    im->fringe_kPa = *fringe;
+    im->fringe_kPa = r.require_attr(g, "fringe_kPa");
     if (!(im->fringe_kPa > 0) || !std::isfinite(im->fringe_kPa))
       throw InputError(where("fringe_kPa = " + std::to_string(im->fringe_kPa) +
                              ": needs the grains' fringe value > 0 (sigma1 - sigma2 of one fringe through a grain's diameter)"));

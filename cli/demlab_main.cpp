@@ -43,7 +43,7 @@ constexpr CommandHelp kCommands[] = {
      "[--mean-steps M] [--leader-steps K] [--evaluate NAME=VALUE,...] [--max-kPa P|auto|none] [-j N] [--threads T] [--executor local|slurm] [--partition P] [--retries R] --out DIR",
      "sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)"},
     {"gap selftest",
-     "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--fields F1,F2] [--field-noise S] [--max-kPa P|none] [--no-truth] [--cache DIR] "
+     "gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--fields F1,F2] [--field-noise S] [--hold-course E] [--max-kPa P|none] [--no-truth] [--cache DIR] "
      "[the diagnosis options of `gap`] [-j N] --out DIR",
      "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json"},
     {"gap fields", "gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] [--fringe-kPa F|auto] [--pixel-mm P] --out FILE.h5",

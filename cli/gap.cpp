@@ -985,7 +985,11 @@ void write_predictions_csv(const fs::path& out, const Diagnosis& d) {
   std::string names;
   for (const auto& f : d.features) {
     char b[96];
-    const std::string what = !f.region.empty() ? f.observable + ":" + f.region : !f.statistic.empty() ? f.observable + ":" + f.statistic : f.observable;
+    char at[32] = "";
+    if (f.observable == "course_share") std::snprintf(at, sizeof at, ":%.4gms", 1e3 * f.window_s);   // one per time
+    const std::string what = !f.region.empty()      ? f.observable + ":" + f.region
+                             : !f.statistic.empty() ? f.observable + ":" + f.statistic
+                                                    : f.observable + at;
     std::snprintf(b, sizeof b, "%s%s%s@%.4g", names.empty() ? "" : ",", what.c_str(), f.held_out ? "(held out)" : "", f.load_kPa);
     names += b;
   }
@@ -1077,13 +1081,14 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     return m;
   };
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "hold_time", "early_share", "failure_load", "shear_strain", "g2_share", "chain_statistic"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "early_share", "course_share", "failure_load", "shear_strain", "g2_share",
+                                       "chain_statistic"}) {
       const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.stage == stage && f.observable == obsname; });
       if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "g2_share" ? "1" : obsname == "chain_statistic" ? "-" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" || obsname == "course_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "g2_share" ? "1" : obsname == "chain_statistic" ? "-" : "kPa"));
       group_fields(m);
       j.end_object();
     }
@@ -1134,7 +1139,8 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.begin_object();
     j.field("observable", f.observable);
     j.field("load_kPa", f.load_kPa);
-    if (f.observable == "hold_time" || f.observable == "early_share") j.field("load_from_kPa", f.load_from_kPa);
+    if (f.observable == "hold_time" || f.observable == "early_share" || f.observable == "course_share") j.field("load_from_kPa", f.load_from_kPa);
+    if (f.observable == "course_share") j.field("time_s", f.window_s);
     if (f.observable == "shear_strain") j.field("region", f.region).field("field", f.field->name);
     if (f.observable == "g2_share") j.field("region", f.region).field("image", f.image->name);
     if (f.observable == "chain_statistic") j.field("statistic", f.statistic);
@@ -1478,6 +1484,29 @@ void write_pseudo_observation(const fs::path& dir, const gap::RunResult& run, do
   write_atomic(dir / "failure.json", j.str() + "\n");
 }
 
+// The hidden run's hold courses as a displacement transducer logging each hold would give them:
+// hold_course.csv, a row per reading (load_kPa, time_s, drop_mm) at the run's chunk ends. Each reading
+// has its own Gaussian error (error_mm), and each drop is taken from the step's starting reading,
+// which has one too. The zero's hold (the placement) is left out, as it is never compared.
+void write_pseudo_course(const fs::path& dir, const gap::RunResult& run, double error_mm, std::mt19937_64& rng) {
+  const auto& c = run.curve;
+  if (c.course.size() != c.load_kPa.size())
+    throw InputError("demlab gap selftest: --hold-course: the hidden run " + run.dir + " has no hold courses (its results.h5 lacks /hold_course)");
+  std::normal_distribution<double> nd(0.0, error_mm);
+  std::ostringstream csv;
+  csv << "load_kPa,time_s,drop_mm\n";
+  for (std::size_t k = 1; k < c.load_kPa.size(); ++k) {
+    const double start = nd(rng);
+    const gap::HoldCourse& h = c.course[k];
+    for (std::size_t i = 0; i < h.time_s.size(); ++i) {
+      char b[128];
+      std::snprintf(b, sizeof b, "%.4f,%.6g,%.5f\n", c.load_kPa[k], h.time_s[i], h.drop_mm[i] + nd(rng) - start);
+      csv << b;
+    }
+  }
+  write_atomic(dir / "hold_course.csv", csv.str());
+}
+
 int cmd_gap_selftest(const Args& a, const std::string& self) {
   Settings st = read_settings(a, "none");
   if (st.cap_spec == "auto")
@@ -1492,6 +1521,9 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
   // --fields F1,F2: field observations too, at these fractions of the hidden run's failure load
   const std::string fields_spec = a.option("--fields", "");
   const double field_noise = number_option(a, "--field-noise", 0.05);
+  // --hold-course E: each hold's time course too, every reading with an error of E mm
+  const bool with_course = a.has("--hold-course");
+  const double course_error = number_option(a, "--hold-course", 0.0);
   ExecConfig ec = exec_config(a, self);
   a.reject_unknown();
   std::vector<double> field_fractions;
@@ -1506,6 +1538,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     }
   }
   if (!(field_noise >= 0)) throw InputError("demlab gap selftest: --field-noise must be >= 0 (% strain)");
+  if (with_course && (a.option("--hold-course", "").empty() || !(course_error >= 0)))
+    throw InputError("demlab gap selftest: --hold-course needs each reading's error in mm, a number >= 0 (e.g. --hold-course 0.005)");
   if (!st.hypotheses.empty())
     throw InputError("demlab gap selftest: --evaluate is not an option of the selftest: it judges every trial's hidden cause at its true magnitude itself (--no-truth skips that)");
   if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
@@ -1626,6 +1660,8 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     for (double f : field_fractions) j.value(f);
     j.end_array();
     j.field("field_noise_percent", field_fractions.empty() ? 0.0 : field_noise);
+    j.field("hold_course", with_course);
+    j.field("hold_course_error_mm", with_course ? course_error : 0.0);
     j.field("seeds", st.seeds);
     j.field("complete", complete);
     j.field("trials_drawn", trials);
@@ -1730,6 +1766,12 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 7777ULL + static_cast<std::uint64_t>(t));
     write_pseudo_observation(x.dir / "observed", cache.result(x.obs_id), noise, rng);
     fs::remove(x.dir / "observed" / "fields.h5");
+    fs::remove(x.dir / "observed" / "hold_course.csv");
+    if (with_course) {
+      // its own stream, so the other errors of a trial stay those drawn without it
+      std::mt19937_64 course_rng(static_cast<std::uint64_t>(seed) * 7777ULL + static_cast<std::uint64_t>(t) + 0x636f75727365ULL);
+      write_pseudo_course(x.dir / "observed", cache.result(x.obs_id), course_error, course_rng);
+    }
     if (!field_fractions.empty()) {
       // each fraction of the hidden run's failure load (its last load when it held), at the last load
       // step at rest at or below it

@@ -28,6 +28,18 @@ struct PhotoelasticImage; // core/photoelastic.hpp
 // ---------------------------------------------------------------------------------------------
 // Observations and runs
 
+// One load step's hold as a time course: readings of how far the footing has gone down since the step
+// began [mm], at times since it began [s] (increasing). A lab's displacement transducer logged over the
+// hold gives it; a demlab run records one reading per hold chunk (results.h5, /hold_course).
+struct HoldCourse {
+  std::vector<double> time_s, drop_mm;
+};
+
+// The share of a hold's final drop (its last reading) that it had reached at time t [s]: the readings
+// interpolated linearly from (0 s, 0 mm), 1 at and after the last reading (the hold was at rest). NaN
+// when the course has no readings or its final drop is not positive.
+double course_share_at(const HoldCourse& h, double t_s);
+
 struct Curve {
   std::vector<double> load_kPa;
   std::vector<double> settlement_mm;   // from the first listed load (the paper's zero)
@@ -46,6 +58,12 @@ struct Curve {
   // when not given.
   std::vector<double> first_chunk_mm;
   double first_chunk_s = 0;
+  // Each step's hold course (one per entry of load_kPa; a step without readings has an empty one), and
+  // the base window of its course-share rows [s]: first_chunk_s when given, else the median time of the
+  // steps' first readings. An observation's hold_course.csv (columns load_kPa, time_s, drop_mm; one
+  // row per reading) or a demlab results folder's /hold_course. Empty / 0 when not given.
+  std::vector<HoldCourse> course;
+  double course_base_s = 0;
 };
 
 struct FailureInterval {
@@ -100,11 +118,11 @@ std::string missing_run_columns(const std::string& dir);
 // The observable vector
 
 struct Feature {
-  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "failure_load" [kPa] | "shear_strain" [%] | "g2_share" [1] | "chain_statistic" [its own]
-  double load_kPa = 0;      // settlement: the load; hold_time, early_share: the group's last load; failure_load: the interval's midpoint
-  double load_from_kPa = 0; // hold_time, early_share: the group's first load
-  std::vector<double> step_loads_kPa;   // early_share: the loads of the steps it is taken over
-  double window_s = 0;                  // early_share: the observations' first window [s]
+  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "course_share" [1] | "failure_load" [kPa] | "shear_strain" [%] | "g2_share" [1] | "chain_statistic" [its own]
+  double load_kPa = 0;      // settlement: the load; hold_time, early_share, course_share: the group's last load; failure_load: the interval's midpoint
+  double load_from_kPa = 0; // hold_time, early_share, course_share: the group's first load
+  std::vector<double> step_loads_kPa;   // early_share, course_share: the loads of the steps it is taken over
+  double window_s = 0;                  // early_share: the observations' first window [s]; course_share: the time its share is read at [s]
   std::string region;                   // shear_strain, g2_share: the region of the box (fields.hpp regions())
   std::shared_ptr<const StrainField> field;   // shear_strain: the field observation it is a region mean of
   std::shared_ptr<const PhotoelasticImage> image;   // g2_share: the photoelastic image it is a region's share of
@@ -124,8 +142,13 @@ struct Feature {
 // for the fitted and one for the held-out steps up to the observed failure (each of at least 3 steps):
 // the interquartile mean over their steps of the share of a step's settlement that came in that first
 // window, over the steps whose settlement increment is at least 0.02 mm and twice its measurement
-// sigma (below that the share is noise); the failure load when an interval is known; and for every
-// field observation, one shear_strain row per region of the box with at least 3 observed cells (the
+// sigma (below that the share is noise); when the observations give hold courses (hold_course.csv),
+// course-share rows at 2, 4 and 8 times the course's base window W (course_base_s), again one for the
+// fitted and one for the held-out steps at each: the interquartile mean over the same steps of the
+// share of the step's final drop reached by then (course_share_at), which follows the tail of the
+// settlement where a viscous liquid slows it, long after the first window (a dry bed is at 0.99 of
+// its drop after 4 chunks of the reduced box, one under 0.88 Pa s at about 0.7); the failure load
+// when an interval is known; and for every field observation, one shear_strain row per region of the box with at least 3 observed cells (the
 // cells' mean; held out when its load is among the held-out steps' or above); for every photoelastic
 // image, one g2_share row per region with at least 3 pixels (the share of the image's G² in it; held
 // out by the same rule); and a chain_statistic row per statistic and load of fields.h5's /chains (held
@@ -133,7 +156,7 @@ struct Feature {
 //
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
-// an observable name (settlement, hold_time, early_share, failure_load, shear_strain, g2_share, chain_statistic), or none.
+// an observable name (settlement, hold_time, early_share, course_share, failure_load, shear_strain, g2_share, chain_statistic), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused
@@ -150,8 +173,10 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // did not fail (censored); hold time = the interquartile mean of the run's holds at the row's loads,
 // its failing step left out (its last 3 holds when it failed before them); early share = the
 // interquartile mean of the run's shares at the row's step loads (the steps whose increment is
-// positive and whose hold came to rest; its last 3 such steps when it failed before them). InputError
-// when the observations have hold times or first-window drops and the run has none, or when the
+// positive and whose hold came to rest; its last 3 such steps when it failed before them); course
+// share = the same over course_share_at of the run's own courses at the row's time (its readings are
+// at its own chunk ends, so a candidate with a shorter time step is read at the same time). InputError
+// when the observations have hold times, first-window drops or hold courses and the run has none, or when the
 // run's hold chunk is not within a factor of 2 of the observations' window (the run's own chunk is
 // used: a stiffer candidate's shorter time step shortens it).
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa);

@@ -137,6 +137,94 @@ Curve read_curve(const fs::path& path, bool observed) {
   return c;
 }
 
+// The base window of the course-share rows: the first window when one is given, else the median time
+// of the steps' first readings.
+void set_course_base(Curve& c) {
+  if (c.first_chunk_s > 0) {
+    c.course_base_s = c.first_chunk_s;
+    return;
+  }
+  std::vector<double> first;
+  for (const HoldCourse& h : c.course)
+    if (!h.time_s.empty()) first.push_back(h.time_s.front());
+  if (first.empty()) return;
+  std::nth_element(first.begin(), first.begin() + static_cast<long>(first.size() / 2), first.end());
+  c.course_base_s = first[first.size() / 2];
+}
+
+// hold_course.csv of an observation folder: columns load_kPa, time_s, drop_mm (any order, others
+// ignored), one row per reading; load_kPa names the step (a load of load_settlement.csv), time_s the
+// time since the step began (> 0, increasing within a step), drop_mm how far the footing has gone
+// down since then.
+void read_course_csv(const fs::path& path, Curve& c) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string() + ": cannot be read");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(path.string() + ": empty file");
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+  const auto head = split_csv(line);
+  int c_load = -1, c_t = -1, c_d = -1;
+  for (std::size_t i = 0; i < head.size(); ++i) {
+    if (head[i] == "load_kPa") c_load = static_cast<int>(i);
+    if (head[i] == "time_s") c_t = static_cast<int>(i);
+    if (head[i] == "drop_mm") c_d = static_cast<int>(i);
+  }
+  if (c_load < 0 || c_t < 0 || c_d < 0)
+    throw InputError(path.string() + ":1: the header needs columns load_kPa, time_s and drop_mm; found '" + line + "'");
+  c.course.assign(c.load_kPa.size(), HoldCourse{});
+  int lineno = 1;
+  std::size_t readings = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split_csv(line);
+    const std::string where = path.string() + ":" + std::to_string(lineno);
+    if (static_cast<int>(cells.size()) <= std::max({c_load, c_t, c_d}))
+      throw InputError(where + ": " + std::to_string(cells.size()) + " columns, the header has " + std::to_string(head.size()));
+    const double p = cell_number(cells[c_load], where + " load_kPa");
+    const double t = cell_number(cells[c_t], where + " time_s");
+    const double d = cell_number(cells[c_d], where + " drop_mm");
+    const auto it = std::find_if(c.load_kPa.begin(), c.load_kPa.end(), [&](double q) { return std::fabs(q - p) <= 1e-3; });
+    if (it == c.load_kPa.end())
+      throw InputError(where + ": load_kPa = " + cells[c_load] + " is not a load step of load_settlement.csv");
+    HoldCourse& h = c.course[static_cast<std::size_t>(it - c.load_kPa.begin())];
+    if (!(t > 0)) throw InputError(where + ": time_s = " + cells[c_t] + " must be > 0 (the time since the step began)");
+    if (!h.time_s.empty() && !(t > h.time_s.back()))
+      throw InputError(where + ": time_s = " + cells[c_t] + " does not increase within the step at " + cells[c_load] + " kPa (previous " +
+                       std::to_string(h.time_s.back()) + ")");
+    h.time_s.push_back(t);
+    h.drop_mm.push_back(d);
+    ++readings;
+  }
+  if (readings == 0) throw InputError(path.string() + ": no readings");
+  set_course_base(c);
+}
+
+// A demlab results folder's hold courses: results.h5's /hold_course (index = the step, as the rows of
+// its load_settlement.csv; time_s, drop_mm). Nothing when the file or the table is absent (a run of an
+// older demlab).
+void read_course_h5(const fs::path& path, Curve& c) {
+  if (!fs::exists(path)) return;
+  const h5::Reader h5(path.string());
+  if (!h5.exists("/hold_course/index")) return;
+  const h5::Array idx = h5.read("/hold_course/index"), t = h5.read("/hold_course/time_s"), d = h5.read("/hold_course/drop_mm");
+  if (t.values.size() != idx.values.size() || d.values.size() != idx.values.size())
+    throw InputError(path.string() + ": /hold_course: its columns index, time_s and drop_mm differ in length");
+  c.course.assign(c.load_kPa.size(), HoldCourse{});
+  for (std::size_t r = 0; r < idx.values.size(); ++r) {
+    const double k = idx.values[r];
+    if (!(k >= 0) || k >= static_cast<double>(c.load_kPa.size()) || k != std::floor(k))
+      throw InputError(path.string() + ": /hold_course/index row " + std::to_string(r) + " = " + std::to_string(k) + " is not a step of load_settlement.csv (" +
+                       std::to_string(c.load_kPa.size()) + " steps)");
+    HoldCourse& h = c.course[static_cast<std::size_t>(k)];
+    if (!(t.values[r] > (h.time_s.empty() ? 0.0 : h.time_s.back())))
+      throw InputError(path.string() + ": /hold_course/time_s row " + std::to_string(r) + " does not increase within step " + std::to_string(static_cast<long>(k)));
+    h.time_s.push_back(t.values[r]);
+    h.drop_mm.push_back(d.values[r]);
+  }
+  set_course_base(c);
+}
+
 FailureInterval failure_of_summary(const JsonValue& j) {
   FailureInterval f;
   if (!j.bool_or("complete", false)) return f;
@@ -148,6 +236,19 @@ FailureInterval failure_of_summary(const JsonValue& j) {
 }
 
 }  // namespace
+
+double course_share_at(const HoldCourse& h, double t_s) {
+  if (h.time_s.empty() || h.time_s.size() != h.drop_mm.size()) return std::nan("");
+  const double total = h.drop_mm.back();
+  if (!(total > 0)) return std::nan("");
+  if (t_s >= h.time_s.back()) return 1.0;
+  if (t_s <= 0) return 0.0;
+  const auto it = std::upper_bound(h.time_s.begin(), h.time_s.end(), t_s);
+  const std::size_t b = static_cast<std::size_t>(it - h.time_s.begin());
+  const double t0 = b ? h.time_s[b - 1] : 0.0, d0 = b ? h.drop_mm[b - 1] : 0.0;
+  const double d = d0 + (t_s - t0) / (h.time_s[b] - t0) * (h.drop_mm[b] - d0);
+  return d / total;
+}
 
 Observations read_observations(const std::string& dir) {
   Observations o;
@@ -178,6 +279,8 @@ Observations read_observations(const std::string& dir) {
   } else {
     o.source = "observations";
   }
+  if (const fs::path hc = fs::path(dir) / "hold_course.csv"; fs::exists(hc)) read_course_csv(hc, o.curve);
+  else if (o.source == "demlab run") read_course_h5(fs::path(dir) / "results.h5", o.curve);
   if (const fs::path fh = fs::path(dir) / "fields.h5"; fs::exists(fh)) {
     o.chains = read_chain_statistics(fh.string());
     const bool strain = h5::Reader(fh.string()).exists("/strain");
@@ -233,6 +336,7 @@ RunResult read_run(const std::string& dir) {
   RunResult r;
   r.dir = dir;
   r.curve = read_curve(fs::path(dir) / "load_settlement.csv", false);
+  read_course_h5(fs::path(dir) / "results.h5", r.curve);
   const JsonValue j = read_json_file((fs::path(dir) / "summary.json").string());
   if (!j.bool_or("complete", false)) throw InputError(dir + "/summary.json: the run is not complete");
   r.failure = failure_of_summary(j);
@@ -274,11 +378,11 @@ Holdout parse_holdout(const std::string& spec) {
     } else if (item.rfind("above=", 0) == 0) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
-    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "failure_load" || item == "shear_strain" ||
+    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "course_share" || item == "failure_load" || item == "shear_strain" ||
                item == "g2_share" || item == "chain_statistic") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, failure_load, shear_strain, g2_share, chain_statistic or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, course_share, failure_load, shear_strain, g2_share, chain_statistic or none");
     }
   }
   return h;
@@ -360,6 +464,20 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
       return inc >= std::max(kMinIncrement_mm, 2.0 * sig) ? c.first_chunk_mm[k] / inc : std::nan("");
     });
+  }
+  // course shares at 2, 4 and 8 base windows, over the steps whose final drop stands out of the
+  // measurement noise (the early share's rule, on the course's own final drop)
+  if (c.course.size() == n && c.course_base_s > 0) {
+    constexpr double kMinIncrement_mm = 0.02;
+    for (const double m_w : {2.0, 4.0, 8.0}) {
+      const double t = m_w * c.course_base_s;
+      step_group_rows("course_share", t, [&](std::size_t k) {
+        const HoldCourse& hc = c.course[k];
+        const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
+        if (hc.drop_mm.empty() || !(hc.drop_mm.back() >= std::max(kMinIncrement_mm, 2.0 * sig))) return std::nan("");
+        return course_share_at(hc, t);
+      });
+    }
   }
   // field observations: a row per region with at least 3 observed cells; held out with the steps at
   // or above the first held-out step's load
@@ -521,6 +639,32 @@ double early_share(const Feature& row, const RunResult& run) {
       if (const double x = share(t); std::isfinite(x)) v.push_back(x);
   return v.empty() ? 0.0 : interquartile_mean(v);
 }
+
+// The run's course share at the row's time and step loads: course_share_at of each step's course, for
+// the steps that came to rest with a positive final drop; its last 3 such steps when it failed before
+// the row's loads; 0 when it has none (it never came to rest after settling).
+double course_share(const Feature& row, const RunResult& run) {
+  const Curve& c = run.curve;
+  if (c.course.size() != c.load_kPa.size() || c.load_kPa.size() < 2)
+    throw InputError("the observations give hold courses (hold_course.csv) but the run " + (run.dir.empty() ? std::string("compared") : run.dir) +
+                     " has none (its results.h5 lacks /hold_course)");
+  const auto share = [&](std::size_t s) {
+    const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
+    return rest ? course_share_at(c.course[s], row.window_s) : std::nan("");
+  };
+  std::vector<double> v;
+  for (double p : row.step_loads_kPa) {
+    const double tol = 1e-6 * std::max(1.0, p);
+    const auto it = std::lower_bound(c.load_kPa.begin(), c.load_kPa.end(), p - tol);
+    if (it == c.load_kPa.end() || *it > p + tol || it == c.load_kPa.begin()) continue;
+    const double x = share(static_cast<std::size_t>(it - c.load_kPa.begin()));
+    if (std::isfinite(x)) v.push_back(x);
+  }
+  if (v.empty())
+    for (std::size_t t = c.load_kPa.size() - 1; t >= 1 && v.size() < 3; --t)
+      if (const double x = share(t); std::isfinite(x)) v.push_back(x);
+  return v.empty() ? 0.0 : interquartile_mean(v);
+}
 }  // namespace
 
 Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, double first_load_kPa) {
@@ -548,6 +692,8 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
     } else if (f[k].observable == "early_share") {
       y[static_cast<Eigen::Index>(k)] = early_share(f[k], run);
+    } else if (f[k].observable == "course_share") {
+      y[static_cast<Eigen::Index>(k)] = course_share(f[k], run);
     } else if (f[k].observable == "chain_statistic") {
       y[static_cast<Eigen::Index>(k)] = run_chain_statistic((fs::path(run.dir) / "results.h5").string(), f[k].load_kPa, f[k].statistic);
     } else if (f[k].observable == "g2_share") {
@@ -638,7 +784,7 @@ NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::V
     const Feature& x = f[static_cast<std::size_t>(k)];
     const double floor = x.observable == "settlement"    ? 0.02 + 0.01 * std::fabs(x.observed)
                          : x.observable == "hold_time"   ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
-                         : x.observable == "early_share" ? 0.02
+                         : x.observable == "early_share" || x.observable == "course_share" ? 0.02
                          : x.observable == "shear_strain" ? 0.05 + 0.05 * std::fabs(x.observed)
                          : x.observable == "g2_share" ? 0.005 + 0.05 * std::fabs(x.observed)
                          : x.observable == "chain_statistic" ? 1e-3 + 0.05 * std::fabs(x.observed)

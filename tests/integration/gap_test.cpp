@@ -317,10 +317,36 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
 TEST_F(Gap, SelftestWritesItsTrials) {
   const fs::path out = dir_ / "selftest";
   ASSERT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 1 --seed 2 --effects friction,buoyancy --seeds 2 --leaders 2 --confirm 1 "
-                   "--fields 0.5 -j 2 --threads 1 --out " + out.string(), dir_ / "selftest.log"), 0)
+                   "--fields 0.5 --hold-course 0.005 -j 2 --threads 1 --out " + out.string(), dir_ / "selftest.log"), 0)
       << read(dir_ / "selftest.log");
   const demlab::JsonValue s = demlab::read_json_file((out / "selftest.json").string());
   EXPECT_EQ(s.string_or("schema", ""), "demlab.gap-selftest/1");
+  {
+    // --hold-course 0.005: the hidden run's hold courses, a reading per chunk of every step after the
+    // zero, and the trial's diagnosis has course-share rows at 2, 4 and 8 base windows
+    EXPECT_TRUE(s.bool_or("hold_course", false));
+    EXPECT_EQ(s.number_or("hold_course_error_mm", -1), 0.005);
+    std::ifstream hc(out / "trial-0" / "observed" / "hold_course.csv");
+    std::string line;
+    ASSERT_TRUE(std::getline(hc, line));
+    EXPECT_EQ(line, "load_kPa,time_s,drop_mm");
+    std::set<std::string> steps;
+    while (std::getline(hc, line)) steps.insert(line.substr(0, line.find(',')));
+    std::ifstream ls(out / "trial-0" / "observed" / "load_settlement.csv");
+    int rows = -2;   // the header and the zero have no hold course
+    while (std::getline(ls, line)) ++rows;
+    EXPECT_EQ(static_cast<int>(steps.size()), rows) << "every step after the zero has readings";
+    const demlab::JsonValue tg = demlab::read_json_file((out / "trial-0" / "gap.json").string());
+    std::set<double> times;
+    for (const auto& r : tg.at("where.rows")->items)
+      if (r.string_or("observable", "") == "course_share") {
+        times.insert(r.number_or("time_s", -1));
+        EXPECT_GE(r.number_or("observed", -1), 0.0);
+        EXPECT_LE(r.number_or("observed", 9), 1.1) << "a share of the final drop, with reading errors";
+      }
+    ASSERT_EQ(times.size(), 3u) << "rows at 2, 4 and 8 windows";
+    EXPECT_NEAR(*times.rbegin() / *times.begin(), 4.0, 1e-9);
+  }
   {
     // --fields 0.5: the pseudo-observation has a strain field at the last load step at rest at or
     // below half its failure load, with noise, and the trial's diagnosis compares it region by region
@@ -530,6 +556,8 @@ TEST_F(Gap, BadInputIsNamed) {
   EXPECT_NE(read(dir_ / "e8.log").find("--evaluate is not an option of the selftest"), std::string::npos) << read(dir_ / "e8.log");
   EXPECT_EQ(demlab("gap --observed " + (dir_ / "o").string() + " --scenario " + kTiny + " --no-truth --out " + (dir_ / "x").string(), dir_ / "e9.log"), 2);
   EXPECT_NE(read(dir_ / "e9.log").find("unknown option --no-truth"), std::string::npos) << read(dir_ / "e9.log");
+  EXPECT_EQ(demlab("gap selftest --scenario " + kTiny + " --trials 2 --hold-course -0.01 --out " + (dir_ / "st").string(), dir_ / "e12.log"), 2);
+  EXPECT_NE(read(dir_ / "e12.log").find("--hold-course needs each reading's error in mm, a number >= 0"), std::string::npos) << read(dir_ / "e12.log");
   EXPECT_FALSE(fs::exists(dir_ / "st" / "selftest.json"));
   EXPECT_FALSE(fs::exists(dir_ / "x" / "gap.json"));
 }

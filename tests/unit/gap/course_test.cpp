@@ -1,0 +1,177 @@
+// The hold course as an observable: each load step's settlement over its hold, read from an
+// observation's hold_course.csv or a run's results.h5, and the course-share rows at 2, 4 and 8 base
+// windows. The shares are checked against an exponential approach to rest, d(t) = D (1 - exp(-t/tau)),
+// the course of a viscously damped step, whose share at any time is known in closed form.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/gap.hpp"
+#include "h5/results_file.hpp"
+#include "support/input_errors.hpp"
+
+namespace demlab::gap {
+namespace {
+
+namespace fs = std::filesystem;
+using test::error_of;
+
+void write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+// An exponential course sampled at the ends of `chunks` chunks of `w` seconds.
+HoldCourse exponential(double total_mm, double tau_s, double w, int chunks) {
+  HoldCourse h;
+  for (int i = 1; i <= chunks; ++i) {
+    h.time_s.push_back(i * w);
+    h.drop_mm.push_back(total_mm * (1 - std::exp(-i * w / tau_s)));
+  }
+  return h;
+}
+
+// The share of the final (last) reading an exponential course reaches at a reading time t.
+double exact_share(double tau_s, double t, double t_last) { return (1 - std::exp(-t / tau_s)) / (1 - std::exp(-t_last / tau_s)); }
+
+TEST(HoldCourse, TheShareIsTheCourseOverItsFinalDrop) {
+  const double w = 0.003, tau = 0.006;
+  const HoldCourse h = exponential(0.1, tau, w, 12);
+  for (int i : {1, 2, 4, 8}) EXPECT_NEAR(course_share_at(h, i * w), exact_share(tau, i * w, 12 * w), 1e-12) << i << " chunks";
+  // between readings the course is taken as linear: at 1.5 chunks the chord of chunks 1 and 2
+  EXPECT_NEAR(course_share_at(h, 1.5 * w), 0.5 * (exact_share(tau, w, 12 * w) + exact_share(tau, 2 * w, 12 * w)), 1e-12);
+  // before the first reading, from (0, 0)
+  EXPECT_NEAR(course_share_at(h, 0.5 * w), 0.5 * exact_share(tau, w, 12 * w), 1e-12);
+  EXPECT_EQ(course_share_at(h, 12 * w), 1.0);
+  EXPECT_EQ(course_share_at(h, 1.0), 1.0) << "after the last reading the hold is at rest";
+  EXPECT_EQ(course_share_at(h, 0.0), 0.0);
+  EXPECT_TRUE(std::isnan(course_share_at(HoldCourse{}, w)));
+  EXPECT_TRUE(std::isnan(course_share_at(exponential(-0.1, tau, w, 5), w))) << "a course that rose is no settlement";
+  // a slower course has reached less at the same time
+  EXPECT_LT(course_share_at(exponential(0.1, 2 * tau, w, 12), 4 * w), course_share_at(h, 4 * w));
+}
+
+TEST(HoldCourse, ReadFromAnObservationsCsvWithItsErrorsNamed) {
+  const fs::path d = test::fresh_dir("gap", "course-csv");
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n10,0.1\n15,0.2\n");
+  write(d / "hold_course.csv", "load_kPa,time_s,drop_mm\n10,0.004,0.05\n10,0.008,0.1\n15,0.002,0.06\n15,0.004,0.1\n15,0.006,0.1\n");
+  const Observations o = read_observations(d.string());
+  ASSERT_EQ(o.curve.course.size(), 3u);
+  EXPECT_TRUE(o.curve.course[0].time_s.empty()) << "the zero has no readings";
+  EXPECT_EQ(o.curve.course[1].drop_mm, (std::vector<double>{0.05, 0.1}));
+  EXPECT_EQ(o.curve.course[2].time_s.size(), 3u);
+  EXPECT_DOUBLE_EQ(o.curve.course_base_s, 0.004) << "without first_chunk_s: the median of the first readings' times (0.004, 0.002)";
+  write(d / "load_settlement.csv", "load_kPa,settlement_mm,first_chunk_mm,first_chunk_s\n5,0,0,0.003\n10,0.1,0.05,0.003\n15,0.2,0.06,0.003\n");
+  EXPECT_DOUBLE_EQ(read_observations(d.string()).curve.course_base_s, 0.003) << "the first window when it is given";
+
+  const auto bad = [&](const std::string& text) {
+    write(d / "hold_course.csv", text);
+    return error_of([&] { read_observations(d.string()); });
+  };
+  const std::string f = (d / "hold_course.csv").string();
+  EXPECT_NE(bad("load_kPa,t,drop_mm\n10,0.004,0.05\n").find(f + ":1: the header needs columns load_kPa, time_s and drop_mm"), std::string::npos);
+  EXPECT_NE(bad("load_kPa,time_s,drop_mm\n12,0.004,0.05\n").find(f + ":2: load_kPa = 12 is not a load step"), std::string::npos);
+  EXPECT_NE(bad("load_kPa,time_s,drop_mm\n10,0.004,0.05\n10,0.004,0.06\n").find(f + ":3: time_s = 0.004 does not increase within the step at 10 kPa"),
+            std::string::npos);
+  EXPECT_NE(bad("load_kPa,time_s,drop_mm\n10,0,0.05\n").find(f + ":2: time_s = 0 must be > 0"), std::string::npos);
+  EXPECT_NE(bad("load_kPa,time_s,drop_mm\n10,0.004,abc\n").find(f + ":2 drop_mm: 'abc' is not a number"), std::string::npos);
+  EXPECT_NE(bad("load_kPa,time_s,drop_mm\n10,0.004\n").find(f + ":2: 2 columns"), std::string::npos);
+  EXPECT_NE(bad("load_kPa,time_s,drop_mm\n").find(f + ": no readings"), std::string::npos);
+}
+
+TEST(HoldCourse, ReadFromARunsResultsFile) {
+  const fs::path d = test::fresh_dir("gap", "course-h5");
+  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,converged,chunks,sim_time_s,first_chunk_mm\n0,5,0,1,2,0.006,0\n1,10,0.1,1,3,0.015,0.05\n");
+  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": false}, \"last_load_kPa\": 10}");
+  {
+    h5::ResultsFile h(( d / "results.h5").string(), h5::ResultsFile::Mode::kCreate);
+    for (int c = 1; c <= 2; ++c) h.append_row("/hold_course", {{"index", 0}, {"chunk", c}, {"time_s", 0.003 * c}, {"drop_mm", 0.01 * c}});
+    for (int c = 1; c <= 3; ++c) h.append_row("/hold_course", {{"index", 1}, {"chunk", c}, {"time_s", 0.003 * c}, {"drop_mm", 0.1 - 0.1 / (c * c)}});
+  }
+  const RunResult r = read_run(d.string());
+  ASSERT_EQ(r.curve.course.size(), 2u);
+  EXPECT_EQ(r.curve.course[1].time_s.size(), 3u);
+  EXPECT_DOUBLE_EQ(r.curve.course_base_s, 0.003) << "a run's base window is its hold chunk";
+  EXPECT_NEAR(course_share_at(r.curve.course[1], 0.006), 0.075 / (0.1 - 0.1 / 9), 1e-12);
+  // the same folder as observations reads its courses too
+  EXPECT_EQ(read_observations(d.string()).curve.course.size(), 2u);
+  {
+    h5::ResultsFile h((d / "results.h5").string(), h5::ResultsFile::Mode::kAppend);
+    h.append_row("/hold_course", {{"index", 7}, {"chunk", 1}, {"time_s", 0.003}, {"drop_mm", 0.0}});
+  }
+  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("/hold_course/index row 5 = 7.000000 is not a step of load_settlement.csv (2 steps)"),
+            std::string::npos);
+  fs::remove(d / "results.h5");
+  EXPECT_TRUE(read_run(d.string()).curve.course.empty()) << "a run of an older demlab: no courses, no error";
+}
+
+// 13 steps at 5..65 kPa, failure 60-65; courses with tau = 6 ms read every 3 ms for 12 chunks, except
+// step 4 whose 0.01 mm is below the noise
+Observations with_courses(double tau) {
+  Observations o;
+  for (int k = 0; k < 13; ++k) {
+    o.curve.load_kPa.push_back(5.0 + 5.0 * k);
+    o.curve.settlement_mm.push_back(0.1 * k);
+    o.curve.course.push_back(k == 0 ? HoldCourse{} : exponential(k == 4 ? 0.01 : 0.1, tau, 0.003, 12));
+  }
+  o.curve.course_base_s = 0.003;
+  o.failure = {true, true, 60, 65};
+  return o;
+}
+
+TEST(HoldCourse, RowsAtTwoFourAndEightWindowsFittedAndHeldOut) {
+  const double tau = 0.006, w = 0.003;
+  const Observations o = with_courses(tau);
+  const auto f = make_features(o, Holdout{});
+  std::vector<Feature> c;
+  for (const auto& x : f)
+    if (x.observable == "course_share") c.push_back(x);
+  ASSERT_EQ(c.size(), 6u) << "2, 4 and 8 windows, each a fitted and a held-out row";
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double t = (i < 2 ? 2 : i < 4 ? 4 : 8) * w;
+    EXPECT_DOUBLE_EQ(c[i].window_s, t);
+    EXPECT_EQ(c[i].held_out, i % 2 == 1);
+    EXPECT_NEAR(c[i].observed, exact_share(tau, t, 12 * w), 1e-12);
+    EXPECT_NEAR(c[i].sigma_obs, 0.0, 1e-12) << "every step the same: no sampling error";
+  }
+  EXPECT_EQ(c[0].step_loads_kPa, (std::vector<double>{10, 15, 20, 30, 35, 40, 45})) << "25 kPa: its 0.01 mm is noise";
+  EXPECT_EQ(c[1].step_loads_kPa, (std::vector<double>{50, 55, 60})) << "the step after the observed failure is left out";
+  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,course_share"))[12].held_out) << "held out by name";
+
+  // a run with a slower course (tau 12 ms) at the same loads; its shares are its own courses'
+  RunResult run;
+  const Observations slow = with_courses(2 * tau);
+  run.curve = slow.curve;
+  run.curve.at_rest.assign(13, 1);
+  run.failure = {true, true, 60, 65};
+  const Eigen::VectorXd y = predict(f, run, 5.0);
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (f[k].observable == "course_share") {
+      EXPECT_NEAR(y[static_cast<Eigen::Index>(k)], exact_share(2 * tau, f[k].window_s, 12 * w), 1e-12);
+      EXPECT_LT(y[static_cast<Eigen::Index>(k)], f[k].observed) << "slower, so less by then";
+    }
+  // a candidate with a shorter time step reads its courses at its own chunk ends: the same times
+  run.curve.course.assign(13, HoldCourse{});
+  for (std::size_t k = 1; k < 13; ++k) run.curve.course[k] = exponential(0.1, tau, 0.5 * w, 24);
+  const Eigen::VectorXd y2 = predict(f, run, 5.0);
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    if (f[k].observable == "course_share") {
+      EXPECT_NEAR(y2[static_cast<Eigen::Index>(k)], f[k].observed, 1e-12);
+    }
+  }
+  run.curve.course.clear();
+  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold courses (hold_course.csv) but the run compared has none"), std::string::npos);
+
+  // the noise floor is the early share's, 0.02
+  const std::vector<Eigen::VectorXd> same(2, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.size())));
+  const Eigen::VectorXd s = noise_sigma(f, same, 5.0, w);
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    if (f[k].observable == "course_share") {
+      EXPECT_NEAR(s[static_cast<Eigen::Index>(k)], 0.02, 1e-12);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace demlab::gap

@@ -1930,13 +1930,18 @@ int cmd_gap_observations(const Args& a) {
   const gap::Observations obs = gap::read_observations(dir);
   for (const auto& w : obs.warnings) std::fprintf(stderr, "demlab gap observations: warning: %s\n", w.c_str());
   const std::vector<gap::Feature> f = gap::make_features(obs, gap::parse_holdout(spec));
-  std::printf("demlab gap observations: %s (%s): %zu load steps, %zu field(s), %zu photoelastic image(s), %s; %zu rows, --holdout %s\n",
-              dir.c_str(), obs.source.c_str(), obs.curve.load_kPa.size(), obs.fields.size(), obs.images.size(),
+  const auto with_course = std::count_if(obs.curve.course.begin(), obs.curve.course.end(), [](const gap::HoldCourse& h) { return !h.time_s.empty(); });
+  std::printf("demlab gap observations: %s (%s): %zu load steps (%td with a hold course), %zu field(s), %zu photoelastic image(s), %s; %zu rows, --holdout %s\n",
+              dir.c_str(), obs.source.c_str(), obs.curve.load_kPa.size(), with_course, obs.fields.size(), obs.images.size(),
               obs.chains ? "chain statistics" : "no chain statistics", f.size(), spec.c_str());
   std::printf("  %-16s %-22s %10s %12s %10s  %s\n", "observable", "region / statistic", "load kPa", "observed", "sigma_obs", "use");
-  for (const auto& x : f)
-    std::printf("  %-16s %-22s %10.4g %12.5g %10.3g  %s\n", x.observable.c_str(), !x.region.empty() ? x.region.c_str() : x.statistic.c_str(),
-                x.load_kPa, x.observed, x.sigma_obs, x.held_out ? "held out" : "fitted");
+  for (const auto& x : f) {
+    char at[40];
+    std::snprintf(at, sizeof at, "at %.4g ms", 1e3 * x.window_s);
+    const std::string what = !x.region.empty() ? x.region : !x.statistic.empty() ? x.statistic : x.observable == "course_share" ? at : "";
+    std::printf("  %-16s %-22s %10.4g %12.5g %10.3g  %s\n", x.observable.c_str(), what.c_str(), x.load_kPa, x.observed, x.sigma_obs,
+                x.held_out ? "held out" : "fitted");
+  }
   return 0;
 }
 

@@ -2,6 +2,7 @@
 """Turn a LIGGGHTS footing run into observations for `demlab gap --observed`.
 
 usage: liggghts-observations.py DETAIL.csv OUT_DIR [--chunk-s 0.003] [--tol-um 1.0]
+                                [--history HISTORY.txt [--chunk-steps 250]]
 
 DETAIL.csv is what shared/reference/liggghts/parse_footing.py writes (results/case_<case>_detail.csv):
 one row per load step with load_kPa, settlement_mm (zeroed at the first step), dz_last_chunk_um
@@ -14,7 +15,17 @@ OUT_DIR gets
   failure.json         the failure interval: from the last load before the final step to the final
                        step's load, when the run ended on a step that did not come to rest (LIGGGHTS's
                        driver stops at a settlement of B/2); otherwise {"failure": "none", "max_load_kPa"}
-Nothing in OUT_DIR is replaced: an existing load_settlement.csv or failure.json is an error.
+With --history (the footing's `fix print` history of shared/reference/liggghts/in.footing,
+logs/footing_<case>_history.txt: "step zbottom Fz_N" every 100 steps), and DETAIL.csv's end_step and
+z_bottom_m columns, also
+  hold_course.csv      each step's settlement over its hold, a row per history sample within it:
+                       load_kPa, time_s (since the step began: the previous step's end_step, at
+                       chunk-s / chunk-steps per step), drop_mm (the previous step's z_bottom less the
+                       sample's); the first step, the zero, is left out
+and load_settlement.csv gets first_chunk_mm (the drop one chunk into each hold, interpolated between
+the samples) and first_chunk_s (= chunk-s).
+Nothing in OUT_DIR is replaced: an existing load_settlement.csv, failure.json or hold_course.csv is an
+error.
 """
 import csv
 import json
@@ -29,11 +40,17 @@ def fail(msg):
 
 def main(argv):
     args = argv[1:]
-    opts = {"--chunk-s": 0.003, "--tol-um": 1.0}
+    opts = {"--chunk-s": 0.003, "--tol-um": 1.0, "--chunk-steps": 250}
+    history = None
     pos = []
     i = 0
     while i < len(args):
-        if args[i] in opts:
+        if args[i] == "--history":
+            if i + 1 >= len(args):
+                fail("--history needs a file")
+            history = args[i + 1]
+            i += 2
+        elif args[i] in opts:
             if i + 1 >= len(args):
                 fail(args[i] + " needs a value")
             try:
@@ -44,7 +61,7 @@ def main(argv):
                 fail("%s must be > 0" % args[i])
             i += 2
         elif args[i].startswith("-"):
-            fail("unknown option '%s' (usage: DETAIL.csv OUT_DIR [--chunk-s S] [--tol-um U])" % args[i])
+            fail("unknown option '%s' (usage: DETAIL.csv OUT_DIR [--chunk-s S] [--tol-um U] [--history FILE [--chunk-steps N]])" % args[i])
         else:
             pos.append(args[i])
             i += 1
@@ -72,7 +89,10 @@ def main(argv):
         if not steps[k][0] > steps[k - 1][0]:
             fail("%s line %d: load %.4g kPa does not increase" % (src, k + 2, steps[k][0]))
 
-    for name in ("load_settlement.csv", "failure.json"):
+    course = first = None
+    if history is not None:
+        course, first = hold_courses(src, rows, steps, history, opts)
+    for name in ("load_settlement.csv", "failure.json") + (("hold_course.csv",) if course is not None else ()):
         if os.path.exists(os.path.join(out, name)):
             fail("%s already exists; not replaced" % os.path.join(out, name))
     at_rest = [dz < opts["--tol-um"] for (_, _, dz, _) in steps]
@@ -83,16 +103,73 @@ def main(argv):
     try:
         os.makedirs(out, exist_ok=True)
         with open(os.path.join(out, "load_settlement.csv"), "w") as f:
-            f.write("load_kPa,settlement_mm,hold_s,converged\n")
-            for (p, s, _, ch), ok in zip(steps, at_rest):
-                f.write("%.3f,%.4f,%.3f,%d\n" % (p, s, ch * opts["--chunk-s"], 1 if ok else 0))
+            f.write("load_kPa,settlement_mm,hold_s,converged%s\n" % (",first_chunk_mm,first_chunk_s" if first else ""))
+            for k, ((p, s, _, ch), ok) in enumerate(zip(steps, at_rest)):
+                f.write("%.3f,%.4f,%.3f,%d" % (p, s, ch * opts["--chunk-s"], 1 if ok else 0))
+                f.write(",%.5f,%.6g\n" % (first[k], opts["--chunk-s"]) if first else "\n")
+        if course is not None:
+            with open(os.path.join(out, "hold_course.csv"), "w") as f:
+                f.write("load_kPa,time_s,drop_mm\n")
+                for p, t, d in course:
+                    f.write("%.3f,%.6g,%.5f\n" % (p, t, d))
         with open(os.path.join(out, "failure.json"), "w") as f:
             f.write(json.dumps(failure) + "\n")
     except OSError as e:
         fail("%s: %s" % (e.filename or out, e.strerror))
+    if course is not None:
+        print("%s: hold_course.csv, %d readings over %d steps" % (out, len(course), len({p for p, _, _ in course})))
     moving = sum(1 for ok in at_rest[:-1] if not ok)
     print("%s: %d load steps, %.3f-%.3f kPa, %d steps before the last not at rest (converged = 0); failure %s"
           % (out, len(steps), steps[0][0], steps[-1][0], moving, json.dumps(failure)))
+
+
+def hold_courses(src, rows, steps, history, opts):
+    """The readings of each step's hold from the footing history, and each step's drop one chunk in."""
+    for c in ("end_step", "z_bottom_m"):
+        if c not in rows[0]:
+            fail("%s: no column '%s' (--history needs end_step and z_bottom_m)" % (src, c))
+    try:
+        end = [int(r["end_step"]) for r in rows]
+        zb = [float(r["z_bottom_m"]) for r in rows]
+    except (TypeError, ValueError):
+        fail("%s: a value of end_step/z_bottom_m is not a number" % src)
+    samples = []
+    try:
+        with open(history) as f:
+            for n, line in enumerate(f, start=1):
+                cells = line.split()
+                if not cells or line.startswith("#") or cells[0] == "step":
+                    continue
+                try:
+                    samples.append((int(cells[0]), float(cells[1])))
+                except (IndexError, ValueError):
+                    fail("%s line %d: '%s' is not 'step zbottom Fz'" % (history, n, line.strip()))
+    except OSError as e:
+        fail("%s: %s" % (history, e.strerror))
+    samples.sort()
+    dt = opts["--chunk-s"] / opts["--chunk-steps"]
+    course, first = [], [0.0]
+    for k in range(1, len(steps)):
+        start = end[k] - steps[k][3] * int(opts["--chunk-steps"])
+        if start != end[k - 1]:
+            fail("%s line %d: the hold starts at step %d (end_step %d less %d chunks of %d), not at the previous step's end %d"
+                 % (src, k + 2, start, end[k], steps[k][3], int(opts["--chunk-steps"]), end[k - 1]))
+        pts = [((s - start) * dt, (zb[k - 1] - z) * 1e3) for s, z in samples if start < s <= end[k]]
+        if not pts:
+            fail("%s: no sample between steps %d and %d (the hold at %.4g kPa)" % (history, start, end[k], steps[k][0]))
+        if pts[-1][0] < steps[k][3] * opts["--chunk-s"] - 1e-12:   # the hold's end, from DETAIL.csv, when not sampled
+            pts.append((steps[k][3] * opts["--chunk-s"], (zb[k - 1] - zb[k]) * 1e3))
+        course += [(steps[k][0], t, d) for t, d in pts]
+        # the drop one chunk in, interpolated from (0, 0)
+        t1, prev = opts["--chunk-s"], (0.0, 0.0)
+        for t, d in pts:
+            if t >= t1:
+                first.append(prev[1] + (t1 - prev[0]) / (t - prev[0]) * (d - prev[1]))
+                break
+            prev = (t, d)
+        else:
+            first.append(pts[-1][1])
+    return course, first
 
 
 if __name__ == "__main__":

@@ -1492,15 +1492,16 @@ void write_pseudo_course(const fs::path& dir, const gap::RunResult& run, double 
   const auto& c = run.curve;
   if (c.course.size() != c.load_kPa.size())
     throw InputError("demlab gap selftest: --hold-course: the hidden run " + run.dir + " has no hold courses (its results.h5 lacks /hold_course)");
-  std::normal_distribution<double> nd(0.0, error_mm);
+  std::normal_distribution<double> nd(0.0, error_mm > 0 ? error_mm : 1.0);
+  const auto err = [&] { return error_mm > 0 ? nd(rng) : 0.0; };
   std::ostringstream csv;
   csv << "load_kPa,time_s,drop_mm\n";
   for (std::size_t k = 1; k < c.load_kPa.size(); ++k) {
-    const double start = nd(rng);
+    const double start = err();
     const gap::HoldCourse& h = c.course[k];
     for (std::size_t i = 0; i < h.time_s.size(); ++i) {
       char b[128];
-      std::snprintf(b, sizeof b, "%.4f,%.6g,%.5f\n", c.load_kPa[k], h.time_s[i], h.drop_mm[i] + nd(rng) - start);
+      std::snprintf(b, sizeof b, "%.4f,%.6g,%.5f\n", c.load_kPa[k], h.time_s[i], h.drop_mm[i] + err() - start);
       csv << b;
     }
   }
@@ -1930,7 +1931,10 @@ int cmd_gap_observations(const Args& a) {
   const gap::Observations obs = gap::read_observations(dir);
   for (const auto& w : obs.warnings) std::fprintf(stderr, "demlab gap observations: warning: %s\n", w.c_str());
   const std::vector<gap::Feature> f = gap::make_features(obs, gap::parse_holdout(spec));
-  const auto with_course = std::count_if(obs.curve.course.begin(), obs.curve.course.end(), [](const gap::HoldCourse& h) { return !h.time_s.empty(); });
+  // the steps after the zero (the placement's hold is never compared) with readings
+  const auto with_course = obs.curve.course.empty() ? std::ptrdiff_t{0}
+                                                    : std::count_if(obs.curve.course.begin() + 1, obs.curve.course.end(),
+                                                                    [](const gap::HoldCourse& h) { return !h.time_s.empty(); });
   std::printf("demlab gap observations: %s (%s): %zu load steps (%td with a hold course), %zu field(s), %zu photoelastic image(s), %s; %zu rows, --holdout %s\n",
               dir.c_str(), obs.source.c_str(), obs.curve.load_kPa.size(), with_course, obs.fields.size(), obs.images.size(),
               obs.chains ? "chain statistics" : "no chain statistics", f.size(), spec.c_str());

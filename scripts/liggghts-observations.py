@@ -125,6 +125,8 @@ def main(argv):
 
 def hold_courses(src, rows, steps, history, opts):
     """The readings of each step's hold from the footing history, and each step's drop one chunk in."""
+    if opts["--chunk-steps"] != int(opts["--chunk-steps"]):
+        fail("--chunk-steps must be a whole number of steps: %g" % opts["--chunk-steps"])
     for c in ("end_step", "z_bottom_m"):
         if c not in rows[0]:
             fail("%s: no column '%s' (--history needs end_step and z_bottom_m)" % (src, c))
@@ -147,6 +149,9 @@ def hold_courses(src, rows, steps, history, opts):
     except OSError as e:
         fail("%s: %s" % (history, e.strerror))
     samples.sort()
+    for a, b in zip(samples, samples[1:]):
+        if a[0] == b[0]:
+            fail("%s: step %d appears twice (a history appended by a rerun?)" % (history, a[0]))
     dt = opts["--chunk-s"] / opts["--chunk-steps"]
     course, first = [], [0.0]
     for k in range(1, len(steps)):

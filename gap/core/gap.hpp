@@ -146,8 +146,8 @@ struct Feature {
 // course-share rows at 2, 4 and 8 times the course's base window W (course_base_s), again one for the
 // fitted and one for the held-out steps at each: the interquartile mean over the same steps of the
 // share of the step's final drop reached by then (course_share_at), which follows the tail of the
-// settlement where a viscous liquid slows it, long after the first window (a dry bed is at 0.99 of
-// its drop after 4 chunks of the reduced box, one under 0.88 Pa s at about 0.7); the failure load
+// settlement where a viscous liquid slows it, long after the first window (a dry bed is at 0.98 of
+// its drop after 4 chunks of the reduced box, one under 0.88 Pa s at 0.68); the failure load
 // when an interval is known; and for every field observation, one shear_strain row per region of the box with at least 3 observed cells (the
 // cells' mean; held out when its load is among the held-out steps' or above); for every photoelastic
 // image, one g2_share row per region with at least 3 pixels (the share of the image's G² in it; held

@@ -217,7 +217,10 @@ void read_course_h5(const fs::path& path, Curve& c) {
       throw InputError(path.string() + ": /hold_course/index row " + std::to_string(r) + " = " + std::to_string(k) + " is not a step of load_settlement.csv (" +
                        std::to_string(c.load_kPa.size()) + " steps)");
     HoldCourse& h = c.course[static_cast<std::size_t>(k)];
-    if (!(t.values[r] > (h.time_s.empty() ? 0.0 : h.time_s.back())))
+    if (!(t.values[r] > 0))
+      throw InputError(path.string() + ": /hold_course/time_s row " + std::to_string(r) + " = " + std::to_string(t.values[r]) +
+                       " must be > 0 (the time since the step began)");
+    if (!h.time_s.empty() && !(t.values[r] > h.time_s.back()))
       throw InputError(path.string() + ": /hold_course/time_s row " + std::to_string(r) + " does not increase within step " + std::to_string(static_cast<long>(k)));
     h.time_s.push_back(t.values[r]);
     h.drop_mm.push_back(d.values[r]);

@@ -136,8 +136,15 @@ try:
     check(not os.path.exists(os.path.join(tmp, "h2")), "history without a hold's samples: the output folder was made")
     rc, msg = run(detail, os.path.join(tmp, "h3"), "--history", hist)
     check(rc == 2 and "no sample between steps 24000 and 25500 (the hold at 6.867 kPa)" in msg, "case a with a foreign history: exit %d: %s" % (rc, msg))
-    rc, msg = run(bad, os.path.join(tmp, "h4"), "--history", os.path.join(tmp, "nohistory.txt"))
-    check(rc == 2, "missing history: exit %d: %s" % (rc, msg))
+    rc, msg = run(hist_detail, os.path.join(tmp, "h4"), "--history", os.path.join(tmp, "nohistory.txt"))
+    check(rc == 2 and "nohistory.txt" in msg, "missing history: exit %d: %s" % (rc, msg))
+    check(not os.path.exists(os.path.join(tmp, "h4")), "missing history: the output folder was made")
+    with open(hist, "w") as f:
+        f.write("step zbottom Fz_N\n1100 0.0799 1\n1100 0.0799 1\n")
+    rc, msg = run(hist_detail, os.path.join(tmp, "h6"), "--history", hist)
+    check(rc == 2 and "step 1100 appears twice" in msg, "a history with a repeated step: exit %d: %s" % (rc, msg))
+    rc, msg = run(hist_detail, os.path.join(tmp, "h7"), "--history", hist, "--chunk-steps", "2.5")
+    check(rc == 2 and "--chunk-steps must be a whole number" in msg, "fractional --chunk-steps: exit %d: %s" % (rc, msg))
     with open(hist, "w") as f:
         f.write("step zbottom Fz_N\n0 x 1\n")
     rc, msg = run(hist_detail, os.path.join(tmp, "h5"), "--history", hist)

@@ -103,6 +103,12 @@ TEST(HoldCourse, ReadFromARunsResultsFile) {
   EXPECT_NE(error_of([&] { read_run(d.string()); }).find("/hold_course/index row 5 = 7.000000 is not a step of load_settlement.csv (2 steps)"),
             std::string::npos);
   fs::remove(d / "results.h5");
+  {
+    h5::ResultsFile h((d / "results.h5").string(), h5::ResultsFile::Mode::kCreate);
+    h.append_row("/hold_course", {{"index", 1}, {"chunk", 1}, {"time_s", 0.0}, {"drop_mm", 0.0}});
+  }
+  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("/hold_course/time_s row 0 = 0.000000 must be > 0"), std::string::npos);
+  fs::remove(d / "results.h5");
   EXPECT_TRUE(read_run(d.string()).curve.course.empty()) << "a run of an older demlab: no courses, no error";
 }
 

@@ -339,9 +339,9 @@ RunResult read_run(const std::string& dir) {
   RunResult r;
   r.dir = dir;
   r.curve = read_curve(fs::path(dir) / "load_settlement.csv", false);
-  read_course_h5(fs::path(dir) / "results.h5", r.curve);
   const JsonValue j = read_json_file((fs::path(dir) / "summary.json").string());
   if (!j.bool_or("complete", false)) throw InputError(dir + "/summary.json: the run is not complete");
+  read_course_h5(fs::path(dir) / "results.h5", r.curve);
   r.failure = failure_of_summary(j);
   r.last_load_kPa = j.number_or("last_load_kPa", r.curve.load_kPa.back());
   r.wall_time_s = j.number_or("wall_time_s", 0);
@@ -459,26 +459,27 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
   };
   // hold times (a hold after the observed failure is a collapse, ended by the stop rule, not by rest)
   if (!c.hold_s.empty()) step_group_rows("hold_time", 0.0, [&](std::size_t k) { return c.hold_s[k]; });
-  // early shares, over the steps whose increment stands out of the measurement noise
-  if (c.first_chunk_mm.size() == n) {
+  // A step's settlement stands out of the measurement noise when it is at least the settlement rows'
+  // noise floor and twice the increment's sigma; below that a share of it is noise
+  const auto stands_out = [&](std::size_t k, double drop_mm) {
     constexpr double kMinIncrement_mm = 0.02;   // the settlement rows' noise floor
+    const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
+    return drop_mm >= std::max(kMinIncrement_mm, 2.0 * sig);
+  };
+  // early shares, over the steps whose increment stands out
+  if (c.first_chunk_mm.size() == n) {
     step_group_rows("early_share", c.first_chunk_s, [&](std::size_t k) {
       const double inc = c.settlement_mm[k] - c.settlement_mm[k - 1];
-      const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
-      return inc >= std::max(kMinIncrement_mm, 2.0 * sig) ? c.first_chunk_mm[k] / inc : std::nan("");
+      return stands_out(k, inc) ? c.first_chunk_mm[k] / inc : std::nan("");
     });
   }
-  // course shares at 2, 4 and 8 base windows, over the steps whose final drop stands out of the
-  // measurement noise (the early share's rule, on the course's own final drop)
+  // course shares at 2, 4 and 8 base windows, over the steps whose final drop stands out
   if (c.course.size() == n && c.course_base_s > 0) {
-    constexpr double kMinIncrement_mm = 0.02;
     for (const double m_w : {2.0, 4.0, 8.0}) {
       const double t = m_w * c.course_base_s;
       step_group_rows("course_share", t, [&](std::size_t k) {
         const HoldCourse& hc = c.course[k];
-        const double sig = c.sigma_mm.empty() ? 0.0 : std::hypot(c.sigma_mm[k], c.sigma_mm[k - 1]);
-        if (hc.drop_mm.empty() || !(hc.drop_mm.back() >= std::max(kMinIncrement_mm, 2.0 * sig))) return std::nan("");
-        return course_share_at(hc, t);
+        return !hc.drop_mm.empty() && stands_out(k, hc.drop_mm.back()) ? course_share_at(hc, t) : std::nan("");
       });
     }
   }
@@ -608,6 +609,23 @@ double interquartile_mean_se(std::vector<double> v) {
 }
 
 namespace {
+// The interquartile mean of a run's per-step share (`share` of a step index: NaN where it has none) at
+// the row's step loads; its last 3 steps with a share when it failed before them; 0 when it has none.
+double mean_share_over_steps(const Feature& row, const Curve& c, const std::function<double(std::size_t)>& share) {
+  std::vector<double> v;
+  for (double p : row.step_loads_kPa) {
+    const double tol = 1e-6 * std::max(1.0, p);
+    const auto it = std::lower_bound(c.load_kPa.begin(), c.load_kPa.end(), p - tol);
+    if (it == c.load_kPa.end() || *it > p + tol || it == c.load_kPa.begin()) continue;
+    const double x = share(static_cast<std::size_t>(it - c.load_kPa.begin()));
+    if (std::isfinite(x)) v.push_back(x);
+  }
+  if (v.empty())   // failed before the row's loads: its last 3 steps with a share
+    for (std::size_t t = c.load_kPa.size() - 1; t >= 1 && v.size() < 3; --t)
+      if (const double x = share(t); std::isfinite(x)) v.push_back(x);
+  return v.empty() ? 0.0 : interquartile_mean(v);
+}
+
 // The run's early share at the row's step loads: each step's first-chunk drop over its increment, for
 // the steps that came to rest with a positive increment; its last 3 such steps when it failed before
 // the row's loads; 0 when it has none (it never came to rest after settling).
@@ -624,23 +642,11 @@ double early_share(const Feature& row, const RunResult& run) {
   if (row.window_s > 0 && !(c.first_chunk_s >= 0.5 * row.window_s && c.first_chunk_s <= 2.0 * row.window_s))
     throw InputError("the observations' first-window drops are over " + std::to_string(row.window_s) + " s, the run " + who +
                      "'s over its hold chunk of " + std::to_string(c.first_chunk_s) + " s; give first_chunk_mm over the model's chunk ([hold] chunk_steps x [time] step)");
-  const auto share = [&](std::size_t s) {
+  return mean_share_over_steps(row, c, [&](std::size_t s) {
     const double inc = c.settlement_mm[s] - c.settlement_mm[s - 1];
     const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
     return rest && inc > 0 ? c.first_chunk_mm[s] / inc : std::nan("");
-  };
-  std::vector<double> v;
-  for (double p : row.step_loads_kPa) {
-    const double tol = 1e-6 * std::max(1.0, p);
-    const auto it = std::lower_bound(c.load_kPa.begin(), c.load_kPa.end(), p - tol);
-    if (it == c.load_kPa.end() || *it > p + tol || it == c.load_kPa.begin()) continue;
-    const double x = share(static_cast<std::size_t>(it - c.load_kPa.begin()));
-    if (std::isfinite(x)) v.push_back(x);
-  }
-  if (v.empty())   // failed before the row's loads: its last 3 steps with a share
-    for (std::size_t t = c.load_kPa.size() - 1; t >= 1 && v.size() < 3; --t)
-      if (const double x = share(t); std::isfinite(x)) v.push_back(x);
-  return v.empty() ? 0.0 : interquartile_mean(v);
+  });
 }
 
 // The run's course share at the row's time and step loads: course_share_at of each step's course, for
@@ -651,22 +657,10 @@ double course_share(const Feature& row, const RunResult& run) {
   if (c.course.size() != c.load_kPa.size() || c.load_kPa.size() < 2)
     throw InputError("the observations give hold courses (hold_course.csv) but the run " + (run.dir.empty() ? std::string("compared") : run.dir) +
                      " has none (its results.h5 lacks /hold_course)");
-  const auto share = [&](std::size_t s) {
+  return mean_share_over_steps(row, c, [&](std::size_t s) {
     const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
     return rest ? course_share_at(c.course[s], row.window_s) : std::nan("");
-  };
-  std::vector<double> v;
-  for (double p : row.step_loads_kPa) {
-    const double tol = 1e-6 * std::max(1.0, p);
-    const auto it = std::lower_bound(c.load_kPa.begin(), c.load_kPa.end(), p - tol);
-    if (it == c.load_kPa.end() || *it > p + tol || it == c.load_kPa.begin()) continue;
-    const double x = share(static_cast<std::size_t>(it - c.load_kPa.begin()));
-    if (std::isfinite(x)) v.push_back(x);
-  }
-  if (v.empty())
-    for (std::size_t t = c.load_kPa.size() - 1; t >= 1 && v.size() < 3; --t)
-      if (const double x = share(t); std::isfinite(x)) v.push_back(x);
-  return v.empty() ? 0.0 : interquartile_mean(v);
+  });
 }
 }  // namespace
 

@@ -194,7 +194,7 @@ struct Settings {
   int confirm = 3;   // --confirm, default --leaders
   int max_search = 3;   // search rounds: the screen's one step, the profile's minimum, a refinement
   int mean_steps = 1;   // --mean-steps: rounds of the seed-mean step after the confirmation (0: none)
-  int leader_steps = 2;   // --leader-steps: rounds of the leader's response-model step or bracket (0: the model is not used)
+  int leader_steps = 2;   // --leader-steps: rounds of each confirmed candidate's response-model step or bracket (0: the model is not used)
   std::vector<std::pair<std::string, double>> hypotheses;   // --evaluate NAME=VALUE,...: run on every seed, judged, not fitted
   std::vector<std::pair<std::string, std::string>> common;   // overrides of every run (--max-kPa)
   std::string cap_spec = "none";
@@ -225,7 +225,7 @@ struct CandidateResult {
     std::string rule;   // "picture" (the first round) or "line" (gap::line_search_step)
   };
   std::vector<MeanStep> mean_steps;
-  // the leader's response model (phase 5, gap::fit_response): per round, the model's minimum and
+  // the response model (phase 5, gap::fit_response; every confirmed candidate): per round, the model's minimum and
   // whether it was run on every seed; then the magnitude and interval it gives
   struct LeaderStep {
     double magnitude = 0, promised_fit_chi2 = 0, gain = 0;   // for a bracket: the model's minimum's promise and gain
@@ -627,9 +627,11 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // not the mean's (every drag of the selftest came out 25-31 % short). For every confirmed candidate,
   // the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and at the
   // confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step). It is run on
-  // every seed where the picture promises a fitted-row chi2 at least 1 lower and the candidate would
-  // then be admissible (a step cannot change the verdict otherwise), and kept when its seed mean fits
-  // the fitted rows better. The interval is then the picture's.
+  // every seed where the picture promises a fitted-row chi2 at least 1 lower, and kept when its seed
+  // mean fits the fitted rows better. The interval is then the picture's. (Until 2026-12-20, fourth
+  // session, only where the promise would make the candidate admissible: the promise is local, and
+  // selftest trial 7 with hold courses never ran drag's 0.515, promised 71.2 against the leader's 39.6,
+  // while the hidden 0.88 fits 40.4.)
   // The picture is judged with the packings' spread in their response to the candidate added to the
   // noise (gap::with_response_spread, from the confirmation's seeds against the baseline's): away from
   // the magnitudes run on every seed it is seed 0's response, which departs from the mean's by that much.
@@ -657,17 +659,6 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         gain_of.push_back(std::isfinite(ls.eta) ? x.chi2_train - ls.promise : 0.0);
       }
     }
-    // admissible with the promised fits (each candidate at the better of now and its promise), against
-    // the others' promises in the picture's round and against their current fits in the line search's
-    // (its promises are rough, and one candidate's floor of 0 would otherwise bar every other)
-    std::vector<double> optimistic;
-    for (std::size_t q = 0; q < conf_ids.size(); ++q) optimistic.push_back(std::min(d.cands[conf_ids[q]].chi2_train, promised_of[q]));
-    std::vector<bool> could(conf_ids.size());
-    for (std::size_t q = 0; q < conf_ids.size(); ++q) {
-      std::vector<double> fits;
-      for (std::size_t u = 0; u < conf_ids.size(); ++u) fits.push_back(u == q || round == 0 ? optimistic[u] : d.cands[conf_ids[u]].chi2_train);
-      could[q] = gap::fits_about_as_well(fits, dof_train)[q];
-    }
     std::vector<std::pair<int, double>> step;
     for (std::size_t q = 0; q < conf_ids.size(); ++q) {
       const int c = conf_ids[q];
@@ -675,7 +666,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const double tol = 0.02 * (x.cand.hi - x.cand.lo);
       bool near = !std::isfinite(eta_of[q]);
       for (const auto& e : means[c]) near = near || std::fabs(e.first - eta_of[q]) < tol;
-      const bool go = could[q] && !near && gain_of[q] >= 1.0;
+      const bool go = !near && gain_of[q] >= 1.0;
       x.mean_steps.push_back({eta_of[q], promised_of[q], std::nan(""), go, false, round == 0 ? "picture" : "line"});
       if (go) step.push_back({c, eta_of[q]});
     }
@@ -734,116 +725,152 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     }
   }
 
-  // phase 5: the leader's response model. The seed means the steps above compare are each three
-  // packings' chaotic responses; one magnitude's mean can fit better than its neighbours' by chance, and
-  // a search through them stops there (selftest trial 5: drag 0.431 against a true 0.725). The leader,
-  // the confirmed candidate the verdict would name now, gets a line through all its runs and the
-  // baseline's instead (gap::fit_response, seed offsets and one slope per row), with the line's own
-  // prediction variance in the noise. The line is local: its runs are those between the magnitudes run
-  // on every seed next to the current one on either side (the window). Its minimum within the window,
-  // widened by half its span on either side, is run on every seed when no magnitude run on every seed
-  // lies within 2 % of the range of it and the model promises a fitted-row chi2 at least 1 lower
-  // (--leader-steps rounds, default 2); the window then takes it in. A round that does not step runs the
-  // bracket once instead when the minimum is the outermost magnitude run on every seed (gap::bracket_step).
-  // The leader's magnitude is then the model's minimum within the window, its prediction the model's
-  // seed mean there and its interval the model's profile over the widened window.
+  // phase 5: each confirmed candidate's response model. The seed means the steps above compare are each
+  // three packings' chaotic responses; one magnitude's mean can fit better than its neighbours' by
+  // chance, and a search through them stops there (selftest trial 5: drag 0.431 against a true 0.725).
+  // Every confirmed candidate gets a line through all its runs and the baseline's instead
+  // (gap::fit_response, seed offsets and one slope per row), with the line's own prediction variance in
+  // the noise, before the verdict compares them: a candidate the verdict would not name now is searched
+  // as far as its rows point, like the one it would (until 2026-12-20, fourth session, the leader alone:
+  // selftest trial 7 with hold courses named rolling resistance, fitted-row chi2 39.6, while drag stood
+  // at 0.325 Pa s with 76.7 and the hidden 0.88 fits 40.4 on the same seeds). The line is local: its
+  // runs are those between the magnitudes run on every seed next to the current one on either side (the
+  // window). Its minimum within the window, widened by half its span on either side, is run on every
+  // seed when no magnitude run on every seed lies within 2 % of the range of it and the model promises
+  // a fitted-row chi2 at least 1 lower (--leader-steps rounds, default 2); the window then takes it in.
+  // A round that does not step runs the bracket once instead when the minimum is the outermost
+  // magnitude run on every seed (gap::bracket_step). A round's runs of every candidate go to the
+  // executor together. A candidate's magnitude is then the model's minimum within the window, its
+  // prediction the model's seed mean there and its interval the model's profile over the widened window.
   if (st.leader_steps > 0) {
-    std::vector<int> conf_now;
-    for (std::size_t c = 0; c < d.cands.size(); ++c)
-      if (d.cands[c].confirmed) conf_now.push_back(static_cast<int>(c));
-    if (!conf_now.empty()) {
-      const int c = by_verdict(conf_now, admissible(conf_now)).front();
-      CandidateResult& x = d.cands[c];
-      const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
-      // the window: the magnitudes run on every seed next to the current one on either side (the
-      // response can bend: drag's settlements saturate above about 0.25 Pa s while its holds keep
-      // growing, and one line from 0 to 0.8 Pa s put trial 7's drag at 0.32-0.35 against a true 0.88)
-      const auto magnitudes = [&] {   // those run on every seed, the baseline's included
-        std::vector<double> all;
-        for (const auto& e : means[c]) all.push_back(e.first);
-        return all;
-      };
-      const auto window_of = [&](double at) { return gap::window_around(magnitudes(), at); };
-      const auto model_of = [&](double w0, double w1) {
-        const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
-        std::vector<gap::ResponseRun> rr;
-        if (inside(x.cand.baseline))
-          for (int k = 0; k < st.seeds; ++k) rr.push_back({x.cand.baseline, k, d.base_seeds[static_cast<std::size_t>(k)]});
-        for (const auto& [id, t] : d.tags)
-          if (t.candidate == x.cand.name && t.seed < st.seeds && inside(t.magnitude)) rr.push_back({t.magnitude, t.seed, rows(id)});
-        return gap::fit_response(rr, st.seeds, x.cand.baseline, span);
-      };
-      try {
-        auto [w0, w1] = window_of(x.fitted);
-        double current = x.fitted;   // the magnitude a round's promise is measured from
-        bool bracketed = false;      // the bracket is made once
-        for (int round = 0; round < st.leader_steps; ++round) {
-          const gap::ResponseModel m = model_of(w0, w1);
-          const double w = w1 - w0;
-          const gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, w0 - 0.5 * w), std::min(x.cand.hi, w1 + 0.5 * w));
-          const double now = gap::chi2(d.observed - m.predict(current), m.noise_at(d.noise, current), d.train);
+    // one candidate's search: its window, the magnitude a round's promise is measured from, whether
+    // its bracket was made (once) and whether it is over
+    struct ModelSearch {
+      int c = 0;
+      double w0 = 0, w1 = 0, current = 0;
+      bool bracketed = false, over = false, failed = false;
+      CandidateResult::LeaderStep ls;   // this round's
+      gap::Bracket br;                  // this round's
+      std::vector<std::string> ids;     // this round's runs, one per seed
+    };
+    const auto magnitudes = [&](int c) {   // those run on every seed, the baseline's included
+      std::vector<double> all;
+      for (const auto& e : means[c]) all.push_back(e.first);
+      return all;
+    };
+    const auto model_of = [&](const CandidateResult& x, double w0, double w1) {
+      const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
+      std::vector<gap::ResponseRun> rr;
+      if (inside(x.cand.baseline))
+        for (int k = 0; k < st.seeds; ++k) rr.push_back({x.cand.baseline, k, d.base_seeds[static_cast<std::size_t>(k)]});
+      for (const auto& [id, t] : d.tags)
+        if (t.candidate == x.cand.name && t.seed < st.seeds && inside(t.magnitude)) rr.push_back({t.magnitude, t.seed, rows(id)});
+      return gap::fit_response(rr, st.seeds, x.cand.baseline, x.cand.hi - x.cand.lo);
+    };
+    const auto not_used = [&](ModelSearch& s, const std::invalid_argument& e) {
+      std::printf("demlab gap: response model not used for %s: %s\n", d.cands[s.c].cand.name.c_str(), e.what());
+      std::fflush(stdout);
+      s.over = s.failed = true;
+    };
+    std::vector<ModelSearch> searches;
+    for (std::size_t c = 0; c < d.cands.size(); ++c) {
+      if (!d.cands[c].confirmed) continue;
+      ModelSearch s;
+      s.c = static_cast<int>(c);
+      s.current = d.cands[c].fitted;
+      std::tie(s.w0, s.w1) = gap::window_around(magnitudes(s.c), s.current);
+      searches.push_back(s);
+    }
+    for (int round = 0; round < st.leader_steps; ++round) {
+      std::vector<std::string> batch;
+      for (auto& s : searches) {
+        if (s.over) continue;
+        CandidateResult& x = d.cands[s.c];
+        const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
+        try {
+          const gap::ResponseModel m = model_of(x, s.w0, s.w1);
+          const double w = s.w1 - s.w0;
+          const gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, s.w0 - 0.5 * w), std::min(x.cand.hi, s.w1 + 0.5 * w));
+          const double now = gap::chi2(d.observed - m.predict(s.current), m.noise_at(d.noise, s.current), d.train);
           bool near = false;
-          for (const auto& e : means[c]) near = near || std::fabs(e.first - p.best) < tol;
-          CandidateResult::LeaderStep ls;
-          ls.magnitude = p.best, ls.promised_fit_chi2 = p.chi2_min, ls.gain = now - p.chi2_min;
-          ls.run = !near && ls.gain >= 1.0;
+          for (const auto& e : means[s.c]) near = near || std::fabs(e.first - p.best) < tol;
+          s.ls = CandidateResult::LeaderStep{};
+          s.ls.magnitude = p.best, s.ls.promised_fit_chi2 = p.chi2_min, s.ls.gain = now - p.chi2_min;
+          s.ls.run = !near && s.ls.gain >= 1.0;
           // the bracket: a round that does not step, with the model's minimum at or beyond the
           // outermost magnitude run on every seed on the side away from the baseline, has no run that
           // bounds the minimum there. A line through runs below a response that bends points short
           // (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where the seed means fit
           // 15.5 at 0.530 and 11.5 at 0.806), so one magnitude further is run, once (gap::bracket_step)
-          gap::Bracket br;
-          if (!ls.run && !bracketed) {
-            br = gap::bracket_step(magnitudes(), p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
-            if (br.made()) {
-              ls.rule = "bracket";
-              ls.model_minimum = p.best;
-              ls.magnitude = br.step;
-              ls.edge = br.edge;
-              ls.run = bracketed = true;
+          s.br = gap::Bracket{};
+          if (!s.ls.run && !s.bracketed) {
+            s.br = gap::bracket_step(magnitudes(s.c), p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
+            if (s.br.made()) {
+              s.ls.rule = "bracket";
+              s.ls.model_minimum = p.best;
+              s.ls.magnitude = s.br.step;
+              s.ls.edge = s.br.edge;
+              s.ls.run = s.bracketed = true;
             }
           }
-          if (!ls.run) {
-            x.leader_steps.push_back(ls);
-            break;
-          }
-          const double eta = ls.magnitude;
-          if (br.made())
-            std::printf("demlab gap: leader's bracket: %s minimum at %.4g, at the outermost magnitude run on every seed (%.4g); running %.4g\n",
-                        x.cand.name.c_str(), p.best, br.edge, eta);
-          else
-            std::printf("demlab gap: leader's response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), current, eta);
-          std::fflush(stdout);
-          std::vector<std::string> ids3;
-          for (int k = 0; k < st.seeds; ++k) ids3.push_back(add_run(&x.cand, eta, k));
-          cache.run(ids3, "leader's step, round " + std::to_string(round + 1));
-          std::vector<VectorXd> ys;
-          for (const auto& id : ids3) ys.push_back(rows(id)), x.runs.push_back(id);
-          if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
-          means[c].push_back({eta, mean_of(ys)});
-          x.all_seeds.push_back(eta);
-          if (br.made()) {
-            // the window: beyond the edge when the step's seed mean fits the fitted rows better than
-            // the edge's, else across it (around the edge: its inner neighbour to the step)
-            ls.fit_chi2 = gap::chi2(d.observed - means[c].back().second, d.noise, d.train);
-            for (const auto& e : means[c])
-              if (e.first == br.edge) ls.edge_fit_chi2 = gap::chi2(d.observed - e.second, d.noise, d.train);
-            const bool beyond = ls.fit_chi2 < ls.edge_fit_chi2;
-            ls.window = beyond ? "beyond" : "across";
-            current = beyond ? eta : br.edge;
-            std::tie(w0, w1) = window_of(current);
-          } else {
-            // the window takes the new magnitude in; a later round looks around it
-            current = eta;
-            w0 = std::min(w0, eta), w1 = std::max(w1, eta);
-            if (round + 1 < st.leader_steps) std::tie(w0, w1) = window_of(eta);
-          }
-          x.leader_steps.push_back(ls);
+        } catch (const std::invalid_argument& e) {
+          not_used(s, e);
+          continue;
         }
-        const gap::ResponseModel m = model_of(w0, w1);
-        const double w = w1 - w0;
-        const gap::Profile inside = gap::response_profile(m, d.observed, d.noise, d.train, w0, w1);
-        gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, w0 - 0.5 * w), std::min(x.cand.hi, w1 + 0.5 * w));
+        if (!s.ls.run) {
+          x.leader_steps.push_back(s.ls);
+          s.over = true;
+          continue;
+        }
+        const double eta = s.ls.magnitude;
+        if (s.br.made())
+          std::printf("demlab gap: response model's bracket: %s minimum at %.4g, at the outermost magnitude run on every seed (%.4g); running %.4g\n",
+                      x.cand.name.c_str(), s.ls.model_minimum, s.br.edge, eta);
+        else
+          std::printf("demlab gap: response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), s.current, eta);
+        s.ids.clear();
+        for (int k = 0; k < st.seeds; ++k) s.ids.push_back(add_run(&x.cand, eta, k));
+        batch.insert(batch.end(), s.ids.begin(), s.ids.end());
+      }
+      std::fflush(stdout);
+      if (batch.empty()) break;
+      cache.run(batch, "response-model steps, round " + std::to_string(round + 1));
+      for (auto& s : searches) {
+        if (s.over) continue;
+        CandidateResult& x = d.cands[s.c];
+        const double eta = s.ls.magnitude;
+        std::vector<VectorXd> ys;
+        for (const auto& id : s.ids) ys.push_back(rows(id)), x.runs.push_back(id);
+        if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
+        means[s.c].push_back({eta, mean_of(ys)});
+        x.all_seeds.push_back(eta);
+        if (s.br.made()) {
+          // the window: beyond the edge when the step's seed mean fits the fitted rows better than
+          // the edge's, else across it (around the edge: its inner neighbour to the step)
+          s.ls.fit_chi2 = gap::chi2(d.observed - means[s.c].back().second, d.noise, d.train);
+          for (const auto& e : means[s.c])
+            if (e.first == s.br.edge) s.ls.edge_fit_chi2 = gap::chi2(d.observed - e.second, d.noise, d.train);
+          const bool beyond = s.ls.fit_chi2 < s.ls.edge_fit_chi2;
+          s.ls.window = beyond ? "beyond" : "across";
+          s.current = beyond ? eta : s.br.edge;
+          std::tie(s.w0, s.w1) = gap::window_around(magnitudes(s.c), s.current);
+        } else {
+          // the window takes the new magnitude in; a later round looks around it
+          s.current = eta;
+          s.w0 = std::min(s.w0, eta), s.w1 = std::max(s.w1, eta);
+          if (round + 1 < st.leader_steps) std::tie(s.w0, s.w1) = gap::window_around(magnitudes(s.c), eta);
+        }
+        x.leader_steps.push_back(s.ls);
+      }
+    }
+    for (auto& s : searches) {
+      if (s.failed) continue;
+      CandidateResult& x = d.cands[s.c];
+      try {
+        const gap::ResponseModel m = model_of(x, s.w0, s.w1);
+        const double w = s.w1 - s.w0;
+        const gap::Profile inside = gap::response_profile(m, d.observed, d.noise, d.train, s.w0, s.w1);
+        gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, s.w0 - 0.5 * w), std::min(x.cand.hi, s.w1 + 0.5 * w));
         x.before_model = x.fitted;
         x.fitted = inside.best;
         x.prediction = m.predict(x.fitted);
@@ -855,13 +882,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
         x.response_model = true;
         x.response_runs = m.runs;
         x.response_dof = m.dof;
-        x.response_window = {w0, w1};
-        update_figures();
+        x.response_window = {s.w0, s.w1};
       } catch (const std::invalid_argument& e) {
-        std::printf("demlab gap: leader's response model not used for %s: %s\n", x.cand.name.c_str(), e.what());
-        std::fflush(stdout);
+        not_used(s, e);
       }
     }
+    update_figures();
   }
 
   // the verdict
@@ -1081,14 +1107,14 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     return m;
   };
   for (const std::string stage : {"elastic", "approach", "failure"}) {
-    for (const std::string obsname : {"settlement", "hold_time", "early_share", "course_share", "failure_load", "shear_strain", "g2_share",
-                                       "chain_statistic"}) {
+    for (const std::string obsname : {"settlement", "hold_time", "early_share", "course_share", "course_spread", "failure_load", "shear_strain",
+                                       "g2_share", "chain_statistic"}) {
       const std::vector<bool> m = mask([&](const gap::Feature& f) { return f.stage == stage && f.observable == obsname; });
       if (std::none_of(m.begin(), m.end(), [](bool x) { return x; })) continue;
       j.begin_object();
       j.field("stage", stage);
       j.field("observable", obsname);
-      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" || obsname == "course_share" ? "1" : obsname == "shear_strain" ? "%" : obsname == "g2_share" ? "1" : obsname == "chain_statistic" ? "-" : "kPa"));
+      j.field("unit", std::string(obsname == "settlement" ? "mm" : obsname == "hold_time" ? "s" : obsname == "early_share" || obsname == "course_share" || obsname == "course_spread" ? "1" : obsname == "shear_strain" ? "%" : obsname == "g2_share" ? "1" : obsname == "chain_statistic" ? "-" : "kPa"));
       group_fields(m);
       j.end_object();
     }
@@ -1139,8 +1165,10 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.begin_object();
     j.field("observable", f.observable);
     j.field("load_kPa", f.load_kPa);
-    if (f.observable == "hold_time" || f.observable == "early_share" || f.observable == "course_share") j.field("load_from_kPa", f.load_from_kPa);
+    if (f.observable == "hold_time" || f.observable == "early_share" || f.observable == "course_share" || f.observable == "course_spread")
+      j.field("load_from_kPa", f.load_from_kPa);
     if (f.observable == "course_share") j.field("time_s", f.window_s);
+    if (f.observable == "course_spread") j.field("grid_s", f.window_s);
     if (f.observable == "shear_strain") j.field("region", f.region).field("field", f.field->name);
     if (f.observable == "g2_share") j.field("region", f.region).field("image", f.image->name);
     if (f.observable == "chain_statistic") j.field("statistic", f.statistic);
@@ -1942,7 +1970,11 @@ int cmd_gap_observations(const Args& a) {
   for (const auto& x : f) {
     char at[40];
     std::snprintf(at, sizeof at, "at %.4g ms", 1e3 * x.window_s);
-    const std::string what = !x.region.empty() ? x.region : !x.statistic.empty() ? x.statistic : x.observable == "course_share" ? at : "";
+    if (x.observable == "course_spread") std::snprintf(at, sizeof at, "on a %.4g ms grid", 1e3 * x.window_s);
+    const std::string what = !x.region.empty()                                                          ? x.region
+                             : !x.statistic.empty()                                                     ? x.statistic
+                             : x.observable == "course_share" || x.observable == "course_spread" ? at
+                                                                                                         : "";
     std::printf("  %-16s %-22s %10.4g %12.5g %10.3g  %s\n", x.observable.c_str(), what.c_str(), x.load_kPa, x.observed, x.sigma_obs,
                 x.held_out ? "held out" : "fitted");
   }

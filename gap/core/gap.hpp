@@ -40,6 +40,15 @@ struct HoldCourse {
 // when the course has no readings or its final drop is not positive.
 double course_share_at(const HoldCourse& h, double t_s);
 
+// The spread of a hold course in time: t75 / t25, the times at which it reaches three quarters and one
+// quarter of its final drop, read on a grid of `grid_s` (course_share_at at its multiples, linear between
+// them and from (0 s, 0)). Read on one grid, an observation and a run with finer readings of its own
+// are compared at one resolution. It does not depend on how fast the course is, only on its shape: an
+// exponential approach to rest read finely gives ln 4 / ln(4/3) = 4.82 whatever its time constant, a
+// course with a long tail (a bed that keeps creeping) more. NaN when the course has no readings, its
+// final drop is not positive, or grid_s <= 0.
+double course_spread_of(const HoldCourse& h, double grid_s);
+
 struct Curve {
   std::vector<double> load_kPa;
   std::vector<double> settlement_mm;   // from the first listed load (the paper's zero)
@@ -118,11 +127,12 @@ std::string missing_run_columns(const std::string& dir);
 // The observable vector
 
 struct Feature {
-  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "course_share" [1] | "failure_load" [kPa] | "shear_strain" [%] | "g2_share" [1] | "chain_statistic" [its own]
-  double load_kPa = 0;      // settlement: the load; hold_time, early_share, course_share: the group's last load; failure_load: the interval's midpoint
-  double load_from_kPa = 0; // hold_time, early_share, course_share: the group's first load
-  std::vector<double> step_loads_kPa;   // early_share, course_share: the loads of the steps it is taken over
-  double window_s = 0;                  // early_share: the observations' first window [s]; course_share: the time its share is read at [s]
+  std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "course_share" [1] | "course_spread" [1] | "failure_load" [kPa] | "shear_strain" [%] | "g2_share" [1] | "chain_statistic" [its own]
+  double load_kPa = 0;      // settlement: the load; hold_time, early_share, course_share, course_spread: the group's last load; failure_load: the interval's midpoint
+  double load_from_kPa = 0; // hold_time, early_share, course_share, course_spread: the group's first load
+  std::vector<double> step_loads_kPa;   // early_share, course_share, course_spread: the loads of the steps it is taken over
+  double window_s = 0;                  // early_share: the observations' first window [s]; course_share: the time its share is read at [s];
+                                        // course_spread: the grid its courses are read on [s] (the base window)
   std::string region;                   // shear_strain, g2_share: the region of the box (fields.hpp regions())
   std::shared_ptr<const StrainField> field;   // shear_strain: the field observation it is a region mean of
   std::shared_ptr<const PhotoelasticImage> image;   // g2_share: the photoelastic image it is a region's share of
@@ -147,7 +157,11 @@ struct Feature {
 // fitted and one for the held-out steps at each: the interquartile mean over the same steps of the
 // share of the step's final drop reached by then (course_share_at), which follows the tail of the
 // settlement where a viscous liquid slows it, long after the first window (a dry bed is at 0.98 of
-// its drop after 4 chunks of the reduced box, one under 0.88 Pa s at 0.68); the failure load
+// its drop after 4 chunks of the reduced box, one under 0.88 Pa s at 0.68); with them, course-spread
+// rows, one for the fitted and one for the held-out steps: the interquartile mean over the same steps of
+// course_spread_of on the grid of W, the course's shape whatever its pace (a viscous liquid's approach
+// to rest and a bed that keeps creeping can reach the same shares at 2, 4 and 8 windows: the reduced
+// box under 0.88 Pa s spreads 6.9-7.6, with CDT rolling resistance 10-15, dry 3.4-3.8); the failure load
 // when an interval is known; and for every field observation, one shear_strain row per region of the box with at least 3 observed cells (the
 // cells' mean; held out when its load is among the held-out steps' or above); for every photoelastic
 // image, one g2_share row per region with at least 3 pixels (the share of the image's G² in it; held
@@ -156,7 +170,7 @@ struct Feature {
 //
 // Which features the fit does not see. Default: the last third of the observed load steps ("last=0.333";
 // the failure load is fitted, since some effects show nowhere else). Items: last=F (fraction of the load steps), above=P (kPa),
-// an observable name (settlement, hold_time, early_share, course_share, failure_load, shear_strain, g2_share, chain_statistic), or none.
+// an observable name (settlement, hold_time, early_share, course_share, course_spread, failure_load, shear_strain, g2_share, chain_statistic), or none.
 struct Holdout {
   double last_fraction = 1.0 / 3.0;
   double above_kPa = -1;               // < 0: unused
@@ -175,7 +189,8 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h);
 // interquartile mean of the run's shares at the row's step loads (the steps whose increment is
 // positive and whose hold came to rest; its last 3 such steps when it failed before them); course
 // share = the same over course_share_at of the run's own courses at the row's time (its readings are
-// at its own chunk ends, so a candidate with a shorter time step is read at the same time). InputError
+// at its own chunk ends, so a candidate with a shorter time step is read at the same time); course
+// spread = the same over course_spread_of on the row's grid. InputError
 // when the observations have hold times, first-window drops or hold courses and the run has none, or when the
 // run's hold chunk is not within a factor of 2 of the observations' window (the run's own chunk is
 // used: a stiffer candidate's shorter time step shortens it).

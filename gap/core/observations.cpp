@@ -253,6 +253,20 @@ double course_share_at(const HoldCourse& h, double t_s) {
   return d / total;
 }
 
+double course_spread_of(const HoldCourse& h, double grid_s) {
+  if (!(grid_s > 0) || h.time_s.empty() || h.time_s.size() != h.drop_mm.size() || !(h.drop_mm.back() > 0)) return std::nan("");
+  // the time the course, read at the grid's points, first reaches share q (it is 1 from the last reading on)
+  const auto time_to = [&](double q) {
+    double before = 0;
+    for (long k = 1;; ++k) {
+      const double s = course_share_at(h, static_cast<double>(k) * grid_s);
+      if (s >= q) return (static_cast<double>(k - 1) + (q - before) / (s - before)) * grid_s;
+      before = s;
+    }
+  };
+  return time_to(0.75) / time_to(0.25);
+}
+
 Observations read_observations(const std::string& dir) {
   Observations o;
   o.path = dir;
@@ -381,11 +395,11 @@ Holdout parse_holdout(const std::string& spec) {
     } else if (item.rfind("above=", 0) == 0) {
       h.above_kPa = value(6);
       if (!(h.above_kPa > 0)) throw InputError("--holdout " + spec + ": above=P needs a number P > 0 kPa");
-    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "course_share" || item == "failure_load" || item == "shear_strain" ||
-               item == "g2_share" || item == "chain_statistic") {
+    } else if (item == "settlement" || item == "hold_time" || item == "early_share" || item == "course_share" || item == "course_spread" || item == "failure_load" ||
+               item == "shear_strain" || item == "g2_share" || item == "chain_statistic") {
       h.observables.push_back(item);
     } else {
-      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, course_share, failure_load, shear_strain, g2_share, chain_statistic or none");
+      throw InputError("--holdout " + spec + ": unknown item '" + item + "'; use last=F, above=P, settlement, hold_time, early_share, course_share, course_spread, failure_load, shear_strain, g2_share, chain_statistic or none");
     }
   }
   return h;
@@ -482,6 +496,11 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
         return !hc.drop_mm.empty() && stands_out(k, hc.drop_mm.back()) ? course_share_at(hc, t) : std::nan("");
       });
     }
+    // and the courses' spread, read on the grid of the base window
+    step_group_rows("course_spread", c.course_base_s, [&](std::size_t k) {
+      const HoldCourse& hc = c.course[k];
+      return !hc.drop_mm.empty() && stands_out(k, hc.drop_mm.back()) ? course_spread_of(hc, c.course_base_s) : std::nan("");
+    });
   }
   // field observations: a row per region with at least 3 observed cells; held out with the steps at
   // or above the first held-out step's load
@@ -652,14 +671,17 @@ double early_share(const Feature& row, const RunResult& run) {
 // The run's course share at the row's time and step loads: course_share_at of each step's course, for
 // the steps that came to rest with a positive final drop; its last 3 such steps when it failed before
 // the row's loads; 0 when it has none (it never came to rest after settling).
-double course_share(const Feature& row, const RunResult& run) {
+// course spread: course_spread_of on the row's grid, over the same steps.
+double course_statistic(const Feature& row, const RunResult& run) {
   const Curve& c = run.curve;
   if (c.course.size() != c.load_kPa.size() || c.load_kPa.size() < 2)
     throw InputError("the observations give hold courses (hold_course.csv) but the run " + (run.dir.empty() ? std::string("compared") : run.dir) +
                      " has none (its results.h5 lacks /hold_course)");
+  const bool spread = row.observable == "course_spread";
   return mean_share_over_steps(row, c, [&](std::size_t s) {
     const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
-    return rest ? course_share_at(c.course[s], row.window_s) : std::nan("");
+    if (!rest) return std::nan("");
+    return spread ? course_spread_of(c.course[s], row.window_s) : course_share_at(c.course[s], row.window_s);
   });
 }
 }  // namespace
@@ -689,8 +711,8 @@ Eigen::VectorXd predict(const std::vector<Feature>& f, const RunResult& run, dou
       y[static_cast<Eigen::Index>(k)] = interquartile_mean(h);
     } else if (f[k].observable == "early_share") {
       y[static_cast<Eigen::Index>(k)] = early_share(f[k], run);
-    } else if (f[k].observable == "course_share") {
-      y[static_cast<Eigen::Index>(k)] = course_share(f[k], run);
+    } else if (f[k].observable == "course_share" || f[k].observable == "course_spread") {
+      y[static_cast<Eigen::Index>(k)] = course_statistic(f[k], run);
     } else if (f[k].observable == "chain_statistic") {
       y[static_cast<Eigen::Index>(k)] = run_chain_statistic((fs::path(run.dir) / "results.h5").string(), f[k].load_kPa, f[k].statistic);
     } else if (f[k].observable == "g2_share") {
@@ -782,6 +804,7 @@ NoiseParts noise_parts(const std::vector<Feature>& f, const std::vector<Eigen::V
     const double floor = x.observable == "settlement"    ? 0.02 + 0.01 * std::fabs(x.observed)
                          : x.observable == "hold_time"   ? std::max(0.5 * hold_resolution_s, 0.05 * std::fabs(x.observed))
                          : x.observable == "early_share" || x.observable == "course_share" ? 0.02
+                         : x.observable == "course_spread" ? 0.05 * std::fabs(x.observed)
                          : x.observable == "shear_strain" ? 0.05 + 0.05 * std::fabs(x.observed)
                          : x.observable == "g2_share" ? 0.005 + 0.05 * std::fabs(x.observed)
                          : x.observable == "chain_statistic" ? 1e-3 + 0.05 * std::fabs(x.observed)

@@ -490,7 +490,8 @@ def gap_figures(gap_dir):
     # baseline (+/- sigma) and the best candidate
     kinds = [("hold_time", 1e3, "hold time [ms]", "time each load step took to come to rest (interquartile mean of the steps)"),
              ("early_share", 1.0, "share in the first chunk", "share of each step's settlement in its first hold chunk (interquartile mean)"),
-             ("course_share", 1.0, "share of the final drop", "share of each step's final drop reached by the time given (interquartile mean)")]
+             ("course_share", 1.0, "share of the final drop", "share of each step's final drop reached by the time given (interquartile mean)"),
+             ("course_spread", 1.0, "t75 / t25", "spread of each step's hold course: time to 3/4 of its final drop over time to 1/4 (interquartile mean)")]
     panels = [(k, [r for r in g["where"]["rows"] if r["observable"] == k[0]]) for k in kinds]
     panels = [(k, rows_k) for k, rows_k in panels if rows_k]
     if panels:
@@ -599,8 +600,8 @@ def gap_report(gap_dir, out):
         g["gap_before"]["heldout_rms_z"], ("%.2f with %s (shrink %.0f %%)" % (ga["heldout_rms_z"], e(ga["effect"]), 100 * ga["shrink"])) if ga else "-"))
     html.append(img_tag(os.path.join(gap_dir, "overlay.png"), "observed and simulated settlement"))
     html.append(img_tag(os.path.join(gap_dir, "residuals.png"), "residual z-scores by load"))
-    if any(r["observable"] in ("hold_time", "early_share", "course_share") for r in g["where"]["rows"]):
-        html.append(img_tag(os.path.join(gap_dir, "holds.png"), "hold times, early and course shares of the fitted and the held-out load steps"))
+    if any(r["observable"] in ("hold_time", "early_share", "course_share", "course_spread") for r in g["where"]["rows"]):
+        html.append(img_tag(os.path.join(gap_dir, "holds.png"), "hold times, early and course shares and course spreads of the fitted and the held-out load steps"))
     html.append("<h2>Where</h2><p>Baseline chi2 %.1f on %d rows, p = %.3g; with the largest single |z|, p = %.3g (%s).</p>"
                 "<table><tr><th>stage</th><th>observable</th>"
                 "<th>rows</th><th>mean residual</th><th>rms z</th><th>max |z|</th><th>share of chi2</th></tr>" % (

@@ -346,6 +346,17 @@ TEST_F(Gap, SelftestWritesItsTrials) {
       }
     ASSERT_EQ(times.size(), 3u) << "rows at 2, 4 and 8 windows";
     EXPECT_NEAR(*times.rbegin() / *times.begin(), 4.0, 1e-9);
+    // and the courses' spread, t75 / t25 on the grid of the base window (half the first time): at least
+    // 1 when its readings rise, as they do on average with errors of 0.005 mm
+    int spread_rows = 0;
+    for (const auto& r : tg.at("where.rows")->items)
+      if (r.string_or("observable", "") == "course_spread") {
+        ++spread_rows;
+        EXPECT_NEAR(r.number_or("grid_s", -1), 0.5 * *times.begin(), 1e-12);
+        EXPECT_GT(r.number_or("observed", -1), 1.0);
+        EXPECT_LT(r.number_or("observed", 1e9), 100.0);
+      }
+    EXPECT_GE(spread_rows, 1) << "a fitted and, with enough held-out steps, a held-out row";
   }
   {
     // --fields 0.5: the pseudo-observation has a strain field at the last load step at rest at or

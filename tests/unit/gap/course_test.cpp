@@ -1,7 +1,8 @@
 // The hold course as an observable: each load step's settlement over its hold, read from an
-// observation's hold_course.csv or a run's results.h5, and the course-share rows at 2, 4 and 8 base
-// windows. The shares are checked against an exponential approach to rest, d(t) = D (1 - exp(-t/tau)),
-// the course of a viscously damped step, whose share at any time is known in closed form.
+// observation's hold_course.csv or a run's results.h5, the course-share rows at 2, 4 and 8 base
+// windows and the course-spread rows (t75 / t25 on the grid of the base window). The shares are checked
+// against an exponential approach to rest, d(t) = D (1 - exp(-t/tau)), the course of a viscously damped
+// step, whose share at any time is known in closed form; the spread against it and a logarithmic creep.
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -112,6 +113,45 @@ TEST(HoldCourse, ReadFromARunsResultsFile) {
   EXPECT_TRUE(read_run(d.string()).curve.course.empty()) << "a run of an older demlab: no courses, no error";
 }
 
+// A course that keeps creeping, d(t) = D ln(1 + t / t0), read at the ends of `chunks` chunks of `w`.
+HoldCourse logarithmic(double total_mm, double t0_s, double w, int chunks) {
+  HoldCourse h;
+  for (int i = 1; i <= chunks; ++i) {
+    h.time_s.push_back(i * w);
+    h.drop_mm.push_back(total_mm * std::log1p(i * w / t0_s));
+  }
+  return h;
+}
+
+TEST(HoldCourse, TheSpreadIsTheCoursesShapeNotItsPace) {
+  // an exponential approach to rest read finely: t75 / t25 = ln 4 / ln(4/3), whatever its time constant
+  const double tau = 0.006, fine = tau / 200;
+  const double exp_spread = std::log(4.0) / std::log(4.0 / 3.0);
+  EXPECT_NEAR(course_spread_of(exponential(0.1, tau, fine, 4000), fine), exp_spread, 2e-3 * exp_spread);
+  EXPECT_NEAR(course_spread_of(exponential(0.1, 3 * tau, 3 * fine, 4000), 3 * fine), course_spread_of(exponential(0.1, tau, fine, 4000), fine), 1e-9)
+      << "three times slower, read on a grid three times coarser: the same shape";
+  // a course that keeps creeping spreads far more: share ln(1 + t/t0) / ln(1 + T/t0)
+  const double t0 = 0.001, w = t0 / 20, last = 2000 * w;
+  const double big = std::log1p(last / t0);
+  const double t25 = t0 * std::expm1(0.25 * big), t75 = t0 * std::expm1(0.75 * big);
+  const double creep = course_spread_of(logarithmic(0.1, t0, w, 2000), w);
+  EXPECT_NEAR(creep, t75 / t25, 0.01 * t75 / t25);
+  EXPECT_GT(creep, 2 * exp_spread);
+  // read on one grid: a run with readings twice as fine over the same hold gives the observation's value
+  const double w3 = 0.003;
+  EXPECT_NEAR(course_spread_of(exponential(0.1, 2 * w3, 0.5 * w3, 24), w3), course_spread_of(exponential(0.1, 2 * w3, w3, 12), w3), 1e-12);
+  // on a coarse grid, linear between its points and from (0, 0): tau = 2 w, read every w for 12 w
+  {
+    const HoldCourse h = exponential(0.1, 2 * w3, w3, 12);
+    const double s1 = course_share_at(h, w3), s2 = course_share_at(h, 2 * w3), s3 = course_share_at(h, 3 * w3);
+    ASSERT_TRUE(s1 > 0.25 && s2 < 0.75 && s3 > 0.75);
+    EXPECT_NEAR(course_spread_of(h, w3), (2 + (0.75 - s2) / (s3 - s2)) / (0.25 / s1), 1e-12);
+  }
+  EXPECT_TRUE(std::isnan(course_spread_of(HoldCourse{}, w3)));
+  EXPECT_TRUE(std::isnan(course_spread_of(exponential(-0.1, tau, w3, 5), w3))) << "a course that rose is no settlement";
+  EXPECT_TRUE(std::isnan(course_spread_of(exponential(0.1, tau, w3, 5), 0.0))) << "no grid";
+}
+
 // 13 steps at 5..65 kPa, failure 60-65; courses with tau = 6 ms read every 3 ms for 12 chunks, except
 // step 4 whose 0.01 mm is below the noise
 Observations with_courses(double tau) {
@@ -126,7 +166,7 @@ Observations with_courses(double tau) {
   return o;
 }
 
-TEST(HoldCourse, RowsAtTwoFourAndEightWindowsFittedAndHeldOut) {
+TEST(HoldCourse, RowsAtTwoFourAndEightWindowsAndTheSpreadFittedAndHeldOut) {
   const double tau = 0.006, w = 0.003;
   const Observations o = with_courses(tau);
   const auto f = make_features(o, Holdout{});
@@ -166,15 +206,36 @@ TEST(HoldCourse, RowsAtTwoFourAndEightWindowsFittedAndHeldOut) {
       EXPECT_NEAR(y2[static_cast<Eigen::Index>(k)], f[k].observed, 1e-12);
     }
   }
+  // the spread rows: one fitted, one held out, over the course-share rows' steps, read on the base window
+  std::vector<std::size_t> spread;
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (f[k].observable == "course_spread") spread.push_back(k);
+  ASSERT_EQ(spread.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Feature& x = f[spread[i]];
+    EXPECT_EQ(x.held_out, i == 1);
+    EXPECT_DOUBLE_EQ(x.window_s, w);
+    EXPECT_EQ(x.step_loads_kPa, c[i].step_loads_kPa);
+    EXPECT_NEAR(x.observed, course_spread_of(exponential(0.1, tau, w, 12), w), 1e-12);
+    EXPECT_NEAR(y2[static_cast<Eigen::Index>(spread[i])], x.observed, 1e-12) << "the finer run read on the same grid";
+  }
+  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,course_spread"))[spread[0]].held_out) << "held out by name";
+  // a run whose courses keep creeping spreads more
+  for (std::size_t k = 1; k < 13; ++k) run.curve.course[k] = logarithmic(0.1, 0.5 * w, w, 12);
+  const Eigen::VectorXd y3 = predict(f, run, 5.0);
+  for (std::size_t k : spread) EXPECT_GT(y3[static_cast<Eigen::Index>(k)], f[k].observed + 1.0);
   run.curve.course.clear();
   EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold courses (hold_course.csv) but the run compared has none"), std::string::npos);
 
-  // the noise floor is the early share's, 0.02
+  // the noise floor is the early share's, 0.02; the spread's 5 % of the observed
   const std::vector<Eigen::VectorXd> same(2, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.size())));
   const Eigen::VectorXd s = noise_sigma(f, same, 5.0, w);
   for (std::size_t k = 0; k < f.size(); ++k) {
     if (f[k].observable == "course_share") {
       EXPECT_NEAR(s[static_cast<Eigen::Index>(k)], 0.02, 1e-12);
+    }
+    if (f[k].observable == "course_spread") {
+      EXPECT_NEAR(s[static_cast<Eigen::Index>(k)], 0.05 * f[k].observed, 1e-12);
     }
   }
 }

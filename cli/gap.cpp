@@ -628,7 +628,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and at the
   // confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step). It is run on
   // every seed where the picture promises a fitted-row chi2 at least 1 lower, and kept when its seed
-  // mean fits the fitted rows better. The interval is then the picture's. (Until 2026-12-20, fourth
+  // mean fits the fitted rows better. The interval is then the picture's. (Until 2026-12-20, fifth
   // session, only where the promise would make the candidate admissible: the promise is local, and
   // selftest trial 7 with hold courses never ran drag's 0.515, promised 71.2 against the leader's 39.6,
   // while the hidden 0.88 fits 40.4.)
@@ -731,7 +731,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // Every confirmed candidate gets a line through all its runs and the baseline's instead
   // (gap::fit_response, seed offsets and one slope per row), with the line's own prediction variance in
   // the noise, before the verdict compares them: a candidate the verdict would not name now is searched
-  // as far as its rows point, like the one it would (until 2026-12-20, fourth session, the leader alone:
+  // as far as its rows point, like the one it would (until 2026-12-20, fifth session, the leader alone:
   // selftest trial 7 with hold courses named rolling resistance, fitted-row chi2 39.6, while drag stood
   // at 0.325 Pa s with 76.7 and the hidden 0.88 fits 40.4 on the same seeds). The line is local: its
   // runs are those between the magnitudes run on every seed next to the current one on either side (the

@@ -131,6 +131,7 @@ struct Feature {
   double load_kPa = 0;      // settlement: the load; hold_time, early_share, course_share, course_spread: the group's last load; failure_load: the interval's midpoint
   double load_from_kPa = 0; // hold_time, early_share, course_share, course_spread: the group's first load
   std::vector<double> step_loads_kPa;   // early_share, course_share, course_spread: the loads of the steps it is taken over
+  std::vector<double> step_values;      // and the observed value at each of them (its interquartile mean is `observed`)
   double window_s = 0;                  // early_share: the observations' first window [s]; course_share: the time its share is read at [s];
                                         // course_spread: the grid its courses are read on [s] (the base window)
   std::string region;                   // shear_strain, g2_share: the region of the box (fields.hpp regions())
@@ -234,7 +235,12 @@ struct Noise {
 // variance, independent between rows (a collapse is a jump, which a Gaussian walk makes a very
 // unlikely increment). A packing that settles less early on then counts about once, not at every load
 // after. The measurement sigma and the floor stay independent between rows, and hold-time and
-// failure-load rows independent of all others.
+// failure-load rows independent of all others; except that the early-share, course-share and
+// course-spread rows of one group of steps (the fitted, or the held-out) are averages over the same
+// steps: their variance without the floors is correlated as their observed values are from step to
+// step (Pearson's r over the steps they share, at least 5), so one hold course counts once and not
+// once per row (the shares at 2, 4 and 8 windows of selftest trial 7's observation correlate by
+// 0.87-0.97 from step to step).
 Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
                   double hold_resolution_s = 0);
 

@@ -463,6 +463,7 @@ std::vector<Feature> make_features(const Observations& obs, const Holdout& h) {
       x.load_from_kPa = loads.front();
       x.load_kPa = loads.back();
       x.step_loads_kPa = loads;
+      x.step_values = v;
       x.window_s = window_s;
       x.stage = 2 * elastic >= static_cast<int>(v.size()) ? "elastic" : "approach";   // where most of its steps are
       x.held_out = out;
@@ -821,6 +822,58 @@ Eigen::VectorXd noise_sigma(const std::vector<Feature>& f, const std::vector<Eig
   return (p.seed + p.rest).cwiseSqrt();
 }
 
+namespace {
+// The early-share, course-share and course-spread rows of one group of steps (fitted or held out)
+// average the same steps' courses: their variance without the floors (the seeds' and the sampling
+// error's) is correlated as their values are from step to step, Pearson's r over the steps all of the
+// group's rows share (one set of steps, so the correlation matrix is positive semi-definite), when
+// there are at least 5 of them.
+void correlate_step_groups(const std::vector<Feature>& f, const NoiseParts& p, Eigen::MatrixXd& cov) {
+  constexpr std::size_t kMinShared = 5;
+  for (const bool out : {false, true}) {
+    std::vector<Eigen::Index> g;
+    for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(f.size()); ++k) {
+      const Feature& x = f[static_cast<std::size_t>(k)];
+      if (x.held_out == out && !x.step_values.empty() &&
+          (x.observable == "early_share" || x.observable == "course_share" || x.observable == "course_spread"))
+        g.push_back(k);
+    }
+    if (g.size() < 2) continue;
+    // the index of a load among a row's steps (-1: not one of them)
+    const auto at = [&](Eigen::Index k, double load) {
+      const Feature& x = f[static_cast<std::size_t>(k)];
+      for (std::size_t i = 0; i < x.step_loads_kPa.size(); ++i)
+        if (std::fabs(x.step_loads_kPa[i] - load) <= 1e-6 * std::max(1.0, load)) return static_cast<long>(i);
+      return -1L;
+    };
+    std::vector<double> shared;
+    for (double load : f[static_cast<std::size_t>(g.front())].step_loads_kPa)
+      if (std::all_of(g.begin(), g.end(), [&](Eigen::Index k) { return at(k, load) >= 0; })) shared.push_back(load);
+    if (shared.size() < kMinShared) continue;
+    const Eigen::Index s = static_cast<Eigen::Index>(shared.size());
+    Eigen::MatrixXd v(s, static_cast<Eigen::Index>(g.size()));
+    for (std::size_t c = 0; c < g.size(); ++c)
+      for (Eigen::Index r = 0; r < s; ++r) {
+        const Feature& x = f[static_cast<std::size_t>(g[c])];
+        v(r, static_cast<Eigen::Index>(c)) = x.step_values[static_cast<std::size_t>(at(g[c], shared[static_cast<std::size_t>(r)]))];
+      }
+    const Eigen::MatrixXd centred = v.rowwise() - v.colwise().mean();
+    const Eigen::VectorXd sd = (centred.colwise().squaredNorm() / static_cast<double>(s - 1)).cwiseSqrt().transpose();
+    const auto free_variance = [&](Eigen::Index k) {   // the row's variance without its floor
+      const double so = f[static_cast<std::size_t>(k)].sigma_obs;
+      return p.seed[k] + so * so;
+    };
+    for (std::size_t a = 0; a < g.size(); ++a)
+      for (std::size_t b = 0; b < a; ++b) {
+        const Eigen::Index ia = static_cast<Eigen::Index>(a), ib = static_cast<Eigen::Index>(b);
+        if (!(sd[ia] > 0 && sd[ib] > 0)) continue;   // a row whose steps all agree varies with nothing
+        const double r = centred.col(ia).dot(centred.col(ib)) / (static_cast<double>(s - 1) * sd[ia] * sd[ib]);
+        cov(g[a], g[b]) = cov(g[b], g[a]) = r * std::sqrt(free_variance(g[a]) * free_variance(g[b]));
+      }
+  }
+}
+}  // namespace
+
 Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
                   double hold_resolution_s) {
   NoiseParts p = noise_parts(f, seed_runs, ladder_step_kPa, hold_resolution_s);
@@ -866,6 +919,7 @@ Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::Vector
     cov(k, k) = (1 - kWalkShare) * p.seed[k] + kWalkShare * walk[i] + p.rest[k];
     for (std::size_t j = 0; j < i; ++j) cov(k, chain[j]) = cov(chain[j], k) = kWalkShare * walk[j];   // the walk at the lower load
   }
+  correlate_step_groups(f, p, cov);
   Eigen::VectorXd sigma = cov.diagonal().cwiseSqrt();
   return {std::move(sigma), std::move(cov)};
 }

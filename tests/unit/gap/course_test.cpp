@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 
 #include "core/gap.hpp"
@@ -238,6 +239,62 @@ TEST(HoldCourse, RowsAtTwoFourAndEightWindowsAndTheSpreadFittedAndHeldOut) {
       EXPECT_NEAR(s[static_cast<Eigen::Index>(k)], 0.05 * f[k].observed, 1e-12);
     }
   }
+}
+
+// The rows of one group of steps average the same steps' courses: a step that settles slowly is slow
+// at every window. Their variance without the floors is correlated as their values are from step to
+// step, so one course counts once and not once per row.
+TEST(HoldCourse, TheRowsOfOneGroupOfStepsAreCorrelatedAsTheirSteps) {
+  Observations o = with_courses(0.006);
+  for (std::size_t k = 1; k < 13; ++k) o.curve.course[k] = exponential(k == 4 ? 0.01 : 0.1, 0.003 + 0.0007 * static_cast<double>(k), 0.003, 12);
+  const auto f = make_features(o, Holdout{});
+  const Eigen::Index n = static_cast<Eigen::Index>(f.size());
+  const std::vector<Eigen::VectorXd> seeds(3, Eigen::VectorXd::Zero(n));
+  const Noise noise = noise_model(f, seeds, 5.0, 0.003);
+  const Eigen::MatrixXd c = noise.covariance();
+  ASSERT_EQ(c.rows(), n);
+  EXPECT_TRUE((c - c.transpose()).cwiseAbs().maxCoeff() < 1e-15);
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(c).info(), Eigen::Success) << "positive definite";
+  std::vector<Eigen::Index> fitted, held;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Feature& x = f[static_cast<std::size_t>(k)];
+    if (x.observable == "course_share" || x.observable == "course_spread") (x.held_out ? held : fitted).push_back(k);
+  }
+  ASSERT_EQ(fitted.size(), 4u);
+  ASSERT_EQ(held.size(), 4u);
+  ASSERT_EQ(f[static_cast<std::size_t>(fitted[0])].step_values.size(), 7u) << "the fitted steps: 10-45 kPa without 25";
+  // Pearson's r of two rows' step values, times the share of each row's variance that is not floor
+  const auto expected = [&](Eigen::Index a, Eigen::Index b) {
+    const auto& u = f[static_cast<std::size_t>(a)].step_values;
+    const auto& w = f[static_cast<std::size_t>(b)].step_values;
+    double mu = 0, mw = 0;
+    for (std::size_t i = 0; i < u.size(); ++i) mu += u[i] / static_cast<double>(u.size()), mw += w[i] / static_cast<double>(w.size());
+    double suw = 0, suu = 0, sww = 0;
+    for (std::size_t i = 0; i < u.size(); ++i) suw += (u[i] - mu) * (w[i] - mw), suu += (u[i] - mu) * (u[i] - mu), sww += (w[i] - mw) * (w[i] - mw);
+    const double sa = f[static_cast<std::size_t>(a)].sigma_obs, sb = f[static_cast<std::size_t>(b)].sigma_obs;
+    return suw / std::sqrt(suu * sww) * sa * sb;
+  };
+  for (std::size_t i = 0; i < fitted.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) EXPECT_NEAR(c(fitted[i], fitted[j]), expected(fitted[i], fitted[j]), 1e-15) << i << ", " << j;
+  // slower steps have reached less at every window and spread more: shares correlate positively with
+  // one another, the spread negatively with them
+  EXPECT_GT(c(fitted[0], fitted[1]) / std::sqrt(c(fitted[0], fitted[0]) * c(fitted[1], fitted[1])), 0.5);
+  EXPECT_LT(c(fitted[0], fitted[3]), 0.0) << "the spread (the fourth row) against the share at 2 windows";
+  // ... so a residual along all three shares counts less than three independent rows would
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
+  for (std::size_t i = 0; i < 3; ++i) r[fitted[i]] = std::sqrt(c(fitted[i], fitted[i]));
+  std::vector<bool> mask(static_cast<std::size_t>(n), false);
+  for (std::size_t i = 0; i < 3; ++i) mask[static_cast<std::size_t>(fitted[i])] = true;
+  EXPECT_LT(chi2(r, noise, mask), 0.7 * chi2(r, Noise(noise.sigma), mask));
+  // the held-out group has 3 steps (50-60 kPa): too few to estimate a correlation, and the groups and
+  // the settlement rows stay independent of each other
+  for (std::size_t i = 0; i < held.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) EXPECT_EQ(c(held[i], held[j]), 0.0);
+    for (Eigen::Index k : fitted) EXPECT_EQ(c(held[i], k), 0.0);
+  }
+  for (Eigen::Index k = 0; k < n; ++k)
+    if (f[static_cast<std::size_t>(k)].observable == "settlement")
+      for (Eigen::Index q : fitted) EXPECT_EQ(c(k, q), 0.0);
 }
 
 }  // namespace

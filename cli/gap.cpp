@@ -1165,8 +1165,7 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
     j.begin_object();
     j.field("observable", f.observable);
     j.field("load_kPa", f.load_kPa);
-    if (f.observable == "hold_time" || f.observable == "early_share" || f.observable == "course_share" || f.observable == "course_spread")
-      j.field("load_from_kPa", f.load_from_kPa);
+    if (!f.step_loads_kPa.empty()) j.field("load_from_kPa", f.load_from_kPa);   // a row over a group of steps
     if (f.observable == "course_share") j.field("time_s", f.window_s);
     if (f.observable == "course_spread") j.field("grid_s", f.window_s);
     if (f.observable == "shear_strain") j.field("region", f.region).field("field", f.field->name);

@@ -130,7 +130,7 @@ struct Feature {
   std::string observable;   // "settlement" [mm] | "hold_time" [s] | "early_share" [1] | "course_share" [1] | "course_spread" [1] | "failure_load" [kPa] | "shear_strain" [%] | "g2_share" [1] | "chain_statistic" [its own]
   double load_kPa = 0;      // settlement: the load; hold_time, early_share, course_share, course_spread: the group's last load; failure_load: the interval's midpoint
   double load_from_kPa = 0; // hold_time, early_share, course_share, course_spread: the group's first load
-  std::vector<double> step_loads_kPa;   // early_share, course_share, course_spread: the loads of the steps it is taken over
+  std::vector<double> step_loads_kPa;   // hold_time, early_share, course_share, course_spread: the loads of the steps it is taken over
   std::vector<double> step_values;      // and the observed value at each of them (its interquartile mean is `observed`)
   double window_s = 0;                  // early_share: the observations' first window [s]; course_share: the time its share is read at [s];
                                         // course_spread: the grid its courses are read on [s] (the base window)

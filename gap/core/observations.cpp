@@ -629,9 +629,10 @@ double interquartile_mean_se(std::vector<double> v) {
 }
 
 namespace {
-// The interquartile mean of a run's per-step share (`share` of a step index: NaN where it has none) at
-// the row's step loads; its last 3 steps with a share when it failed before them; 0 when it has none.
-double mean_share_over_steps(const Feature& row, const Curve& c, const std::function<double(std::size_t)>& share) {
+// The interquartile mean of a run's per-step value (`share`, a share or a spread, of a step index: NaN
+// where it has none) at the row's step loads; its last 3 steps with a value when it failed before them;
+// 0 when it has none.
+double mean_over_steps(const Feature& row, const Curve& c, const std::function<double(std::size_t)>& share) {
   std::vector<double> v;
   for (double p : row.step_loads_kPa) {
     const double tol = 1e-6 * std::max(1.0, p);
@@ -662,7 +663,7 @@ double early_share(const Feature& row, const RunResult& run) {
   if (row.window_s > 0 && !(c.first_chunk_s >= 0.5 * row.window_s && c.first_chunk_s <= 2.0 * row.window_s))
     throw InputError("the observations' first-window drops are over " + std::to_string(row.window_s) + " s, the run " + who +
                      "'s over its hold chunk of " + std::to_string(c.first_chunk_s) + " s; give first_chunk_mm over the model's chunk ([hold] chunk_steps x [time] step)");
-  return mean_share_over_steps(row, c, [&](std::size_t s) {
+  return mean_over_steps(row, c, [&](std::size_t s) {
     const double inc = c.settlement_mm[s] - c.settlement_mm[s - 1];
     const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
     return rest && inc > 0 ? c.first_chunk_mm[s] / inc : std::nan("");
@@ -679,7 +680,7 @@ double course_statistic(const Feature& row, const RunResult& run) {
     throw InputError("the observations give hold courses (hold_course.csv) but the run " + (run.dir.empty() ? std::string("compared") : run.dir) +
                      " has none (its results.h5 lacks /hold_course)");
   const bool spread = row.observable == "course_spread";
-  return mean_share_over_steps(row, c, [&](std::size_t s) {
+  return mean_over_steps(row, c, [&](std::size_t s) {
     const bool rest = c.at_rest.size() != c.load_kPa.size() || c.at_rest[s];
     if (!rest) return std::nan("");
     return spread ? course_spread_of(c.course[s], row.window_s) : course_share_at(c.course[s], row.window_s);

@@ -292,9 +292,10 @@ TEST(HoldCourse, TheRowsOfOneGroupOfStepsAreCorrelatedAsTheirSteps) {
     for (std::size_t j = 0; j < i; ++j) EXPECT_EQ(c(held[i], held[j]), 0.0);
     for (Eigen::Index k : fitted) EXPECT_EQ(c(held[i], k), 0.0);
   }
-  for (Eigen::Index k = 0; k < n; ++k)
-    if (f[static_cast<std::size_t>(k)].observable == "settlement")
-      for (Eigen::Index q : fitted) EXPECT_EQ(c(k, q), 0.0);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (f[static_cast<std::size_t>(k)].observable != "settlement") continue;
+    for (Eigen::Index q : fitted) EXPECT_EQ(c(k, q), 0.0);
+  }
 }
 
 }  // namespace

@@ -237,6 +237,7 @@ struct CandidateResult {
     std::string window;
   };
   bool response_model = false;
+  std::string response_model_not_used;   // why a confirmed candidate has no response model
   int response_runs = 0, response_dof = 0;
   double before_model = std::nan("");   // the fitted magnitude before the model replaced it
   std::pair<double, double> response_window{0, 0};   // the magnitudes its runs were taken from
@@ -769,6 +770,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     };
     const auto not_used = [&](ModelSearch& s, const std::invalid_argument& e) {
       std::printf("demlab gap: response model not used for %s: %s\n", d.cands[s.c].cand.name.c_str(), e.what());
+      d.cands[s.c].response_model_not_used = e.what();
       std::fflush(stdout);
       s.over = s.failed = true;
     };
@@ -1251,6 +1253,8 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
         }
         j.end_array();
         j.end_object();
+      } else if (!x.response_model_not_used.empty()) {
+        j.field("response_model_not_used", x.response_model_not_used);
       }
     } else {
       j.key("parameters").begin_object().field("magnitude", x.cand.baseline + x.score.step).end_object();

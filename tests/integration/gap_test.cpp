@@ -184,13 +184,15 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
     ASSERT_TRUE(r.find("runs"));
     EXPECT_GE(r.find("runs")->items.size(), 3u);   // screening, at least the seed-1 confirmation, one search run or more
   }
-  // the leader, and only the leader, carries its response model (docs/gap.md, Method step 9): a line
+  // every confirmed candidate carries its response model, or says why it has none (docs/gap.md, Method
+  // step 9): a line
   // through the baseline's 2 runs and the candidate's (its confirmation's 2 at least; its seed-0 search
   // shares a run with them when the search ends on its screening magnitude), reported inside its own
   // interval
   int models = 0;
   for (const auto& r : g.find("ranking")->items) {
     const demlab::JsonValue* m = r.find("response_model");
+    EXPECT_NE(m != nullptr, r.find("response_model_not_used") != nullptr) << r.string_or("effect", "?") << ": a model or the reason for none";
     if (!m) continue;
     ++models;
     EXPECT_GE(m->number_or("runs", 0), 4.0) << r.string_or("effect", "?");
@@ -218,7 +220,7 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
     }
     EXPECT_LE(brackets, 1);
   }
-  EXPECT_EQ(models, 1);
+  EXPECT_GE(models, 1);
   const std::string effect = g.string_or("diagnosis.effect", "?");
   EXPECT_TRUE(kVocabulary.count(effect)) << effect;
   const std::string kind = g.string_or("diagnosis.kind", "?");

@@ -16,8 +16,13 @@ Args::Args(const std::string& command, int argc, char** argv, const std::set<std
       } else if (flags.count(a)) {
         opts_[a] = "1";
       } else {
-        if (i + 1 >= argc) throw InputError(command_ + ": option " + a + " needs a value");
-        opts_[a] = argv[++i];
+        // an option last on the line has no value: an error when it is read, "unknown" when it never is
+        if (i + 1 >= argc) {
+          no_value_.insert(a);
+          opts_[a] = "";
+        } else {
+          opts_[a] = argv[++i];
+        }
       }
     } else {
       pos_.push_back(a);
@@ -30,14 +35,19 @@ std::string Args::positional(std::size_t i, const char* what) const {
   return pos_[i];
 }
 
-std::string Args::option(const std::string& key, const std::string& def) const {
+void Args::need_value(const std::string& key) const {
   used_.insert(key);
+  if (no_value_.count(key)) throw InputError(command_ + ": option " + key + " needs a value");
+}
+
+std::string Args::option(const std::string& key, const std::string& def) const {
+  need_value(key);
   auto it = opts_.find(key);
   return it == opts_.end() ? def : it->second;
 }
 
 long Args::integer(const std::string& key, long def) const {
-  used_.insert(key);
+  need_value(key);
   auto it = opts_.find(key);
   if (it == opts_.end()) return def;
   char* end = nullptr;

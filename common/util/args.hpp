@@ -25,7 +25,9 @@ class Args {
  private:
   std::string command_;
   std::vector<std::string> pos_;
+  void need_value(const std::string& key) const;
   std::map<std::string, std::string> opts_;
+  std::set<std::string> no_value_;   // options given last on the line, with nothing after them
   mutable std::set<std::string> used_;
 };
 

@@ -23,9 +23,11 @@ class Args {
   void reject_unknown() const;
 
  private:
+  // marks key as read; throws when it was given last on the line with no value
+  void need_value(const std::string& key) const;
+
   std::string command_;
   std::vector<std::string> pos_;
-  void need_value(const std::string& key) const;
   std::map<std::string, std::string> opts_;
   std::set<std::string> no_value_;   // options given last on the line, with nothing after them
   mutable std::set<std::string> used_;

@@ -185,10 +185,9 @@ TEST_F(Gap, DiagnosesAPseudoObservationWritesTheSchemaAndReusesItsCache) {
     EXPECT_GE(r.find("runs")->items.size(), 3u);   // screening, at least the seed-1 confirmation, one search run or more
   }
   // every confirmed candidate carries its response model, or says why it has none (docs/gap.md, Method
-  // step 9): a line
-  // through the baseline's 2 runs and the candidate's (its confirmation's 2 at least; its seed-0 search
-  // shares a run with them when the search ends on its screening magnitude), reported inside its own
-  // interval
+  // step 9): a line through the baseline's 2 runs and the candidate's (its confirmation's 2 at least;
+  // its seed-0 search shares a run with them when the search ends on its screening magnitude), reported
+  // inside its own interval
   int models = 0;
   for (const auto& r : g.find("ranking")->items) {
     const demlab::JsonValue* m = r.find("response_model");

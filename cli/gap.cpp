@@ -501,12 +501,17 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (good[k]) ok.insert(set[k]);
     return ok;
   };
-  const auto by_verdict = [&](std::vector<int> set, const std::set<int>& ok) {
-    std::sort(set.begin(), set.end(), [&](int a, int b) {
-      if (ok.count(a) != ok.count(b)) return ok.count(a) > ok.count(b);
-      return d.cands[a].chi2_test < d.cands[b].chi2_test;
-    });
-    return set;
+  const auto by_verdict = [&](const std::vector<int>& set, const std::set<int>& ok) {
+    std::vector<double> fit, out;
+    std::vector<bool> good;
+    for (int c : set) {
+      fit.push_back(d.cands[c].chi2_train);
+      out.push_back(d.cands[c].chi2_test);
+      good.push_back(ok.count(c) > 0);
+    }
+    std::vector<int> sorted;
+    for (std::size_t k : gap::verdict_order(fit, out, good)) sorted.push_back(set[k]);
+    return sorted;
   };
   const int n_conf = std::min<int>(st.confirm, n_lead);
   // A leader is confirmed at its fitted magnitude. One whose seed-0 search came back to its baseline is
@@ -950,7 +955,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       if (static_cast<int>(c) == best) continue;
       const auto& x = d.cands[c];
       const bool close = x.refit && (!x.confirmed || ok.count(static_cast<int>(c))) &&
-                         x.chi2_test - b.chi2_test < std::max(2.0, 0.1 * b.chi2_test);
+                         (x.chi2_test < b.chi2_test || gap::heldout_tie(x.chi2_test, b.chi2_test));
       const bool same = std::fabs(gap::signature_cosine(x.score.signature, b.score.signature, d.noise, d.train)) > 0.9;
       if (close || same) d.indistinguishable.push_back(x.cand.name);
     }
@@ -1184,11 +1189,12 @@ void write_gap_json(const fs::path& out, const Settings& st, const gap::Observat
   }
   j.end_array();
   j.end_object();
-  // ranking: the verdict's order (confirmed, then the other refits; admissible first, each by held-out
-  // chi2), then the rest by what leads the refits (gap::lead_order)
+  // ranking: the verdict's order (its best candidate; confirmed, then the other refits; admissible
+  // first, each by held-out chi2), then the rest by what leads the refits (gap::lead_order)
   std::vector<int> rank(d.cands.size());
   for (std::size_t c = 0; c < rank.size(); ++c) rank[c] = static_cast<int>(c);
   std::sort(rank.begin(), rank.end(), [&](int a, int b) {
+    if ((a == d.best) != (b == d.best)) return a == d.best;
     const auto &x = d.cands[a], &y = d.cands[b];
     if (x.refit != y.refit) return x.refit;
     if (x.confirmed != y.confirmed) return x.confirmed;

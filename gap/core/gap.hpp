@@ -391,6 +391,19 @@ double linear_half_width(const Eigen::VectorXd& s, const Noise& noise, const std
 // scatter the sigmas underrate (quasi-likelihood). `dof` is the rows fitted minus one.
 std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long dof);
 
+// Whether two held-out chi2 cannot be told apart: within max(2, 10 % of the lower), the resolution at
+// which the verdict lists candidates as indistinguishable.
+bool heldout_tie(double a, double b);
+
+// The verdict's order of candidates given their fitted-row and held-out chi2 and which are admissible
+// (fits_about_as_well): the admissible ones first, each group by held-out chi2, except that the first
+// place goes to the admissible candidate with the lowest fitted-row chi2 among those whose held-out chi2
+// ties with the lowest (heldout_tie). The held-out rows, a third of the steps, choose when they can;
+// when they cannot, the fitted rows are the remaining evidence. Selftest trial 0 (friction 0.341
+// hidden): stiffness 10.44 and friction 10.56 held out, 12.2 and 11.7 fitted; stiffness was named.
+std::vector<std::size_t> verdict_order(const std::vector<double>& chi2_fit, const std::vector<double>& chi2_heldout,
+                                       const std::vector<bool>& admissible);
+
 // The next magnitude to run in a 1-D search once the profile's minimum sits on a run already made:
 // from chi2 at the evaluated magnitudes, the vertex of the parabola through the lowest point and its
 // two neighbours (Brent's parabolic step), or, when that vertex lies outside their bracket or within

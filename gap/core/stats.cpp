@@ -265,6 +265,29 @@ std::vector<bool> fits_about_as_well(const std::vector<double>& chi2_fit, long d
   return ok;
 }
 
+bool heldout_tie(double a, double b) { return std::fabs(a - b) < std::max(2.0, 0.1 * std::min(a, b)); }
+
+std::vector<std::size_t> verdict_order(const std::vector<double>& chi2_fit, const std::vector<double>& chi2_heldout,
+                                       const std::vector<bool>& admissible) {
+  if (chi2_fit.size() != chi2_heldout.size() || chi2_fit.size() != admissible.size())
+    throw std::invalid_argument("gap::verdict_order: " + std::to_string(chi2_fit.size()) + " fitted, " +
+                                std::to_string(chi2_heldout.size()) + " held-out chi2 and " +
+                                std::to_string(admissible.size()) + " admissible flags");
+  std::vector<std::size_t> order(chi2_fit.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (admissible[a] != admissible[b]) return static_cast<bool>(admissible[a]);
+    return chi2_heldout[a] < chi2_heldout[b];
+  });
+  if (order.empty() || !admissible[order.front()]) return order;
+  // the tie with the lowest held-out chi2 goes to the best fitted rows
+  std::size_t pick = 0;
+  for (std::size_t k = 1; k < order.size() && admissible[order[k]]; ++k)
+    if (heldout_tie(chi2_heldout[order[k]], chi2_heldout[order.front()]) && chi2_fit[order[k]] < chi2_fit[order[pick]]) pick = k;
+  std::rotate(order.begin(), order.begin() + static_cast<long>(pick), order.begin() + static_cast<long>(pick) + 1);
+  return order;
+}
+
 double refine_step(std::vector<std::pair<double, double>> chi2_at, double tol) {
   const double none = std::numeric_limits<double>::quiet_NaN();
   std::sort(chi2_at.begin(), chi2_at.end());

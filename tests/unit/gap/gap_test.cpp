@@ -568,6 +568,28 @@ TEST(Stats, AFitMuchWorseThanTheBestIsNotAdmissible) {
   EXPECT_TRUE(fits_about_as_well({}, 5).empty());
 }
 
+TEST(Stats, TheVerdictBreaksAHeldOutTieByTheFittedRows) {
+  using V = std::vector<std::size_t>;
+  // selftest trial 0 (friction hidden): stiffness, friction, polydispersity; stiffness's held-out chi2
+  // is lower by 0.12, a tie, and friction fits the fitted rows better
+  EXPECT_EQ(verdict_order({12.16, 11.69, 17.74}, {10.44, 10.56, 16.86}, {true, true, true}), (V{1, 0, 2}));
+  // not a tie: trial 1 (wall friction hidden), wall friction 33.9 held out against stiffness's 38.6,
+  // though stiffness fits the fitted rows better (75 against 112)
+  EXPECT_EQ(verdict_order({112.0, 75.0}, {33.9, 38.6}, {true, true}), (V{0, 1}));
+  // an inadmissible fit never takes the first place, however its rows come out (trial 2: creep)
+  EXPECT_EQ(verdict_order({19.1, 134.5}, {25.7, 17.4}, {true, false}), (V{0, 1}));
+  EXPECT_EQ(verdict_order({134.5, 19.1}, {25.0, 25.7}, {false, true}), (V{1, 0}));
+  // the tie is with the lowest held-out chi2, not a chain of ties: 30 ties with 28.5, 31.6 only with 30
+  EXPECT_EQ(verdict_order({20.0, 19.0, 10.0}, {28.5, 30.0, 31.6}, {true, true, true}), (V{1, 0, 2}));
+  // the tolerance grows to 10 % of the lower held-out chi2
+  EXPECT_TRUE(heldout_tie(40.0, 43.9));
+  EXPECT_FALSE(heldout_tie(40.0, 44.1));
+  EXPECT_TRUE(heldout_tie(5.0, 6.9));
+  EXPECT_FALSE(heldout_tie(5.0, 7.1));
+  EXPECT_TRUE(verdict_order({}, {}, {}).empty());
+  EXPECT_THROW(verdict_order({1.0}, {1.0, 2.0}, {true}), std::invalid_argument);
+}
+
 TEST(Stats, RefineStepNarrowsTheBracketAroundTheLowestRun) {
   // a non-linear response: chi2 = (eta - 0.183)^2 scaled, steeper above the minimum; runs at 0.03, 0.2, 0.5
   const auto f = [](double eta) { return eta < 0.183 ? 400 * (eta - 0.183) * (eta - 0.183) : 4000 * (eta - 0.183) * (eta - 0.183); };

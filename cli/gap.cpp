@@ -522,13 +522,18 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // none. The seed mean at that magnitude, rather than seed 0, then decides (the seed-mean step below).
   std::map<int, double> conf_at;
   std::map<int, std::vector<VectorXd>> conf;   // per candidate, by seed
-  std::map<std::string, std::vector<std::pair<int, int>>> waiting;   // run -> (candidate, seed; -1: its search's next run)
+  std::map<int, int> conf_left;                // per candidate, its confirmation runs not yet done
+  // run -> (candidate, what it is: -1 its search's next run, 0 .. K-1 its confirmation on that seed,
+  // kStepRun one of its step's runs in phases 4 and 5)
+  constexpr int kStepRun = -2;
+  std::map<std::string, std::vector<std::pair<int, int>>> waiting;
   std::map<int, int> round_of;                 // the round of a leader's search run in flight
   // the confirmation runs of candidate c
   const auto confirm = [&](int c) {
     const CandidateResult& x = d.cands[c];
     conf_at[c] = gap::confirmation_magnitude(x.fitted, x.cand.baseline, x.score.step, x.cand.lo, x.cand.hi, x.cand.screen);
     conf[c].assign(static_cast<std::size_t>(st.seeds), VectorXd());
+    conf_left[c] = st.seeds;
     std::vector<std::string> ids;
     for (int k = 0; k < st.seeds; ++k) {
       ids.push_back(add_run(&x.cand, conf_at[c], k));
@@ -559,77 +564,26 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     finish_search(x);
     return chain_confirm ? confirm(c) : std::vector<std::string>{};
   };
-  const auto on_done = [&](const std::string& id) {
-    std::vector<std::string> more;
-    const auto w = waiting.find(id);
-    if (w == waiting.end()) return more;
-    const auto who = w->second;
-    waiting.erase(w);
-    const VectorXd& y = rows(id);
-    for (const auto& [c, k] : who) {
-      CandidateResult& x = d.cands[c];
-      if (k < 0) {
-        x.evaluated.back().second = y;
-        for (const auto& n : advance(c, round_of[c] + 1)) more.push_back(n);
-      } else {
-        conf[c][static_cast<std::size_t>(k)] = y;
-      }
-    }
-    return more;
+  // a refit candidate's figures from its prediction
+  const auto update_one = [&](CandidateResult& x) {
+    const VectorXd rr = d.observed - x.prediction;
+    x.chi2_train = gap::chi2(rr, d.noise, d.train);
+    x.chi2_test = gap::chi2(rr, d.noise, d.test);
+    x.gap_after = gap::rms_z(rr, d.noise, d.test);
+    x.explained_test = d.x2_test > 0 ? 1.0 - x.chi2_test / d.x2_test : 0.0;
+    x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
   };
-  // phase 2 (and 3): refit the leaders on seed 0, a 1-D search on the fitted rows: the screen's one step,
-  // the profile's minimum, a refinement
-  std::vector<int> lead(order.begin(), order.begin() + n_lead);
-  std::vector<std::string> first;
-  for (int c : lead)
-    for (const auto& n : advance(c, 0)) first.push_back(n);
-  cache.run_chains(first, chain_confirm ? "refits and confirmations" : "refits", on_done);
-  if (!chain_confirm) {
-    // phase 3: confirm the best refits on every seed, chosen on their seed-0 predictions
-    lead = by_verdict(lead, admissible(lead));
-    std::vector<std::string> batch;
-    for (int q = 0; q < n_conf; ++q)
-      for (const auto& n : confirm(lead[q])) batch.push_back(n);
-    cache.run_chains(batch, "confirmation on every seed", on_done);
-  }
-  // the magnitudes run on every seed, per candidate: (magnitude, seed mean), and the seed-0 runs
-  std::map<int, std::vector<std::pair<double, VectorXd>>> means;
-  for (auto& [c, ys] : conf) {
-    CandidateResult& x = d.cands[c];
-    const double at = conf_at[c];
-    const VectorXd m = mean_of(ys);
-    x.confirmed = true;
-    means[c] = {{x.cand.baseline, d.base_mean}, {at, m}};
-    if (at == x.fitted) {
-      x.prediction = m;
-    } else {
-      // fitted at the baseline: the baseline's seeds are its prediction, unless the seed mean at the
-      // probe fits the fitted rows better
-      x.confirmed_at = at;
-      x.prediction = d.base_mean;
-      if (gap::chi2(d.observed - m, d.noise, d.train) < d.x2_train) {
-        x.fitted = at;
-        x.prediction = m;
-      }
-    }
-    // the confirmation's seed-0 run is a seed-0 point of the search (the same run when the magnitude
-    // was one already made)
-    if (!gap::has_magnitude(x.evaluated, at)) x.evaluated.push_back({at, ys.front()});
-  }
   const auto update_figures = [&] {
-    for (auto& x : d.cands) {
-      if (!x.refit) continue;
-      const VectorXd rr = d.observed - x.prediction;
-      x.chi2_train = gap::chi2(rr, d.noise, d.train);
-      x.chi2_test = gap::chi2(rr, d.noise, d.test);
-      x.gap_after = gap::rms_z(rr, d.noise, d.test);
-      x.explained_test = d.x2_test > 0 ? 1.0 - x.chi2_test / d.x2_test : 0.0;
-      x.delta_aic = x.chi2_train + 2.0 - d.x2_train;
-    }
+    for (auto& x : d.cands)
+      if (x.refit) update_one(x);
   };
-  update_figures();
 
-  // phase 4: the seed-mean step. The search ran on seed 0, and one packing's response to a candidate is
+  // Phases 4 and 5 below go one confirmed candidate at a time: each step of a candidate depends on its
+  // own runs and the baseline's only, so each candidate's steps follow its confirmation as a chain of
+  // its own, and the executor's slots stay busy while another candidate's runs are still going (until
+  // 2026-12-21 every round waited for every candidate's; the magnitudes run and chosen are the same).
+  //
+  // Phase 4: the seed-mean step. The search ran on seed 0, and one packing's response to a candidate is
   // not the mean's (every drag of the selftest came out 25-31 % short). For every confirmed candidate,
   // the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and at the
   // confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step). It is run on
@@ -641,76 +595,180 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // The picture is judged with the packings' spread in their response to the candidate added to the
   // noise (gap::with_response_spread, from the confirmation's seeds against the baseline's): away from
   // the magnitudes run on every seed it is seed 0's response, which departs from the mean's by that much.
-  // Later rounds (--mean-steps 2+) are a line search on the seed means alone (gap::line_search_step).
-  std::map<int, gap::Noise> pic_noise;
-  for (const auto& [c, ys] : conf) pic_noise[c] = gap::with_response_spread(d.noise, d.features, base_raw, ys);
-  for (int round = 0; round < st.mean_steps; ++round) {
-    std::vector<int> conf_ids;
-    std::vector<double> eta_of, promised_of, gain_of;
-    for (const auto& [c, m] : means) {
-      CandidateResult& x = d.cands[c];
-      conf_ids.push_back(c);
-      if (round == 0) {
-        const auto pic = gap::seed_mean_picture(x.evaluated, m);
-        const gap::Noise& pn = pic_noise.at(c);
-        const double eta = gap::seed_mean_step(pic, d.observed, pn, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
-        eta_of.push_back(eta);
-        promised_of.push_back(gap::chi2(d.observed - gap::interpolate(pic, eta), d.noise, d.train));
-        gain_of.push_back(gap::chi2(d.observed - x.prediction, pn, d.train) - gap::chi2(d.observed - gap::interpolate(pic, eta), pn, d.train));
-      } else {
-        // later rounds: a line search on the seed means alone (gap::line_search_step)
-        const gap::LineStep ls = gap::line_search_step(m, d.observed, d.noise, d.train, x.cand.lo, x.cand.hi, 0.02 * (x.cand.hi - x.cand.lo));
-        eta_of.push_back(ls.eta);
-        promised_of.push_back(ls.promise);
-        gain_of.push_back(std::isfinite(ls.eta) ? x.chi2_train - ls.promise : 0.0);
-      }
-    }
-    std::vector<std::pair<int, double>> step;
-    for (std::size_t q = 0; q < conf_ids.size(); ++q) {
-      const int c = conf_ids[q];
-      CandidateResult& x = d.cands[c];
-      const double tol = 0.02 * (x.cand.hi - x.cand.lo);
-      bool near = !std::isfinite(eta_of[q]);
-      for (const auto& e : means[c]) near = near || std::fabs(e.first - eta_of[q]) < tol;
-      const bool go = !near && gain_of[q] >= 1.0;
-      x.mean_steps.push_back({eta_of[q], promised_of[q], std::nan(""), go, false, round == 0 ? "picture" : "line"});
-      if (go) step.push_back({c, eta_of[q]});
-    }
-    if (step.empty() && round > 0) break;   // the first round's picture may see nothing the line search would
-    if (step.empty()) continue;
-    for (const auto& [c, eta] : step)
-      std::printf("demlab gap: seed-mean step: %s %.4g -> %.4g\n", d.cands[c].cand.name.c_str(), d.cands[c].fitted, eta);
+  // Later rounds (--mean-steps 2+) are a line search on the seed means alone (gap::line_search_step);
+  // a candidate's rounds end at the first after the first that does not step.
+  //
+  // Phase 5: each confirmed candidate's response model. The seed means the steps above compare are each
+  // three packings' chaotic responses; one magnitude's mean can fit better than its neighbours' by
+  // chance, and a search through them stops there (selftest trial 5: drag 0.431 against a true 0.725).
+  // Every confirmed candidate gets a line through all its runs and the baseline's instead
+  // (gap::fit_response, seed offsets and one slope per row), with the line's own prediction variance in
+  // the noise, before the verdict compares them: a candidate the verdict would not name now is searched
+  // as far as its rows point, like the one it would (until 2026-12-20, fifth session, the leader alone:
+  // selftest trial 7 with hold courses named rolling resistance, fitted-row chi2 39.6, while drag stood
+  // at 0.325 Pa s with 76.7 and the hidden 0.88 fits 40.4 on the same seeds). The line is local: its
+  // runs are those between the magnitudes run on every seed next to the current one on either side (the
+  // window). Its minimum within the window, widened by half its span on either side, is run on every
+  // seed when no magnitude run on every seed lies within 2 % of the range of it and the model promises
+  // a fitted-row chi2 at least 1 lower (--leader-steps rounds, default 2); the window then takes it in.
+  // A round that does not step runs the bracket once instead when the minimum is the outermost
+  // magnitude run on every seed (gap::bracket_step). A candidate's magnitude is then the model's minimum
+  // within the window, its prediction the model's seed mean there and its interval the model's profile
+  // over the widened window.
+  //
+  // One candidate's state through phases 4 and 5: the magnitudes run on every seed with their seed
+  // means (the baseline's included), the picture's noise, the stage and round, the model's window, the
+  // magnitude a round's promise is measured from, whether its bracket was made (once), and the step in
+  // flight.
+  struct Steps {
+    enum Stage { kMean, kModel, kDone } stage = kMean;
+    int round = 0;
+    std::vector<std::pair<double, VectorXd>> means;
+    gap::Noise pic_noise;
+    double w0 = 0, w1 = 0, current = 0;
+    bool bracketed = false, failed = false;
+    CandidateResult::LeaderStep ls;   // this round's (phase 5)
+    gap::Bracket br;                  // this round's (phase 5)
+    double eta = 0;                   // the step in flight
+    std::vector<std::string> ids;     // its runs, one per seed
+    int left = 0;                     // of which not yet done
+  };
+  std::map<int, Steps> steps;
+  const auto magnitudes = [&](int c) {   // those run on every seed, the baseline's included
+    std::vector<double> all;
+    for (const auto& e : steps.at(c).means) all.push_back(e.first);
+    return all;
+  };
+  const auto model_of = [&](const CandidateResult& x, double w0, double w1) {
+    const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
+    std::vector<gap::ResponseRun> rr;
+    if (inside(x.cand.baseline))
+      for (int k = 0; k < st.seeds; ++k) rr.push_back({x.cand.baseline, k, d.base_seeds[static_cast<std::size_t>(k)]});
+    for (const auto& [id, t] : d.tags)
+      if (t.candidate == x.cand.name && t.seed < st.seeds && inside(t.magnitude)) rr.push_back({t.magnitude, t.seed, rows(id)});
+    return gap::fit_response(rr, st.seeds, x.cand.baseline, x.cand.hi - x.cand.lo);
+  };
+  const auto not_used = [&](int c, const std::invalid_argument& e) {
+    std::printf("demlab gap: response model not used for %s: %s\n", d.cands[c].cand.name.c_str(), e.what());
+    d.cands[c].response_model_not_used = e.what();
     std::fflush(stdout);
-    std::vector<std::string> ids2;
-    for (const auto& [c, eta] : step)
-      for (int k = 0; k < st.seeds; ++k) ids2.push_back(add_run(&d.cands[c].cand, eta, k));
-    cache.run(ids2, "seed-mean step, round " + std::to_string(round + 1));
-    for (std::size_t q = 0; q < step.size(); ++q) {
-      const auto [c, eta] = step[q];
-      CandidateResult& x = d.cands[c];
-      std::vector<VectorXd> ys;
-      for (int k = 0; k < st.seeds; ++k) {
-        const std::string& id = ids2[q * static_cast<std::size_t>(st.seeds) + static_cast<std::size_t>(k)];
-        ys.push_back(rows(id));
-        x.runs.push_back(id);
-      }
-      const VectorXd m = mean_of(ys);
-      if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
-      means[c].push_back({eta, m});
-      x.mean_steps.back().fit_chi2 = gap::chi2(d.observed - m, d.noise, d.train);
-      if (x.mean_steps.back().fit_chi2 < x.chi2_train) {
-        x.fitted = eta;
-        x.prediction = m;
-        x.mean_steps.back().kept = true;
-      }
+    steps.at(c).failed = true;
+  };
+  // candidate c's step at `eta` on every seed, in flight
+  const auto launch = [&](int c, double eta) {
+    Steps& s = steps.at(c);
+    s.eta = eta;
+    s.ids.clear();
+    for (int k = 0; k < st.seeds; ++k) {
+      s.ids.push_back(add_run(&d.cands[c].cand, eta, k));
+      waiting[s.ids.back()].push_back({c, kStepRun});
     }
-    update_figures();
-  }
-  for (auto& [c, m] : means) {
+    s.left = st.seeds;
+    return s.ids;
+  };
+  // phase 5's end for candidate c: its magnitude, prediction and interval from the model
+  const auto model_finish = [&](int c) {
+    Steps& s = steps.at(c);
+    s.stage = Steps::kDone;
+    if (s.failed) return;
     CandidateResult& x = d.cands[c];
+    try {
+      const gap::ResponseModel m = model_of(x, s.w0, s.w1);
+      const double w = s.w1 - s.w0;
+      const gap::Profile inside = gap::response_profile(m, d.observed, d.noise, d.train, s.w0, s.w1);
+      gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, s.w0 - 0.5 * w), std::min(x.cand.hi, s.w1 + 0.5 * w));
+      x.before_model = x.fitted;
+      x.fitted = inside.best;
+      x.prediction = m.predict(x.fitted);
+      p.best = inside.best;
+      p.chi2_min = inside.chi2_min;
+      p.lo = std::min(p.lo, x.fitted);
+      p.hi = std::max(p.hi, x.fitted);
+      x.profile = p;
+      x.response_model = true;
+      x.response_runs = m.runs;
+      x.response_dof = m.dof;
+      x.response_window = {s.w0, s.w1};
+    } catch (const std::invalid_argument& e) {
+      not_used(c, e);
+    }
+    update_one(x);
+  };
+  // phase 5, candidate c's next round: its runs, or nothing when its search is over
+  const auto model_round = [&](int c) -> std::vector<std::string> {
+    Steps& s = steps.at(c);
+    CandidateResult& x = d.cands[c];
+    if (s.round >= st.leader_steps) {
+      model_finish(c);
+      return {};
+    }
+    const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
+    try {
+      const gap::ResponseModel m = model_of(x, s.w0, s.w1);
+      const double w = s.w1 - s.w0;
+      const gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, s.w0 - 0.5 * w), std::min(x.cand.hi, s.w1 + 0.5 * w));
+      const double now = gap::chi2(d.observed - m.predict(s.current), m.noise_at(d.noise, s.current), d.train);
+      bool near = false;
+      for (const auto& e : s.means) near = near || std::fabs(e.first - p.best) < tol;
+      s.ls = CandidateResult::LeaderStep{};
+      s.ls.magnitude = p.best, s.ls.promised_fit_chi2 = p.chi2_min, s.ls.gain = now - p.chi2_min;
+      s.ls.run = !near && s.ls.gain >= 1.0;
+      // the bracket: a round that does not step, with the model's minimum at or beyond the
+      // outermost magnitude run on every seed on the side away from the baseline, has no run that
+      // bounds the minimum there. A line through runs below a response that bends points short
+      // (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where the seed means fit
+      // 15.5 at 0.530 and 11.5 at 0.806), so one magnitude further is run, once (gap::bracket_step)
+      s.br = gap::Bracket{};
+      if (!s.ls.run && !s.bracketed) {
+        s.br = gap::bracket_step(magnitudes(c), p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
+        if (s.br.made()) {
+          s.ls.rule = "bracket";
+          s.ls.model_minimum = p.best;
+          s.ls.magnitude = s.br.step;
+          s.ls.edge = s.br.edge;
+          s.ls.run = s.bracketed = true;
+        }
+      }
+    } catch (const std::invalid_argument& e) {
+      not_used(c, e);
+      s.stage = Steps::kDone;
+      return {};
+    }
+    if (!s.ls.run) {
+      x.leader_steps.push_back(s.ls);
+      model_finish(c);
+      return {};
+    }
+    const double eta = s.ls.magnitude;
+    if (s.br.made())
+      std::printf("demlab gap: response model's bracket: %s minimum at %.4g, at the outermost magnitude run on every seed (%.4g); running %.4g\n",
+                  x.cand.name.c_str(), s.ls.model_minimum, s.br.edge, eta);
+    else
+      std::printf("demlab gap: response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), s.current, eta);
+    std::fflush(stdout);
+    return launch(c, eta);
+  };
+  // phase 5's start for candidate c, after its seed-mean steps: its window around its magnitude
+  const auto model_start = [&](int c) -> std::vector<std::string> {
+    Steps& s = steps.at(c);
+    if (st.leader_steps <= 0) {
+      s.stage = Steps::kDone;
+      return {};
+    }
+    s.stage = Steps::kModel;
+    s.round = 0;
+    s.current = d.cands[c].fitted;
+    std::tie(s.w0, s.w1) = gap::window_around(magnitudes(c), s.current);
+    return model_round(c);
+  };
+  // phase 4's end for candidate c: its interval
+  const auto mean_finish = [&](int c) {
+    CandidateResult& x = d.cands[c];
+    const Steps& s = steps.at(c);
+    const auto& m = s.means;
     for (const auto& e : m) x.all_seeds.push_back(e.first);
     if (m.size() >= 3) {   // a step taken: the picture's interval, else the seed-0 search's
-      x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, pic_noise.at(c), d.train, x.cand.lo, x.cand.hi);
+      x.profile = gap::fit_profile(gap::seed_mean_picture(x.evaluated, m), d.observed, s.pic_noise, d.train, x.cand.lo, x.cand.hi);
       x.profile.lo = std::min(x.profile.lo, x.fitted);
       x.profile.hi = std::max(x.profile.hi, x.fitted);
     }
@@ -729,173 +787,153 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       x.profile.lo = std::max(x.cand.lo, std::min(x.profile.lo, x.fitted - half));
       x.profile.hi = std::min(x.cand.hi, std::max(x.profile.hi, x.fitted + half));
     }
-  }
+  };
+  // phase 4, candidate c's rounds from its current one: the next step's runs, or phase 5's
+  const auto mean_round = [&](int c) -> std::vector<std::string> {
+    Steps& s = steps.at(c);
+    CandidateResult& x = d.cands[c];
+    for (; s.round < st.mean_steps; ++s.round) {
+      double eta, promised, gain;
+      if (s.round == 0) {
+        const auto pic = gap::seed_mean_picture(x.evaluated, s.means);
+        const gap::Noise& pn = s.pic_noise;
+        eta = gap::seed_mean_step(pic, d.observed, pn, d.train, x.cand.lo, x.cand.hi, x.cand.baseline);
+        promised = gap::chi2(d.observed - gap::interpolate(pic, eta), d.noise, d.train);
+        gain = gap::chi2(d.observed - x.prediction, pn, d.train) - gap::chi2(d.observed - gap::interpolate(pic, eta), pn, d.train);
+      } else {
+        // later rounds: a line search on the seed means alone (gap::line_search_step)
+        const gap::LineStep ls = gap::line_search_step(s.means, d.observed, d.noise, d.train, x.cand.lo, x.cand.hi, 0.02 * (x.cand.hi - x.cand.lo));
+        eta = ls.eta;
+        promised = ls.promise;
+        gain = std::isfinite(ls.eta) ? x.chi2_train - ls.promise : 0.0;
+      }
+      const double tol = 0.02 * (x.cand.hi - x.cand.lo);
+      bool near = !std::isfinite(eta);
+      for (const auto& e : s.means) near = near || std::fabs(e.first - eta) < tol;
+      const bool go = !near && gain >= 1.0;
+      x.mean_steps.push_back({eta, promised, std::nan(""), go, false, s.round == 0 ? "picture" : "line"});
+      if (go) {
+        std::printf("demlab gap: seed-mean step: %s %.4g -> %.4g\n", x.cand.name.c_str(), x.fitted, eta);
+        std::fflush(stdout);
+        return launch(c, eta);
+      }
+      if (s.round > 0) break;   // the first round's picture may see nothing the line search would
+    }
+    mean_finish(c);
+    return model_start(c);
+  };
+  // candidate c confirmed on every seed: its seed mean there, then phases 4 and 5
+  const auto on_confirmed = [&](int c) -> std::vector<std::string> {
+    CandidateResult& x = d.cands[c];
+    const std::vector<VectorXd>& ys = conf.at(c);
+    const double at = conf_at[c];
+    const VectorXd m = mean_of(ys);
+    x.confirmed = true;
+    Steps& s = steps[c];
+    s.means = {{x.cand.baseline, d.base_mean}, {at, m}};
+    if (at == x.fitted) {
+      x.prediction = m;
+    } else {
+      // fitted at the baseline: the baseline's seeds are its prediction, unless the seed mean at the
+      // probe fits the fitted rows better
+      x.confirmed_at = at;
+      x.prediction = d.base_mean;
+      if (gap::chi2(d.observed - m, d.noise, d.train) < d.x2_train) {
+        x.fitted = at;
+        x.prediction = m;
+      }
+    }
+    // the confirmation's seed-0 run is a seed-0 point of the search (the same run when the magnitude
+    // was one already made)
+    if (!gap::has_magnitude(x.evaluated, at)) x.evaluated.push_back({at, ys.front()});
+    update_one(x);
+    s.pic_noise = gap::with_response_spread(d.noise, d.features, base_raw, ys);
+    return mean_round(c);
+  };
+  // candidate c's step on every seed is done: take it in, then its next round
+  const auto stepped = [&](int c) -> std::vector<std::string> {
+    Steps& s = steps.at(c);
+    CandidateResult& x = d.cands[c];
+    const double eta = s.eta;
+    std::vector<VectorXd> ys;
+    for (const auto& id : s.ids) ys.push_back(rows(id)), x.runs.push_back(id);
+    const VectorXd m = mean_of(ys);
+    if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
+    s.means.push_back({eta, m});
+    if (s.stage == Steps::kMean) {
+      x.mean_steps.back().fit_chi2 = gap::chi2(d.observed - m, d.noise, d.train);
+      if (x.mean_steps.back().fit_chi2 < x.chi2_train) {
+        x.fitted = eta;
+        x.prediction = m;
+        x.mean_steps.back().kept = true;
+      }
+      update_one(x);
+      ++s.round;
+      return mean_round(c);
+    }
+    x.all_seeds.push_back(eta);
+    if (s.br.made()) {
+      // the window: beyond the edge when the step's seed mean fits the fitted rows better than
+      // the edge's, else across it (around the edge: its inner neighbour to the step)
+      s.ls.fit_chi2 = gap::chi2(d.observed - m, d.noise, d.train);
+      for (const auto& e : s.means)
+        if (e.first == s.br.edge) s.ls.edge_fit_chi2 = gap::chi2(d.observed - e.second, d.noise, d.train);
+      const bool beyond = s.ls.fit_chi2 < s.ls.edge_fit_chi2;
+      s.ls.window = beyond ? "beyond" : "across";
+      s.current = beyond ? eta : s.br.edge;
+      std::tie(s.w0, s.w1) = gap::window_around(magnitudes(c), s.current);
+    } else {
+      // the window takes the new magnitude in; a later round looks around it
+      s.current = eta;
+      s.w0 = std::min(s.w0, eta), s.w1 = std::max(s.w1, eta);
+      if (s.round + 1 < st.leader_steps) std::tie(s.w0, s.w1) = gap::window_around(magnitudes(c), eta);
+    }
+    x.leader_steps.push_back(s.ls);
+    ++s.round;
+    return model_round(c);
+  };
 
-  // phase 5: each confirmed candidate's response model. The seed means the steps above compare are each
-  // three packings' chaotic responses; one magnitude's mean can fit better than its neighbours' by
-  // chance, and a search through them stops there (selftest trial 5: drag 0.431 against a true 0.725).
-  // Every confirmed candidate gets a line through all its runs and the baseline's instead
-  // (gap::fit_response, seed offsets and one slope per row), with the line's own prediction variance in
-  // the noise, before the verdict compares them: a candidate the verdict would not name now is searched
-  // as far as its rows point, like the one it would (until 2026-12-20, fifth session, the leader alone:
-  // selftest trial 7 with hold courses named rolling resistance, fitted-row chi2 39.6, while drag stood
-  // at 0.325 Pa s with 76.7 and the hidden 0.88 fits 40.4 on the same seeds). The line is local: its
-  // runs are those between the magnitudes run on every seed next to the current one on either side (the
-  // window). Its minimum within the window, widened by half its span on either side, is run on every
-  // seed when no magnitude run on every seed lies within 2 % of the range of it and the model promises
-  // a fitted-row chi2 at least 1 lower (--leader-steps rounds, default 2); the window then takes it in.
-  // A round that does not step runs the bracket once instead when the minimum is the outermost
-  // magnitude run on every seed (gap::bracket_step). A round's runs of every candidate go to the
-  // executor together. A candidate's magnitude is then the model's minimum within the window, its
-  // prediction the model's seed mean there and its interval the model's profile over the widened window.
-  if (st.leader_steps > 0) {
-    // one candidate's search: its window, the magnitude a round's promise is measured from, whether
-    // its bracket was made (once) and whether it is over
-    struct ModelSearch {
-      int c = 0;
-      double w0 = 0, w1 = 0, current = 0;
-      bool bracketed = false, over = false, failed = false;
-      CandidateResult::LeaderStep ls;   // this round's
-      gap::Bracket br;                  // this round's
-      std::vector<std::string> ids;     // this round's runs, one per seed
-    };
-    const auto magnitudes = [&](int c) {   // those run on every seed, the baseline's included
-      std::vector<double> all;
-      for (const auto& e : means[c]) all.push_back(e.first);
-      return all;
-    };
-    const auto model_of = [&](const CandidateResult& x, double w0, double w1) {
-      const auto inside = [&](double eta) { return eta >= w0 - 1e-12 * std::max(1.0, std::fabs(w0)) && eta <= w1 + 1e-12 * std::max(1.0, std::fabs(w1)); };
-      std::vector<gap::ResponseRun> rr;
-      if (inside(x.cand.baseline))
-        for (int k = 0; k < st.seeds; ++k) rr.push_back({x.cand.baseline, k, d.base_seeds[static_cast<std::size_t>(k)]});
-      for (const auto& [id, t] : d.tags)
-        if (t.candidate == x.cand.name && t.seed < st.seeds && inside(t.magnitude)) rr.push_back({t.magnitude, t.seed, rows(id)});
-      return gap::fit_response(rr, st.seeds, x.cand.baseline, x.cand.hi - x.cand.lo);
-    };
-    const auto not_used = [&](ModelSearch& s, const std::invalid_argument& e) {
-      std::printf("demlab gap: response model not used for %s: %s\n", d.cands[s.c].cand.name.c_str(), e.what());
-      d.cands[s.c].response_model_not_used = e.what();
-      std::fflush(stdout);
-      s.over = s.failed = true;
-    };
-    std::vector<ModelSearch> searches;
-    for (std::size_t c = 0; c < d.cands.size(); ++c) {
-      if (!d.cands[c].confirmed) continue;
-      ModelSearch s;
-      s.c = static_cast<int>(c);
-      s.current = d.cands[c].fitted;
-      std::tie(s.w0, s.w1) = gap::window_around(magnitudes(s.c), s.current);
-      searches.push_back(s);
-    }
-    for (int round = 0; round < st.leader_steps; ++round) {
-      std::vector<std::string> batch;
-      for (auto& s : searches) {
-        if (s.over) continue;
-        CandidateResult& x = d.cands[s.c];
-        const double span = x.cand.hi - x.cand.lo, tol = 0.02 * span;
-        try {
-          const gap::ResponseModel m = model_of(x, s.w0, s.w1);
-          const double w = s.w1 - s.w0;
-          const gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, s.w0 - 0.5 * w), std::min(x.cand.hi, s.w1 + 0.5 * w));
-          const double now = gap::chi2(d.observed - m.predict(s.current), m.noise_at(d.noise, s.current), d.train);
-          bool near = false;
-          for (const auto& e : means[s.c]) near = near || std::fabs(e.first - p.best) < tol;
-          s.ls = CandidateResult::LeaderStep{};
-          s.ls.magnitude = p.best, s.ls.promised_fit_chi2 = p.chi2_min, s.ls.gain = now - p.chi2_min;
-          s.ls.run = !near && s.ls.gain >= 1.0;
-          // the bracket: a round that does not step, with the model's minimum at or beyond the
-          // outermost magnitude run on every seed on the side away from the baseline, has no run that
-          // bounds the minimum there. A line through runs below a response that bends points short
-          // (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where the seed means fit
-          // 15.5 at 0.530 and 11.5 at 0.806), so one magnitude further is run, once (gap::bracket_step)
-          s.br = gap::Bracket{};
-          if (!s.ls.run && !s.bracketed) {
-            s.br = gap::bracket_step(magnitudes(s.c), p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
-            if (s.br.made()) {
-              s.ls.rule = "bracket";
-              s.ls.model_minimum = p.best;
-              s.ls.magnitude = s.br.step;
-              s.ls.edge = s.br.edge;
-              s.ls.run = s.bracketed = true;
-            }
-          }
-        } catch (const std::invalid_argument& e) {
-          not_used(s, e);
-          continue;
-        }
-        if (!s.ls.run) {
-          x.leader_steps.push_back(s.ls);
-          s.over = true;
-          continue;
-        }
-        const double eta = s.ls.magnitude;
-        if (s.br.made())
-          std::printf("demlab gap: response model's bracket: %s minimum at %.4g, at the outermost magnitude run on every seed (%.4g); running %.4g\n",
-                      x.cand.name.c_str(), s.ls.model_minimum, s.br.edge, eta);
-        else
-          std::printf("demlab gap: response-model step: %s %.4g -> %.4g\n", x.cand.name.c_str(), s.current, eta);
-        s.ids.clear();
-        for (int k = 0; k < st.seeds; ++k) s.ids.push_back(add_run(&x.cand, eta, k));
-        batch.insert(batch.end(), s.ids.begin(), s.ids.end());
+  const auto on_done = [&](const std::string& id) {
+    std::vector<std::string> more;
+    const auto w = waiting.find(id);
+    if (w == waiting.end()) return more;
+    const auto who = w->second;
+    waiting.erase(w);
+    const VectorXd& y = rows(id);
+    for (const auto& [c, k] : who) {
+      CandidateResult& x = d.cands[c];
+      std::vector<std::string> next;
+      if (k == -1) {
+        x.evaluated.back().second = y;
+        next = advance(c, round_of[c] + 1);
+      } else if (k == kStepRun) {
+        if (--steps.at(c).left == 0) next = stepped(c);
+      } else {
+        conf[c][static_cast<std::size_t>(k)] = y;
+        if (--conf_left[c] == 0) next = on_confirmed(c);
       }
-      std::fflush(stdout);
-      if (batch.empty()) break;
-      cache.run(batch, "response-model steps, round " + std::to_string(round + 1));
-      for (auto& s : searches) {
-        if (s.over) continue;
-        CandidateResult& x = d.cands[s.c];
-        const double eta = s.ls.magnitude;
-        std::vector<VectorXd> ys;
-        for (const auto& id : s.ids) ys.push_back(rows(id)), x.runs.push_back(id);
-        if (!gap::has_magnitude(x.evaluated, eta)) x.evaluated.push_back({eta, ys.front()});
-        means[s.c].push_back({eta, mean_of(ys)});
-        x.all_seeds.push_back(eta);
-        if (s.br.made()) {
-          // the window: beyond the edge when the step's seed mean fits the fitted rows better than
-          // the edge's, else across it (around the edge: its inner neighbour to the step)
-          s.ls.fit_chi2 = gap::chi2(d.observed - means[s.c].back().second, d.noise, d.train);
-          for (const auto& e : means[s.c])
-            if (e.first == s.br.edge) s.ls.edge_fit_chi2 = gap::chi2(d.observed - e.second, d.noise, d.train);
-          const bool beyond = s.ls.fit_chi2 < s.ls.edge_fit_chi2;
-          s.ls.window = beyond ? "beyond" : "across";
-          s.current = beyond ? eta : s.br.edge;
-          std::tie(s.w0, s.w1) = gap::window_around(magnitudes(s.c), s.current);
-        } else {
-          // the window takes the new magnitude in; a later round looks around it
-          s.current = eta;
-          s.w0 = std::min(s.w0, eta), s.w1 = std::max(s.w1, eta);
-          if (round + 1 < st.leader_steps) std::tie(s.w0, s.w1) = gap::window_around(magnitudes(s.c), eta);
-        }
-        x.leader_steps.push_back(s.ls);
-      }
+      more.insert(more.end(), next.begin(), next.end());
     }
-    for (auto& s : searches) {
-      if (s.failed) continue;
-      CandidateResult& x = d.cands[s.c];
-      try {
-        const gap::ResponseModel m = model_of(x, s.w0, s.w1);
-        const double w = s.w1 - s.w0;
-        const gap::Profile inside = gap::response_profile(m, d.observed, d.noise, d.train, s.w0, s.w1);
-        gap::Profile p = gap::response_profile(m, d.observed, d.noise, d.train, std::max(x.cand.lo, s.w0 - 0.5 * w), std::min(x.cand.hi, s.w1 + 0.5 * w));
-        x.before_model = x.fitted;
-        x.fitted = inside.best;
-        x.prediction = m.predict(x.fitted);
-        p.best = inside.best;
-        p.chi2_min = inside.chi2_min;
-        p.lo = std::min(p.lo, x.fitted);
-        p.hi = std::max(p.hi, x.fitted);
-        x.profile = p;
-        x.response_model = true;
-        x.response_runs = m.runs;
-        x.response_dof = m.dof;
-        x.response_window = {s.w0, s.w1};
-      } catch (const std::invalid_argument& e) {
-        not_used(s, e);
-      }
-    }
-    update_figures();
+    return more;
+  };
+  // phase 2 (and 3, 4 and 5 with every leader confirmed): refit the leaders on seed 0, a 1-D search on
+  // the fitted rows: the screen's one step, the profile's minimum, a refinement
+  std::vector<int> lead(order.begin(), order.begin() + n_lead);
+  std::vector<std::string> first;
+  for (int c : lead)
+    for (const auto& n : advance(c, 0)) first.push_back(n);
+  cache.run_chains(first, chain_confirm ? "refits, confirmations and steps" : "refits", on_done);
+  if (!chain_confirm) {
+    // phase 3: confirm the best refits on every seed, chosen on their seed-0 predictions
+    lead = by_verdict(lead, admissible(lead));
+    std::vector<std::string> batch;
+    for (int q = 0; q < n_conf; ++q)
+      for (const auto& n : confirm(lead[q])) batch.push_back(n);
+    cache.run_chains(batch, "confirmations and steps", on_done);
   }
+  for (const auto& [c, s] : steps)
+    if (s.stage != Steps::kDone) throw std::logic_error("demlab gap: candidate " + d.cands[c].cand.name + "'s steps did not finish");
+  update_figures();
 
   // the verdict
   std::vector<int> confirmed;

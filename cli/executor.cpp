@@ -155,6 +155,7 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
     if (old_int.sa_handler != SIG_IGN) sigaction(SIGINT, &sa, nullptr);
     if (old_term.sa_handler != SIG_IGN) sigaction(SIGTERM, &sa, nullptr);
     std::map<pid_t, std::string> running;
+    bool announced = false;   // the stop has been said
     std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
     std::size_t next = 0;
     std::vector<std::string> queue = todo;
@@ -208,9 +209,10 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
       int st = 0;
       const pid_t pid = wait(&st);
       if (pid < 0 && errno == EINTR) {
-        if (g_stop) {
-          std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (their folders resume)\n", cfg.job_name.c_str(),
-                       g_stop == SIGINT ? "interrupted" : "terminated", running.size());
+        if (g_stop && !announced) {
+          announced = true;
+          std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (their folders resume: run the same command again)\n",
+                       cfg.job_name.c_str(), g_stop == SIGINT ? "interrupted" : "terminated", running.size());
           for (const auto& [p, id] : running) kill(p, SIGTERM);   // the case's process passes it on to its group
         }
         continue;
@@ -241,6 +243,11 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
     sigaction(SIGTERM, &old_term, nullptr);
     if (g_stop) {
       const int sig = g_stop;
+      // the stop reached the running cases too (a kill of the whole tree, pkill -f): they ended before
+      // wait() was interrupted, and the loop above said nothing
+      if (!announced)
+        std::fprintf(stderr, "\ndemlab %s: %s; the running cases were stopped (their folders resume: run the same command again)\n",
+                     cfg.job_name.c_str(), sig == SIGINT ? "interrupted" : "terminated");
       std::fflush(stdout);
       raise(sig);   // the default action: end as the signal asked (130 / 143 to a shell)
     }

@@ -100,7 +100,9 @@ pid_t start_sweep(const fs::path& out, const std::string& log = "") {
   if (pid == 0) {
     setpgid(0, 0);
     if (!log.empty()) {
-      freopen(log.c_str(), "w", stdout);
+      // both streams append (O_APPEND): with stdout at its own offset, its lines overwrote stderr's
+      std::fclose(std::fopen(log.c_str(), "w"));
+      freopen(log.c_str(), "a", stdout);
       freopen(log.c_str(), "a", stderr);
     }
     execl(DEMLAB_BINARY, DEMLAB_BINARY, "sweep", kSweep.c_str(), "--threads", "1", "--out", out.c_str(), nullptr);
@@ -160,6 +162,10 @@ TEST(Sweep, TerminatedSweepStopsItsRunsAndResumes) {
   int st = 0;
   waitpid(pid, &st, 0);
   EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st << "\n" << read(out.string() + ".first.log");
+  // it says so, and how to go on
+  const std::string said = read(out.string() + ".first.log");
+  EXPECT_NE(said.find("terminated; stopping"), std::string::npos) << said;
+  EXPECT_NE(said.find("their folders resume: run the same command again"), std::string::npos) << said;
   // nothing of the sweep is left running (the run's own processes take a moment to end)
   expect_nothing_left_and_resume(out);
 }

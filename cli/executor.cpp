@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <ctime>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -206,17 +207,24 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
         on_change();
       }
       if (g_stop && next < queue.size()) next = queue.size();   // start nothing more
+      // Wait for a case to end, polling (20 Hz) so that a stop that came while this loop was busy
+      // (forking, reading a finished run's results in `more`) is passed on at once; a blocking wait()
+      // saw it only when a case ended by itself, minutes later.
       int st = 0;
-      const pid_t pid = wait(&st);
-      if (pid < 0 && errno == EINTR) {
+      pid_t pid = 0;
+      for (;;) {
         if (g_stop && !announced) {
           announced = true;
           std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (their folders resume: run the same command again)\n",
                        cfg.job_name.c_str(), g_stop == SIGINT ? "interrupted" : "terminated", running.size());
           for (const auto& [p, id] : running) kill(p, SIGTERM);   // the case's process passes it on to its group
         }
-        continue;
+        pid = waitpid(-1, &st, WNOHANG);
+        if (pid != 0) break;
+        const struct timespec tick {0, 50'000'000};
+        nanosleep(&tick, nullptr);   // a signal cuts it short
       }
+      if (pid < 0 && errno == EINTR) continue;
       if (pid < 0) break;
       const auto it = running.find(pid);
       if (it == running.end()) continue;
@@ -243,11 +251,11 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
     sigaction(SIGTERM, &old_term, nullptr);
     if (g_stop) {
       const int sig = g_stop;
-      // the stop reached the running cases too (a kill of the whole tree, pkill -f): they ended before
-      // wait() was interrupted, and the loop above said nothing
+      // the stop came when no case was running, or reached the running cases too (a kill of the whole
+      // tree, pkill -f) and they ended before the loop above saw it
       if (!announced)
-        std::fprintf(stderr, "\ndemlab %s: %s; the running cases were stopped (their folders resume: run the same command again)\n",
-                     cfg.job_name.c_str(), sig == SIGINT ? "interrupted" : "terminated");
+        std::fprintf(stderr, "\ndemlab %s: %s; stopped (case folders resume: run the same command again)\n", cfg.job_name.c_str(),
+                     sig == SIGINT ? "interrupted" : "terminated");
       std::fflush(stdout);
       raise(sig);   // the default action: end as the signal asked (130 / 143 to a shell)
     }

@@ -634,6 +634,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     int left = 0;                     // of which not yet done
   };
   std::map<int, Steps> steps;
+  // a line of the steps' log while runs are going: off the progress bar's line on a terminal first
+  const auto off_the_bar = [] {
+    if (isatty(2)) std::fputc('\n', stderr);
+  };
   const auto magnitudes = [&](int c) {   // those run on every seed, the baseline's included
     std::vector<double> all;
     for (const auto& e : steps.at(c).means) all.push_back(e.first);
@@ -649,6 +653,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     return gap::fit_response(rr, st.seeds, x.cand.baseline, x.cand.hi - x.cand.lo);
   };
   const auto not_used = [&](int c, const std::invalid_argument& e) {
+    off_the_bar();
     std::printf("demlab gap: response model not used for %s: %s\n", d.cands[c].cand.name.c_str(), e.what());
     d.cands[c].response_model_not_used = e.what();
     std::fflush(stdout);
@@ -740,6 +745,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       return {};
     }
     const double eta = s.ls.magnitude;
+    off_the_bar();
     if (s.br.made())
       std::printf("demlab gap: response model's bracket: %s minimum at %.4g, at the outermost magnitude run on every seed (%.4g); running %.4g\n",
                   x.cand.name.c_str(), s.ls.model_minimum, s.br.edge, eta);
@@ -813,6 +819,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       const bool go = !near && gain >= 1.0;
       x.mean_steps.push_back({eta, promised, std::nan(""), go, false, s.round == 0 ? "picture" : "line"});
       if (go) {
+        off_the_bar();
         std::printf("demlab gap: seed-mean step: %s %.4g -> %.4g\n", x.cand.name.c_str(), x.fitted, eta);
         std::fflush(stdout);
         return launch(c, eta);
@@ -931,8 +938,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       for (const auto& n : confirm(lead[q])) batch.push_back(n);
     cache.run_chains(batch, "confirmations and steps", on_done);
   }
-  for (const auto& [c, s] : steps)
-    if (s.stage != Steps::kDone) throw std::logic_error("demlab gap: candidate " + d.cands[c].cand.name + "'s steps did not finish");
+  for (const auto& [c, left] : conf)
+    if (conf_left.at(c) != 0 || !steps.count(c) || steps.at(c).stage != Steps::kDone)
+      throw std::logic_error("demlab gap: candidate " + d.cands[c].cand.name + "'s confirmation or steps did not finish");
   update_figures();
 
   // the verdict

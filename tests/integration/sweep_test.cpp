@@ -101,7 +101,7 @@ pid_t start_sweep(const fs::path& out, const std::string& log = "") {
     setpgid(0, 0);
     if (!log.empty()) {
       // both streams append (O_APPEND): with stdout at its own offset, its lines overwrote stderr's
-      std::fclose(std::fopen(log.c_str(), "w"));
+      std::ofstream(log, std::ios::trunc);
       freopen(log.c_str(), "a", stdout);
       freopen(log.c_str(), "a", stderr);
     }

@@ -157,6 +157,8 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
     if (old_term.sa_handler != SIG_IGN) sigaction(SIGTERM, &sa, nullptr);
     std::map<pid_t, std::string> running;
     bool announced = false;   // the stop has been said
+    const auto stop_word = [] { return g_stop == SIGINT ? "interrupted" : "terminated"; };
+    constexpr const char* kResume = "their folders resume: run the same command again";
     std::map<std::string, int> tries;  // attempts in this invocation (the cap); `attempts` counts all of them
     std::size_t next = 0;
     std::vector<std::string> queue = todo;
@@ -215,17 +217,16 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
       for (;;) {
         if (g_stop && !announced) {
           announced = true;
-          std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (their folders resume: run the same command again)\n",
-                       cfg.job_name.c_str(), g_stop == SIGINT ? "interrupted" : "terminated", running.size());
+          std::fprintf(stderr, "\ndemlab %s: %s; stopping %zu running case(s) (%s)\n", cfg.job_name.c_str(), stop_word(), running.size(),
+                       kResume);
           for (const auto& [p, id] : running) kill(p, SIGTERM);   // the case's process passes it on to its group
         }
-        pid = waitpid(-1, &st, WNOHANG);
+        pid = waitpid(-1, &st, WNOHANG);   // never blocks, so never EINTR
         if (pid != 0) break;
         const struct timespec tick {0, 50'000'000};
         nanosleep(&tick, nullptr);   // a signal cuts it short
       }
-      if (pid < 0 && errno == EINTR) continue;
-      if (pid < 0) break;
+      if (pid < 0) break;   // no child left
       const auto it = running.find(pid);
       if (it == running.end()) continue;
       const std::string id = it->second;
@@ -253,9 +254,7 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
       const int sig = g_stop;
       // the stop came when no case was running, or reached the running cases too (a kill of the whole
       // tree, pkill -f) and they ended before the loop above saw it
-      if (!announced)
-        std::fprintf(stderr, "\ndemlab %s: %s; stopped (case folders resume: run the same command again)\n", cfg.job_name.c_str(),
-                     sig == SIGINT ? "interrupted" : "terminated");
+      if (!announced) std::fprintf(stderr, "\ndemlab %s: %s; stopped (%s)\n", cfg.job_name.c_str(), stop_word(), kResume);
       std::fflush(stdout);
       raise(sig);   // the default action: end as the signal asked (130 / 143 to a shell)
     }

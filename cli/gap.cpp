@@ -626,7 +626,7 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::vector<std::pair<double, VectorXd>> means;
     gap::Noise pic_noise;
     double w0 = 0, w1 = 0, current = 0;
-    bool bracketed = false, failed = false;
+    bool bracketed = false;
     CandidateResult::LeaderStep ls;   // this round's (phase 5)
     gap::Bracket br;                  // this round's (phase 5)
     double eta = 0;                   // the step in flight
@@ -657,7 +657,6 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
     std::printf("demlab gap: response model not used for %s: %s\n", d.cands[c].cand.name.c_str(), e.what());
     d.cands[c].response_model_not_used = e.what();
     std::fflush(stdout);
-    steps.at(c).failed = true;
   };
   // candidate c's step at `eta` on every seed, in flight
   const auto launch = [&](int c, double eta) {
@@ -675,7 +674,6 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   const auto model_finish = [&](int c) {
     Steps& s = steps.at(c);
     s.stage = Steps::kDone;
-    if (s.failed) return;
     CandidateResult& x = d.cands[c];
     try {
       const gap::ResponseModel m = model_of(x, s.w0, s.w1);

@@ -936,8 +936,8 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       for (const auto& n : confirm(lead[q])) batch.push_back(n);
     cache.run_chains(batch, "confirmations and steps", on_done);
   }
-  for (const auto& [c, left] : conf)
-    if (conf_left.at(c) != 0 || !steps.count(c) || steps.at(c).stage != Steps::kDone)
+  for (const auto& [c, left] : conf_left)
+    if (left != 0 || !steps.count(c) || steps.at(c).stage != Steps::kDone)
       throw std::logic_error("demlab gap: candidate " + d.cands[c].cand.name + "'s confirmation or steps did not finish");
   update_figures();
 

@@ -16,7 +16,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from script_check import Checks, digest  # noqa: E402
+from script_check import Checks, digest, minimal_observation  # noqa: E402
 
 src_dir, demlab = sys.argv[1], sys.argv[2]
 checks = Checks(os.path.join(src_dir, "scripts", "dic-to-fields.py"))
@@ -48,12 +48,7 @@ def write_csv(path, y_down=False, header=("x_mm", "y_mm", "max_shear_strain"), v
 
 tmp = tempfile.mkdtemp(prefix="demlab-dic-")
 try:
-    obs = os.path.join(tmp, "obs")
-    os.makedirs(obs)
-    with open(os.path.join(obs, "load_settlement.csv"), "w") as f:
-        f.write("load_kPa,settlement_mm\n")
-        for k, p in enumerate([5, 10, 15, 20, 25, 30]):
-            f.write("%g,%g\n" % (p, 0.1 * k))
+    obs = minimal_observation(tmp)
     fields = os.path.join(obs, "fields.h5")
     dic = os.path.join(tmp, "dic.csv")
     write_csv(dic)

@@ -15,7 +15,7 @@ import matplotlib.image as mpimg
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from script_check import Checks, digest  # noqa: E402
+from script_check import Checks, digest, minimal_observation  # noqa: E402
 
 src_dir, demlab = sys.argv[1], sys.argv[2]
 checks = Checks(os.path.join(src_dir, "scripts", "photo-to-fields.py"))
@@ -24,12 +24,7 @@ check, run = checks.check, checks.run
 
 tmp = tempfile.mkdtemp(prefix="demlab-photo-")
 try:
-    obs = os.path.join(tmp, "obs")
-    os.makedirs(obs)
-    with open(os.path.join(obs, "load_settlement.csv"), "w") as f:
-        f.write("load_kPa,settlement_mm\n")
-        for k, p in enumerate([5, 10, 15, 20, 25, 30]):
-            f.write("%g,%g\n" % (p, 0.1 * k))
+    obs = minimal_observation(tmp)
     # a 200 x 300 photograph, the base 40 pixel rows from the top, the centre line at column 150;
     # fringes under the footing and a ramp elsewhere, so every pixel has a gradient
     rows, cols = np.mgrid[0:200, 0:300]

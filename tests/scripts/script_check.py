@@ -1,6 +1,8 @@
 """What the script tests share: a list of failed checks, running a script under test with this
-interpreter, a file's digest (to show a refused call left it as it was), and the exit status."""
+interpreter, a file's digest (to show a refused call left it as it was), a minimal observation folder, and the
+exit status."""
 import hashlib
+import os
 import subprocess
 import sys
 
@@ -30,3 +32,15 @@ class Checks:
 def digest(path):
     with open(path, "rb") as f:
         return hashlib.sha256(f.read()).hexdigest()
+
+
+def minimal_observation(tmp):
+    """TMP/obs with a load_settlement.csv of six steps, 5-30 kPa, 0.1 mm apart: the least a fields
+    script needs beside it. Returns the folder."""
+    obs = os.path.join(tmp, "obs")
+    os.makedirs(obs)
+    with open(os.path.join(obs, "load_settlement.csv"), "w") as f:
+        f.write("load_kPa,settlement_mm\n")
+        for k, p in enumerate([5, 10, 15, 20, 25, 30]):
+            f.write("%g,%g\n" % (p, 0.1 * k))
+    return obs

@@ -305,7 +305,9 @@ VectorXd mean_of(const std::vector<VectorXd>& v) {
 // The held-out gap's shrink (rms z) from `before` to `after`; 0 when there was no gap
 double shrink_of(double before, double after) { return before > 0 ? 1.0 - after / before : 0.0; }
 
+// The median of the finite values (an undefined figure, NaN, is left out); NaN when there are none.
 double median_of(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
   if (v.empty()) return std::nan("");
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
@@ -1827,6 +1829,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     j.field("shrink_at_least_60_percent", static_cast<int>(std::count_if(shrink.begin(), shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("median_excess_shrink", median(excess_shrink));
     j.field("excess_shrink_at_least_60_percent", static_cast<int>(std::count_if(excess_shrink.begin(), excess_shrink.end(), [](double e) { return e >= 0.6; })));
+    j.field("excess_shrink_defined", static_cast<int>(std::count_if(excess_shrink.begin(), excess_shrink.end(), [](double e) { return std::isfinite(e); })));
     j.field("median_truth_shrink", median(truth_shrink));
     j.field("truth_shrink_at_least_60_percent", static_cast<int>(std::count_if(truth_shrink.begin(), truth_shrink.end(), [](double e) { return e >= 0.6; })));
     j.field("median_signature_shrink", median(signature_shrink));

@@ -352,7 +352,8 @@ bool has_magnitude(const std::vector<std::pair<double, Eigen::VectorXd>>& evalua
 // The held-out gap above the noise: sqrt(max(0, chi2/n - 1)), 0 for a model that is right (whose rms z
 // is 1). The rms z shrink of a gap already near the noise cannot reach 60 % (1 - 1/1.59 = 37 %).
 double excess_rms_z(double chi2, long n);
-// 1 - excess after / excess before on n rows; 0 when there was no excess.
+// 1 - excess after / excess before on n rows; NaN (undefined, JSON null) when there was no excess
+// before: a gap within the noise has nothing above it to shrink.
 double excess_shrink(double chi2_before, double chi2_after, long n);
 
 // The seed-mean picture of a 1-D search made on seed 0 (docs/gap.md, Method step 8). `seed0` holds the

@@ -208,7 +208,7 @@ double excess_rms_z(double chi2, long n) { return n > 0 ? std::sqrt(std::max(0.0
 
 double excess_shrink(double chi2_before, double chi2_after, long n) {
   const double before = excess_rms_z(chi2_before, n);
-  return before > 0 ? 1.0 - excess_rms_z(chi2_after, n) / before : 0.0;
+  return before > 0 ? 1.0 - excess_rms_z(chi2_after, n) / before : std::nan("");
 }
 
 std::vector<std::pair<double, Eigen::VectorXd>> seed_mean_picture(const std::vector<std::pair<double, Eigen::VectorXd>>& seed0,

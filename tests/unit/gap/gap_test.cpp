@@ -402,6 +402,19 @@ TEST(Stats, ChiSquareTailMatchesKnownQuantiles) {
   EXPECT_NEAR(chi2_sf(100.0, 3), 0.0, 1e-20);
 }
 
+// The held-out gap above the noise, sqrt(max(0, chi2/n - 1)), and its shrink: a model that is right
+// (chi2 = n) has none left; a gap within the noise before has nothing to shrink, so its shrink is
+// undefined, not 0 % (which a summary would count as a failure to shrink).
+TEST(Stats, ExcessShrinkIsUndefinedWithoutAnExcessBefore) {
+  EXPECT_NEAR(excess_rms_z(40.0, 10), std::sqrt(3.0), 1e-12);
+  EXPECT_EQ(excess_rms_z(8.0, 10), 0.0);
+  EXPECT_NEAR(excess_shrink(40.0, 20.0, 10), 1.0 - 1.0 / std::sqrt(3.0), 1e-12);
+  EXPECT_EQ(excess_shrink(40.0, 9.0, 10), 1.0);        // after within the noise: all of the excess gone
+  EXPECT_LT(excess_shrink(20.0, 40.0, 10), 0.0);       // worse after: a negative shrink, not clipped
+  EXPECT_TRUE(std::isnan(excess_shrink(8.0, 4.0, 10)));
+  EXPECT_TRUE(std::isnan(excess_shrink(10.0, 40.0, 10)));
+}
+
 // y = eta * s + theta * t + noise: the score test must find eta, and not be fooled by theta.
 TEST(Stats, ScoreTestRecoversAnEffectAndProjectsOutRecalibration) {
   const int n = 40;

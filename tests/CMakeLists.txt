@@ -80,6 +80,11 @@ set_tests_properties(PhotoToFieldsScript.PixelsRegionsAndBadInput PROPERTIES LAB
 add_test(NAME DicToFieldsScript.CellsComponentsAndBadInput
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/dic_to_fields_test.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:demlab>)
 set_tests_properties(DicToFieldsScript.CellsComponentsAndBadInput PROPERTIES LABELS integration)
+# A selftest split with --only, scored as one (scripts/selftest-merge.py), checked against the
+# selftest.json files demlab wrote (docs/runs/).
+add_test(NAME SelftestMergeScript.ScoresAsTheSelftestAndRefusesOtherDraws
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/selftest_merge_test.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(SelftestMergeScript.ScoresAsTheSelftestAndRefusesOtherDraws PROPERTIES LABELS unit)
 
 # Fuzzing: the seed-corpus writer is built always; the libFuzzer target only with clang and
 # -DDEMLAB_FUZZ=ON (scripts/fuzz.sh, run by scripts/test.sh).

@@ -62,10 +62,15 @@ def read(path):
             fail("%s: has no key '%s'" % (path, key))
     if not isinstance(doc["trials"], list):
         fail("%s: 'trials' is not a list" % path)
+    drawn = doc["trials_drawn"]
     for i, t in enumerate(doc["trials"]):
         for key in ("trial", "hidden", "named", "correct", "detectable"):
             if not isinstance(t, dict) or key not in t:
                 fail("%s: trials[%d] has no key '%s'" % (path, i, key))
+        n = t["trial"]
+        if not isinstance(n, int) or isinstance(n, bool) or not isinstance(drawn, int) or not 0 <= n < drawn:
+            fail("%s: trials[%d]: trial %s is not a trial number 0-%s (trials_drawn %s)" %
+                 (path, i, json.dumps(n), drawn - 1 if isinstance(drawn, int) else "?", json.dumps(drawn)))
     return doc
 
 

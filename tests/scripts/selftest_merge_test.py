@@ -166,6 +166,11 @@ try:
     save(pc, c)
     rc, msg = run(out, pa, pc)
     check(rc == 2 and "trials[1]" in msg and "detectable" in msg, "a trial without a key: exit %d: %s" % (rc, msg))
+    c = copy.deepcopy(b)
+    c["trials"][2]["trial"] = 10
+    save(pc, c)
+    rc, msg = run(out, pa, pc)
+    check(rc == 2 and "trials[2]" in msg and "0-9" in msg, "a trial beyond the draws: exit %d: %s" % (rc, msg))
     rc, msg = run(out, pa, os.path.join(tmp, "missing.json"))
     check(rc == 2 and "missing.json" in msg, "a missing input: exit %d: %s" % (rc, msg))
     rc, msg = run(out)

@@ -1,6 +1,7 @@
 """What scripts/photo-to-fields.py and scripts/dic-to-fields.py share: their command lines, the checks
 of their numbers, and adding one group to an observation's fields.h5 through a temporary copy, so an
-error leaves the file as it was. Every error exits with status 2 and a line naming what is wrong."""
+error leaves the file as it was. Every error exits with status 2 and a line naming what is wrong
+(`Tool.fail`, which scripts/selftest-merge.py uses too; h5py is imported only where a file is written)."""
 import math
 import os
 import shutil

@@ -20,16 +20,15 @@ import math
 import os
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fields_h5 import Tool  # noqa: E402 - the scripts' shared error line (exit 2, the tool's name first)
+
 PROG = "selftest-merge"
+fail = Tool(PROG).fail
 SCHEMA = "demlab.gap-selftest/1"
 # the settings under which a trial number names the same draw (cause, magnitude, packing, noise)
 SAME = ("seed", "trials_drawn", "noise_mm", "seeds", "field_fractions", "field_noise_percent", "hold_course",
         "hold_course_error_mm")
-
-
-def fail(msg):
-    sys.stderr.write(PROG + ": " + msg + "\n")
-    sys.exit(2)
 
 
 def median(v):

@@ -35,9 +35,10 @@ const dem::Material kPolyethylene{"polyethylene", 1e9, 0.40, 1400};
 // ~(2 pi/2000)^2 ~ 1e-5 and the interpolated duration is O(dt^2): all far below the 1 % tolerance,
 // so a failure points at the contact law, not at the discretisation.
 constexpr double kStepsPerContact = 2000.0;
-// Peak force, peak overlap and duration vs Hertz analytics: the brief's 1 % (see above for why the
-// discretisation uses < 1e-4 of it).
-constexpr double kHertzRel = 1e-2;
+// Peak force, peak overlap, duration and the elastic rebound speed vs Hertz analytics: 0.1 %, a tenth
+// of the benchmark's published 1 % and ten times what the discretisation leaves (< 1e-4, above), so
+// a 1 % error in a mass, an inertia or a modulus (delta_max and t_c go as m^0.4) fails here.
+constexpr double kHertzRel = 1e-3;
 // science.md prints the analytic numbers with 3 significant digits: rounding is <= 0.5 %.
 constexpr double kTableRounding = 5e-3;
 // With e = 1 the force must be the Hertz elastic force at every step (no damping): round-off only.
@@ -189,7 +190,7 @@ INSTANTIATE_TEST_SUITE_P(AlAndMgAlloy, ChungOoiTest2, ::testing::Values(kAlAlloy
 // The "approximate e" of the literature (science.md §4.1, Thornton et al. 2013) is the clamped law,
 // whose rebound is too high, badly so for e < 0.5. The DEM run matches the RK4 law to < 2.5e-4 in
 // both cases (the O(dt) half-step-velocity dashpot error, largest at e = 0.2).
-constexpr double kRestitutionRel = 5e-3;  // brief: DEM vs RK4 within 0.5 %
+constexpr double kRestitutionRel = 1e-3;  // 4x the measured 2.5e-4 (the brief's bar is 0.5 %)
 // The recorded deviation of the law from e_input (limitForce off) is also asserted, so a change of the
 // beta formula or the sqrt(5/6) constant fails here: RK4 reproduces it to 1e-6, 1e-5 leaves margin.
 constexpr double kLawVsInputRel = 1e-5;
@@ -259,13 +260,14 @@ INSTANTIATE_TEST_SUITE_P(AlOxideAndCastIron, ChungOoiTest3, ::testing::Values(kA
 // The spin prediction includes the LIGGGHTS lever arm R - delta/2: the angular impulse is
 // mu N (R - <delta>_F/2), <delta>_F = 0.818 delta_max(vn) (hertz_mean_overlap_fraction). Without it
 // the spin is 0.1 % (Al oxide) to 1.1 % (polyethylene, Test 5) below the rigid-body line.
-// Sliding-branch tolerance: the brief's 1 % (measured: < 1e-4 for e_t, < 3e-4 for the spin).
-constexpr double kSlidingRel = 1e-2;
+// Sliding-branch tolerance: 0.1 %, a tenth of the brief's 1 % (measured: < 1e-4 for e_t, < 3e-4 for
+// the spin), so dropping the lever arm R - delta/2 (0.1-1.1 % on the spin) fails.
+constexpr double kSlidingRel = 1e-3;
 // First angle asserted on the sliding branch: the first sweep angle past the 32.5 deg threshold.
 constexpr double kSlidingFromDeg = 35.0;
 // Angular momentum about the contact point: m (vt - v't) c = I w' for any tangential history, so
 // R w' = 5/2 (vt - v't) c/R. Holds in both regimes to the lever-arm variation (delta/R).
-constexpr double kImpulseSpinRel = 1e-2;
+constexpr double kImpulseSpinRel = 1e-3;
 // Robust bounds in the sticking regime (theta < 32.5 deg): the rigid-body value e_t = 5/7 is NOT
 // asserted, because tangential compliance (Mindlin spring) lets the contact point reverse, which
 // moves e_t away from 5/7 (Maw, Barber & Fawcett 1976; Kharaz et al. 2001). Physically robust are:

@@ -93,14 +93,15 @@ TEST(Conservation, ElasticGasInClosedBoxConservesEnergy) {
   dem::prepare(m, s, ws);
   const double e0 = kinetic_energy(s) + potential_energy(m, s);
   const double ke0 = kinetic_energy(s);
-  double max_drift = 0.0, ke_min = ke0, ke_max = ke0;
+  double max_drift = 0.0, ke_min = ke0, ke_max = ke0, pe_max = 0.0;
   for (long k = 1; k <= kGasSteps; ++k) {
     dem::step(m, s, ws);
     if (k % 1000 == 0) {
-      const double ke = kinetic_energy(s);
+      const double ke = kinetic_energy(s), pe = potential_energy(m, s);
       ke_min = std::min(ke_min, ke);
       ke_max = std::max(ke_max, ke);
-      max_drift = std::max(max_drift, std::fabs((ke + potential_energy(m, s)) / e0 - 1.0));
+      pe_max = std::max(pe_max, pe);
+      max_drift = std::max(max_drift, std::fabs((ke + pe) / e0 - 1.0));
     }
   }
   const double final_drift = (kinetic_energy(s) + potential_energy(m, s)) / e0 - 1.0;
@@ -110,6 +111,10 @@ TEST(Conservation, ElasticGasInClosedBoxConservesEnergy) {
   std::printf("[Energy] total energy: max |drift| %.3e, final %+.3e; kinetic alone ranged %.3e .. %+.3e\n",
               max_drift, final_drift, ke_min / e0 - 1.0, ke_max / e0 - 1.0);
   record("max_energy_drift", max_drift);
+  // a gas that never collided would conserve its energy trivially: the samples must catch contacts
+  // holding a share of the energy (Hertz springs) and the kinetic energy moving with them
+  EXPECT_GT(pe_max, 1e-6 * e0) << "no contact was loaded at any sample";
+  EXPECT_LT(ke_min, ke0 * (1.0 - 1e-6));
   EXPECT_LT(max_drift, kEnergyDrift);
   expect_no_warnings(s);
 }
@@ -180,6 +185,7 @@ TEST_P(MomentumConservation, CollidingClusterConservesLinearAndAngularMomentum) 
   dem::set_threads(ws, kThreads);
   dem::prepare(m, s, ws);
   const Momenta m0 = momenta(s);
+  const double ke0 = kinetic_energy(s);
   double dp = 0.0, dl = 0.0;
   for (long k = 1; k <= 20000; ++k) {
     dem::step(m, s, ws);
@@ -196,6 +202,9 @@ TEST_P(MomentumConservation, CollidingClusterConservesLinearAndAngularMomentum) 
               dp, dl, ke_ratio);
   record("linear_momentum_rel", dp);
   record("angular_momentum_rel", dl);
+  // without contacts momentum is conserved trivially: the clump must have formed, dissipating through
+  // damping (e = 0.5), friction and rolling resistance most of its kinetic energy
+  EXPECT_LT(ke_ratio, 0.5 * ke0) << "the cluster did not collide";
   EXPECT_LT(dp, kLinearMomentumRel);
   EXPECT_LT(dl, kAngularMomentumRel);
   expect_no_warnings(s);

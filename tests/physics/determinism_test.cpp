@@ -12,6 +12,7 @@
 // (function-argument order is not), and the set-up is the same with any compiler.
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "support/physics_cases.hpp"
 
@@ -58,6 +59,15 @@ std::vector<std::uint64_t> settling_hashes(dem::RollingModelKind rolling, int th
 
   dem::Workspace ws;
   dem::set_threads(ws, threads);
+  // the comparison across thread counts means nothing if the runtime quietly gives fewer threads
+  // (OMP_THREAD_LIMIT, OMP_DYNAMIC): a region must get the team asked for
+  int team = 0;
+#pragma omp parallel
+  {
+#pragma omp single
+    team = omp_get_num_threads();
+  }
+  EXPECT_EQ(team, threads) << "OpenMP gave a team of " << team << " threads for " << threads;
   dem::prepare(m, s, ws);
   std::vector<std::uint64_t> h;
   for (long k = 1; k <= kSteps; ++k) {

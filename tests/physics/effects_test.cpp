@@ -258,44 +258,52 @@ TEST(ViscoelasticCreep, SettlementUnderADeadLoadFollowsTheStandardLinearSolid) {
   EXPECT_GT(std::pow(plane_overlap(c.state), 1.5), 1.6 * u0);
 }
 
+// Effects off (the defaults, and a set parameter of an effect that stays off) is the dry law bit for
+// bit: a grain dropped off-centre on a grain resting on the floor, through impact, sliding and rest.
+void two_grain_drop(const dem::EffectsSpec& fx, dem::Model& m, dem::State& s, dem::Workspace& ws) {
+  m = make_model({kPdms, rigid_wall_for(kPdms)}, {0.5, 0.5, 0.0}, 1e-6, 0.5e-3);
+  m.walls.push_back({"bottom", Vec3(0, 0, 1), 0.0, 1});
+  m.gravity = Vec3(0, 0, -kG);
+  m.effects = fx;
+  m.validate();
+  dem::resize_state(s, 2);
+  dem::set_particle(m, s, 0, 0, 0, kR, Vec3(0, 0, kR));
+  dem::set_particle(m, s, 1, 1, 0, kR, Vec3(0.6 * kR, 0, 3.2 * kR));   // off-centre: it slides off
+  dem::update_derived(s);
+  s.v.col(1) = Vec3(0, 0, -0.05);
+  dem::set_threads(ws, 1);
+  dem::prepare(m, s, ws);
+}
+
 TEST(Effects, AllOffIsTheDryLawBitForBit) {
-  SpherePlaneCase a, b;
   dem::EffectsSpec fx;
   fx.creep_time = 3.0;   // a non-default value of a parameter whose effect is off
-  free_grain(a, {});
-  free_grain(b, fx);
-  dem::run(a.model, a.state, a.ws, 100);
-  dem::run(b.model, b.state, b.ws, 100);
-  EXPECT_EQ(a.state.v(2, 0), b.state.v(2, 0));
-  EXPECT_EQ(a.state.x(2, 0), b.state.x(2, 0));
+  ASSERT_FALSE(fx.any());
+  dem::Model ma, mb;
+  dem::State a, b;
+  dem::Workspace wa, wb;
+  two_grain_drop({}, ma, a, wa);
+  two_grain_drop(fx, mb, b, wb);
+  dem::run(ma, a, wa, 100000);
+  dem::run(mb, b, wb, 100000);
+  EXPECT_GT(a.x(0, 1), 0.8 * kR) << "the upper grain must have been pushed aside by the contact";
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.v, b.v);
+  EXPECT_EQ(a.omega, b.omega);
 }
 
 // The effects path (a separate compilation of the force pass) evaluates every contact as the dry path
 // does: with a creep too slow to act (tau = 1e9 s), a grain dropped on a grain resting on a floor moves
 // as in the dry run, through impact, sliding and rest, to 1e-12 m.
 TEST(Effects, EffectsPathWithANegligibleEffectFollowsTheDryLaw) {
-  const auto make = [](const dem::EffectsSpec& fx, dem::Model& m, dem::State& s, dem::Workspace& ws) {
-    m = make_model({kPdms, rigid_wall_for(kPdms)}, {0.5, 0.5, 0.0}, 1e-6, 0.5e-3);
-    m.walls.push_back({"bottom", Vec3(0, 0, 1), 0.0, 1});
-    m.gravity = Vec3(0, 0, -kG);
-    m.effects = fx;
-    m.validate();
-    dem::resize_state(s, 2);
-    dem::set_particle(m, s, 0, 0, 0, kR, Vec3(0, 0, kR));
-    dem::set_particle(m, s, 1, 1, 0, kR, Vec3(0.6 * kR, 0, 3.2 * kR));   // off-centre: it slides off
-    dem::update_derived(s);
-    s.v.col(1) = Vec3(0, 0, -0.05);
-    dem::set_threads(ws, 1);
-    dem::prepare(m, s, ws);
-  };
   dem::EffectsSpec slow;
   slow.creep_fraction = 0.5;
   slow.creep_time = 1e9;
   dem::Model ma, mb;
   dem::State a, b;
   dem::Workspace wa, wb;
-  make({}, ma, a, wa);
-  make(slow, mb, b, wb);
+  two_grain_drop({}, ma, a, wa);
+  two_grain_drop(slow, mb, b, wb);
   ASSERT_TRUE(mb.effects.any());
   dem::run(ma, a, wa, 100000);
   dem::run(mb, b, wb, 100000);

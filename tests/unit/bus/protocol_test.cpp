@@ -38,6 +38,13 @@ TEST(Protocol, ValidFrameRoundTrips) {
   EXPECT_TRUE(r.ok) << r.error;
   EXPECT_EQ(e.particles().n(), 10);
   EXPECT_EQ(e.seq(), 1u);
+  EXPECT_EQ(e.step(), 5u);
+  EXPECT_EQ(e.sender(), "dem-solver");
+  // the payload comes back as it was sent, value for value
+  const pb::Envelope sent = frame(10);
+  EXPECT_EQ(e.particles().SerializeAsString(), sent.particles().SerializeAsString());
+  ASSERT_EQ(e.particles().position_size(), 30);
+  EXPECT_EQ(e.particles().position(29), sent.particles().position(29));
 }
 
 TEST(Protocol, GarbageAndTruncatedFramesAreRejected) {
@@ -47,14 +54,18 @@ TEST(Protocol, GarbageAndTruncatedFramesAreRejected) {
     std::string g(rng() % 300, '\0');
     for (char& c : g) c = static_cast<char>(rng());
     const auto r = decode(g.data(), g.size(), e);
+    // a valid frame needs schema 1, a sequence number and a body: noise does not make one
+    EXPECT_FALSE(r.ok) << "garbage frame " << k << " of " << g.size() << " bytes accepted";
     if (!r.ok) {
       EXPECT_FALSE(r.error.empty());
     }
   }
+  // the body is the envelope's last field, so every cut short of the end either ends inside the body
+  // (a parse error) or before it (no body): all are refused
   const std::string w = encode(frame(50));
-  int rejected = 0;
-  for (std::size_t cut = 1; cut < w.size(); cut += 7) rejected += decode(w.data(), cut, e).ok ? 0 : 1;
-  EXPECT_GT(rejected, 0);
+  int rejected = 0, cuts = 0;
+  for (std::size_t cut = 1; cut < w.size(); cut += 7, ++cuts) rejected += decode(w.data(), cut, e).ok ? 0 : 1;
+  EXPECT_EQ(rejected, cuts);
   EXPECT_FALSE(decode(w.data(), 0, e).ok);  // empty: no body
 }
 

@@ -154,7 +154,12 @@ TEST(Checkpoint, FingerprintIgnoresTheLubricationGapOfADryModel) {
 TEST(Checkpoint, MissingFileIsNamed) {
   Case a(RollingModelKind::kNone);
   State t;
-  EXPECT_THROW(read_checkpoint(a.m, t, "/nonexistent/ck.bin"), InputError);
+  try {
+    read_checkpoint(a.m, t, "/nonexistent/ck.bin");
+    FAIL() << "a missing checkpoint was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/ck.bin"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

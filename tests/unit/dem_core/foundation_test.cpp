@@ -159,13 +159,26 @@ TEST_F(FoundationOnBed, DeadLoadIsCarriedWithItsOwnWeight) {
   test::expect_no_warnings(s);
 }
 
+// Settlement grows with the load between states of rest: a fixed number of steps would not do, since
+// the bed under a fresh footing creeps for a long time (0.8 mm over 6,000 steps at 0.3 N), so each
+// load is held by the engine's hold rule until the footing is quiet (1 um per 250-step chunk).
 TEST_F(FoundationOnBed, MoreLoadMeansMoreSettlement) {
-  place(FoundationControl::kServo, 0.0, 0.3);
-  run(m, s, ws, 6000);
-  const double z1 = s.foundation.z;
-  s.foundation.target_force = 0.6;
-  run(m, s, ws, 6000);
-  EXPECT_LT(s.foundation.z, z1 - 1e-6) << "settlement must grow with the load";
+  place(FoundationControl::kServo, 0.0, 0.0);
+  HoldSpec h;
+  h.chunk_steps = 250;
+  h.min_chunks = 3;
+  h.max_chunks = 200;
+  h.tolerance = 1e-6;
+  h.reference_z = s.foundation.z;
+  double z_before = s.foundation.z;
+  for (const double target : {0.1, 0.2, 0.4}) {
+    const HoldOutcome o = hold_load(m, s, ws, target, h);
+    ASSERT_TRUE(o.converged) << target << " N: not at rest after " << o.chunks << " chunks, last move " << o.last_move << " m";
+    EXPECT_NEAR(o.force_ratio, 1.0, 0.05) << target << " N";
+    // ten times what a hold at rest may still move in a chunk
+    EXPECT_GT(z_before - s.foundation.z, 10 * h.tolerance) << "doubling the load to " << target << " N must settle the footing further";
+    z_before = s.foundation.z;
+  }
 }
 
 }  // namespace

@@ -212,15 +212,17 @@ TEST(Scenario, ImportsTheLiggghtsSettledBed) {
   dem::State s;
   create_grains(sc, m, s);
   ASSERT_EQ(s.n, 6937);
-  // the LIGGGHTS reference: settled height 0.0816-0.0824 m (shared/reference/liggghts/README.md)
-  double top = 0, rmin = 1;
+  // the import is exact: the dump's own figures, read from settled_a.dump.gz with zcat and awk
+  // (max z + r 0.0836304 m, min r 0.00162504 m, mean x 0.0750214521 m; the dump has 6 digits)
+  double top = 0, rmin = 1, xsum = 0;
   for (int i = 0; i < s.n; ++i) {
     top = std::max(top, s.x(2, i) + s.radius[i]);
     rmin = std::min(rmin, s.radius[i]);
+    xsum += s.x(0, i);
   }
-  EXPECT_GT(top, 0.080);
-  EXPECT_LT(top, 0.090);
-  EXPECT_NEAR(rmin, 1.625e-3, 1e-5);
+  EXPECT_NEAR(top, 0.0836304, 1e-9);
+  EXPECT_NEAR(rmin, 0.00162504, 1e-12);
+  EXPECT_NEAR(xsum / s.n, 0.0750214521, 1e-9);
   EXPECT_DOUBLE_EQ(m.dt, 1.2e-5);
 }
 

@@ -490,10 +490,12 @@ TEST(Stats, ProfileFindsTheMinimumBetweenEvaluatedPoints) {
   obs = model(0.3);
   std::vector<std::pair<double, Eigen::VectorXd>> ev = {{0.0, model(0.0)}, {0.5, model(0.5)}, {1.0, model(1.0)}};
   const Profile p = fit_profile(ev, obs, sigma, std::vector<bool>(n, true), 0.0, 2.0);
-  EXPECT_NEAR(p.best, 0.3, 0.01);
-  EXPECT_LT(p.lo, 0.3);
-  EXPECT_GT(p.hi, 0.3);
-  EXPECT_LT(p.hi - p.lo, 0.1);
+  // the model is linear in eta, so the interpolation between 0 and 0.5 is exact: chi2 = 5500 (eta - 0.3)^2
+  // (sum of (k + 1)^2 = 55, over sigma^2 = 0.01), and the chi2 + 1 interval is 0.3 -+ 1/sqrt(5500)
+  EXPECT_NEAR(p.best, 0.3, 1e-6);
+  const double half = 1.0 / std::sqrt(5500.0);   // 0.01348
+  EXPECT_NEAR(p.lo, 0.3 - half, 1e-3);
+  EXPECT_NEAR(p.hi, 0.3 + half, 1e-3);
 }
 
 TEST(Stats, SeedMeanStepCorrectsASeedWhoseResponseIsNotTheMeans) {

@@ -75,6 +75,32 @@ TEST_F(CliPack, SmallScenarioWritesTheResultsFolder) {
   const double phi = std::stod(m[1]);
   EXPECT_GT(phi, 0.33);
   EXPECT_LT(phi, 0.50);
+  // and it is the bed in settled.dump: 1 - (its grains' volume) / (W T H), W x T = 4.5 x 2 cm, H the
+  // surface height packing.json reports
+  ASSERT_TRUE(std::regex_search(json, m, std::regex("\"surface_height_m\": ([0-9.eE+-]+)")));
+  const double h = std::stod(m[1]);
+  std::ifstream dump(dir / "out/settled.dump");
+  std::string line;
+  int radius_col = -1, grains = 0;
+  double volume = 0;
+  while (std::getline(dump, line)) {
+    if (line.rfind("ITEM: ATOMS", 0) == 0) {
+      std::istringstream cols(line.substr(11));
+      std::string c;
+      for (int k = 0; cols >> c; ++k)
+        if (c == "radius") radius_col = k;
+      continue;
+    }
+    if (radius_col < 0) continue;
+    std::istringstream row(line);
+    std::string v;
+    for (int k = 0; k <= radius_col; ++k) row >> v;
+    const double r = std::stod(v);
+    volume += 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    ++grains;
+  }
+  ASSERT_EQ(grains, 500);
+  EXPECT_NEAR(phi, 1.0 - volume / (0.045 * 0.02 * h), 1e-5);
   EXPECT_EQ(read(dir / "out/scenario.toml"), read(sc)) << "the results must hold the exact scenario text";
 }
 

@@ -3,7 +3,9 @@
 // gives the same verdict), the selftest's selftest.json, and bad input named in the error.
 // The tiny box's packing scatter is large (its failure load moves by +-30 kPa between seeds), so this
 // checks the machinery and the verdict's vocabulary, not the diagnosis's power: docs/gap.md has the
-// reduced-box selftest figures.
+// reduced-box selftest figures. Even the observation's liquid of 700 kg/m^3, which takes 72 % of the
+// grains' weight, lies within that noise here: baseline chi2 44.9 on 41 rows on 2 seeds (measured
+// 2026-12-21), so no assertion on the verdict could hold.
 #include <gtest/gtest.h>
 
 #include <cstdlib>

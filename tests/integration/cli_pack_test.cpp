@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -76,7 +77,8 @@ TEST_F(CliPack, SmallScenarioWritesTheResultsFolder) {
   EXPECT_GT(phi, 0.33);
   EXPECT_LT(phi, 0.50);
   // and it is the bed in settled.dump: 1 - (its grains' volume) / (W T H), W x T = 4.5 x 2 cm, H the
-  // surface height packing.json reports
+  // surface height packing.json reports. The dump is read here, not with the engine's own importer,
+  // so that the check does not share the code it checks.
   ASSERT_TRUE(std::regex_search(json, m, std::regex("\"surface_height_m\": ([0-9.eE+-]+)")));
   const double h = std::stod(m[1]);
   std::ifstream dump(dir / "out/settled.dump");
@@ -96,7 +98,7 @@ TEST_F(CliPack, SmallScenarioWritesTheResultsFolder) {
     std::string v;
     for (int k = 0; k <= radius_col; ++k) row >> v;
     const double r = std::stod(v);
-    volume += 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
     ++grains;
   }
   ASSERT_EQ(grains, 500);

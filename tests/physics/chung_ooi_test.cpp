@@ -32,7 +32,7 @@ const dem::Material kPolyethylene{"polyethylene", 1e9, 0.40, 1400};
 
 // Time step as a fraction of the analytic contact duration. With 2000 steps per contact the
 // sampled peak misses the true one by ~(pi/2000)^2/2 ~ 1e-6, the velocity-Verlet phase error is
-// ~(2 pi/2000)^2 ~ 1e-5 and the interpolated duration is O(dt^2): all far below the 1 % tolerance,
+// ~(2 pi/2000)^2 ~ 1e-5 and the interpolated duration is O(dt^2): all far below the 0.1 % tolerance,
 // so a failure points at the contact law, not at the discretisation.
 constexpr double kStepsPerContact = 2000.0;
 // Peak force, peak overlap, duration and the elastic rebound speed vs Hertz analytics: 0.1 %, a tenth

@@ -258,8 +258,7 @@ TEST(ViscoelasticCreep, SettlementUnderADeadLoadFollowsTheStandardLinearSolid) {
   EXPECT_GT(std::pow(plane_overlap(c.state), 1.5), 1.6 * u0);
 }
 
-// Effects off (the defaults, and a set parameter of an effect that stays off) is the dry law bit for
-// bit: a grain dropped off-centre on a grain resting on the floor, through impact, sliding and rest.
+// A grain dropped off-centre on a grain resting on the floor: impact, sliding off, rest.
 void two_grain_drop(const dem::EffectsSpec& fx, dem::Model& m, dem::State& s, dem::Workspace& ws) {
   m = make_model({kPdms, rigid_wall_for(kPdms)}, {0.5, 0.5, 0.0}, 1e-6, 0.5e-3);
   m.walls.push_back({"bottom", Vec3(0, 0, 1), 0.0, 1});
@@ -275,6 +274,8 @@ void two_grain_drop(const dem::EffectsSpec& fx, dem::Model& m, dem::State& s, de
   dem::prepare(m, s, ws);
 }
 
+// Effects off (the defaults, and a set parameter of an effect that stays off) is the dry law bit for
+// bit, through the two-grain drop's impact, sliding and rest.
 TEST(Effects, AllOffIsTheDryLawBitForBit) {
   dem::EffectsSpec fx;
   fx.creep_time = 3.0;   // a non-default value of a parameter whose effect is off

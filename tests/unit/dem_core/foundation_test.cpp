@@ -113,6 +113,17 @@ class FoundationOnBed : public ::testing::Test {
     m.validate();
     prepare(m, s, ws);
   }
+  // The engine's hold rule at the load steps' defaults: quiet when the footing moves less than 1 um
+  // in a 250-step chunk, measured from where it stands now.
+  HoldSpec quiet_hold(int max_chunks) const {
+    HoldSpec h;
+    h.chunk_steps = 250;
+    h.min_chunks = 3;
+    h.max_chunks = max_chunks;
+    h.tolerance = 1e-6;
+    h.reference_z = s.foundation.z;
+    return h;
+  }
   // Mean upward grain force on the foundation over n steps.
   double mean_grain_force(long n) {
     double sum = 0;
@@ -164,12 +175,7 @@ TEST_F(FoundationOnBed, DeadLoadIsCarriedWithItsOwnWeight) {
 // load is held by the engine's hold rule until the footing is quiet (1 um per 250-step chunk).
 TEST_F(FoundationOnBed, MoreLoadMeansMoreSettlement) {
   place(FoundationControl::kServo, 0.0, 0.0);
-  HoldSpec h;
-  h.chunk_steps = 250;
-  h.min_chunks = 3;
-  h.max_chunks = 200;
-  h.tolerance = 1e-6;
-  h.reference_z = s.foundation.z;
+  const HoldSpec h = quiet_hold(200);
   double z_before = s.foundation.z;
   for (const double target : {0.1, 0.2, 0.4}) {
     const HoldOutcome o = hold_load(m, s, ws, target, h);
@@ -192,12 +198,7 @@ namespace {
 // cannot (a footing moving 1.5 um per chunk for ever).
 TEST_F(FoundationOnBed, HoldRuleConvergesStopsAndAdapts) {
   place(FoundationControl::kServo, 0.0, 0.0);
-  HoldSpec h;
-  h.chunk_steps = 250;
-  h.min_chunks = 3;
-  h.max_chunks = 80;
-  h.tolerance = 1e-6;
-  h.reference_z = s.foundation.z;
+  const HoldSpec h = quiet_hold(80);
   const HoldOutcome a = hold_load(m, s, ws, 0.2, h);
   EXPECT_TRUE(a.converged);
   EXPECT_GE(a.chunks, 3);

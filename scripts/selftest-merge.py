@@ -9,7 +9,9 @@ Every input must be a `demlab.gap-selftest/1` file of the same selftest: the sam
 `trials_drawn`, `noise_mm`, `seeds`, `field_fractions`, `field_noise_percent`, `hold_course`,
 `hold_course_error_mm` and scenario file name, since a trial's number names its draw only under
 those. A trial may appear in one input only. The trials keep their own `commit` (the inputs'
-commits may differ: the merged file lists each trial's, so a mix of methods is visible), and the
+commits may differ: the merged file lists each trial's, so a mix of methods is visible); an input
+that is itself a merged file (no `commit` of its own, `merged_from` instead) keeps its trials'
+commits and sources, so merges can be merged again. The
 summary is computed over all of them as `demlab gap selftest` computes it. `runs`, `run_seconds`
 and `wall_time_s` are the inputs' summed: a run that several inputs took from one cache counts in
 each. OUT.json is written only when every input is read and agrees, through a temporary file, so an
@@ -56,11 +58,17 @@ def read(path):
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         fail("%s: schema is %r, not %r (a selftest.json of demlab gap selftest)" %
              (path, doc.get("schema") if isinstance(doc, dict) else None, SCHEMA))
-    for key in SAME + ("scenario", "trials", "commit"):
+    merged = "commit" not in doc and "merged_from" in doc
+    for key in SAME + ("scenario", "trials") + (() if merged else ("commit",)):
         if key not in doc:
             fail("%s: has no key '%s'" % (path, key))
     if not isinstance(doc["trials"], list):
         fail("%s: 'trials' is not a list" % path)
+    if merged:   # a merge's trials carry the commit they were run at
+        for i, t in enumerate(doc["trials"]):
+            if not isinstance(t, dict) or not isinstance(t.get("commit"), str):
+                fail("%s: a merged file (no 'commit', 'merged_from' instead) whose trials[%d] has no 'commit'" %
+                     (path, i))
     drawn = doc["trials_drawn"]
     for i, t in enumerate(doc["trials"]):
         for key in ("trial", "hidden", "named", "correct", "detectable"):
@@ -140,7 +148,10 @@ def main(argv):
             if n in seen:
                 fail("trial %s is in both %s and %s: keep one (a trial run twice is the same draw)" % (n, seen[n], path))
             seen[n] = path
-            trials.append(dict(t, commit=doc["commit"], software_version=doc.get("software_version"), source=path))
+            if "commit" in doc:
+                trials.append(dict(t, commit=doc["commit"], software_version=doc.get("software_version"), source=path))
+            else:   # from a merged file: the trial keeps the commit and source it already names
+                trials.append(dict(t, source=t.get("source", path)))
     trials.sort(key=lambda t: t["trial"])
     confusion, summary = summarise(trials)
 
@@ -156,7 +167,7 @@ def main(argv):
         "scenario": min(d["scenario"] for d in docs),   # the same file name in all; the paths may differ by machine
         "scenarios": sorted({d["scenario"] for d in docs}),
         "merged_from": [os.path.abspath(p) for p in inputs],
-        "commits": sorted({d["commit"] for d in docs}),
+        "commits": sorted({t["commit"] for t in trials}),
         "complete": all(bool(d.get("complete")) for d in docs),
         "only": [t["trial"] for t in trials],
         "trials": trials,

@@ -136,6 +136,38 @@ try:
             t.pop("source")
         check(m == m2, "split: the inputs' order changed the merge")
 
+    # a merge merged again: a selftest in three parts, two merged first, then the third added to that merge
+    a1, a2 = copy.deepcopy(a), copy.deepcopy(a)
+    a1.update(trials=[TRIALS[i] for i in (0, 3)], only=[0, 3])
+    a2.update(trials=[TRIALS[4]], only=[5], commit="cccccccccccc")
+    pa1, pa2, pab = (os.path.join(tmp, n) for n in ("a1.json", "a2.json", "ab.json"))
+    save(pa1, a1)
+    save(pa2, a2)
+    rc, msg = run(pab, pa1, pb)
+    check(rc == 0, "a1 + b: exit %d: %s" % (rc, msg))
+    out3 = os.path.join(tmp, "merged3.json")
+    rc, msg = run(out3, pab, pa2)
+    check(rc == 0, "(a1 + b) + a2: exit %d: %s" % (rc, msg))
+    if rc == 0:
+        m3 = load(out3)
+        same_scores(m3["summary"], WHOLE, "merge of a merge")
+        check([(t["trial"], t["commit"]) for t in m3["trials"]] ==
+              [(0, "aaaaaaaaaaaa"), (1, "bbbbbbbbbbbb"), (2, "bbbbbbbbbbbb"), (3, "aaaaaaaaaaaa"), (5, "cccccccccccc"),
+               (6, "bbbbbbbbbbbb")], "merge of a merge: the trials' commits %s" %
+              [(t["trial"], t["commit"]) for t in m3["trials"]])
+        check(m3["commits"] == ["aaaaaaaaaaaa", "bbbbbbbbbbbb", "cccccccccccc"], "merge of a merge: commits %s" %
+              m3["commits"])
+        check(os.path.basename(m3["trials"][0]["source"]) == "a1.json", "merge of a merge: trial 0's source %s" %
+              m3["trials"][0]["source"])
+        # a merged file whose trial lost its commit cannot say what method ran it
+        bad = load(pab)
+        del bad["trials"][1]["commit"]
+        pbad = os.path.join(tmp, "ab-bad.json")
+        save(pbad, bad)
+        rc, msg = run(out3 + ".x", pbad, pa2)
+        check(rc == 2 and "ab-bad.json" in msg and "trials[1]" in msg and "commit" in msg,
+              "merged file, a trial without commit: exit %d: %s" % (rc, msg))
+
     # refusals, each naming the file and key at fault; the existing output left as it was
     before = digest(out)
     c = copy.deepcopy(b)

@@ -64,16 +64,13 @@ def read(path):
             fail("%s: has no key '%s'" % (path, key))
     if not isinstance(doc["trials"], list):
         fail("%s: 'trials' is not a list" % path)
-    if merged:   # a merge's trials carry the commit they were run at
-        for i, t in enumerate(doc["trials"]):
-            if not isinstance(t, dict) or not isinstance(t.get("commit"), str):
-                fail("%s: a merged file (no 'commit', 'merged_from' instead) whose trials[%d] has no 'commit'" %
-                     (path, i))
     drawn = doc["trials_drawn"]
     for i, t in enumerate(doc["trials"]):
         for key in ("trial", "hidden", "named", "correct", "detectable"):
             if not isinstance(t, dict) or key not in t:
                 fail("%s: trials[%d] has no key '%s'" % (path, i, key))
+        if merged and not isinstance(t.get("commit"), str):   # a merge's trials carry the commit they ran at
+            fail("%s: a merged file (no 'commit', 'merged_from' instead) whose trials[%d] has no 'commit'" % (path, i))
         n = t["trial"]
         if not isinstance(n, int) or isinstance(n, bool) or not isinstance(drawn, int) or not 0 <= n < drawn:
             fail("%s: trials[%d]: trial %s is not a trial number 0-%s (trials_drawn %s)" %

@@ -20,14 +20,14 @@ struct Bed {
   double width;       // W of one copy [m]
 };
 
-inline std::string shared_dir() {
-  if (const char* e = std::getenv("DEMLAB_SHARED_DIR")) return e;
-  for (const char* c : {"../shared", "../../shared", "../../../shared"})
-    if (std::filesystem::exists(std::filesystem::path(c) / "reference/liggghts/data")) return c;
+// The settled beds live in the repository (tests/data/liggghts/data, provenance in its README);
+// DEMLAB_LIGGGHTS_DATA_DIR points a demlab binary built elsewhere at another copy of that folder.
+inline std::string liggghts_data_dir() {
+  if (const char* e = std::getenv("DEMLAB_LIGGGHTS_DATA_DIR")) return e;
 #ifdef DEMLAB_SOURCE_DIR
-  return std::string(DEMLAB_SOURCE_DIR) + "/../shared";
+  return std::string(DEMLAB_SOURCE_DIR) + "/tests/data/liggghts";
 #else
-  return "../shared";
+  return "tests/data/liggghts";
 #endif
 }
 
@@ -60,7 +60,7 @@ inline dem::Model bench_model(double W, double T) {
 
 inline void make_bed(const dem::Model& m, dem::State& s, const Bed& bed) {
   dem::State one;
-  const std::string path = shared_dir() + "/reference/liggghts/data/" + bed.dump;
+  const std::string path = liggghts_data_dir() + "/data/" + bed.dump;
   dem::import_liggghts_dump(m, one, path, {0, 1, 1});
   dem::resize_state(s, one.n * bed.copies);
   for (int c = 0; c < bed.copies; ++c)

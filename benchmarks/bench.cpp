@@ -1,7 +1,7 @@
 // `demlab bench`: engine throughput on the settled paper bed, optionally against LIGGGHTS on the
 // same grains. Prints figures; never asserts timings.
 //
-// Beds (settled by LIGGGHTS, shared/reference/liggghts/data): N ~ 3k -> settled_3121 (W 0.03375 m),
+// Beds (settled by LIGGGHTS, tests/data/liggghts/data): N ~ 3k -> settled_3121 (W 0.03375 m),
 // ~28k -> settled_27746 (W 0.30 m), ~111k -> settled_27746 copied 4 times along x (W 1.2 m).
 // Model: the reference's Hertz-Mindlin history, PDMS grains, rigid walls x = 0, W, y = 0, T, z = 0,
 // gravity, dt 1.2e-5 s, skin 1e-3 m.

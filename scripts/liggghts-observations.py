@@ -4,7 +4,7 @@
 usage: liggghts-observations.py DETAIL.csv OUT_DIR [--chunk-s 0.003] [--tol-um 1.0]
                                 [--history HISTORY.txt [--chunk-steps 250]]
 
-DETAIL.csv is what shared/reference/liggghts/parse_footing.py writes (results/case_<case>_detail.csv):
+DETAIL.csv is what tests/data/liggghts/parse_footing.py writes (results/case_<case>_detail.csv):
 one row per load step with load_kPa, settlement_mm (zeroed at the first step), dz_last_chunk_um
 (the footing's travel in the step's last hold chunk) and chunks (hold chunks the step took).
 
@@ -15,7 +15,7 @@ OUT_DIR gets
   failure.json         the failure interval: from the last load before the final step to the final
                        step's load, when the run ended on a step that did not come to rest (LIGGGHTS's
                        driver stops at a settlement of B/2); otherwise {"failure": "none", "max_load_kPa"}
-With --history (the footing's `fix print` history of shared/reference/liggghts/in.footing,
+With --history (the footing's `fix print` history of tests/data/liggghts/in.footing,
 logs/footing_<case>_history.txt: "step zbottom Fz_N" every 100 steps), and DETAIL.csv's end_step and
 z_bottom_m columns, also
   hold_course.csv      each step's settlement over its hold, a row per history sample within it:

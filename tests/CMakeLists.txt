@@ -9,7 +9,7 @@ function(demlab_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     DEMLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    DEMLAB_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+    DEMLAB_LIGGGHTS_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data/liggghts")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
@@ -69,8 +69,15 @@ demlab_add_test(unit_util SOURCES unit/util/files_test.cpp unit/util/args_test.c
 find_package(Python3 REQUIRED COMPONENTS Interpreter)   # scripts/install-deps.sh installs python3
 add_test(NAME LiggghtsObservationsScript.CaseAAndBadInput
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/liggghts_observations_test.py
-                 ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/../shared)
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/data/liggghts)
 set_tests_properties(LiggghtsObservationsScript.CaseAAndBadInput PROPERTIES LABELS unit)
+# A clone stands alone: no path outside the repository, its links resolve, the LIGGGHTS data is
+# committed, and the tests that read it pass with ../shared hidden (tests/scripts/standalone_clone_test.py).
+add_test(NAME StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/standalone_clone_test.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:demlab>)
+set_tests_properties(StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared PROPERTIES
+                     LABELS "integration;standalone" SKIP_RETURN_CODE 77 TIMEOUT 900)
 # A photoelastic photograph and a DIC export into an observation's fields.h5 (scripts/photo-to-fields.py,
 # scripts/dic-to-fields.py), read back by
 # `demlab gap observations`. Debian's interpreter, where python3-h5py lives (scripts/install-deps.sh).

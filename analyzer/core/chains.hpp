@@ -1,4 +1,4 @@
-// Force-chain analysis of one snapshot, free of any bus (reference/science.md §1):
+// Force-chain analysis of one snapshot, free of any bus (docs/reference/science.md §1):
 //   particle stress    sigma_p = (1/V_p) sum_c f_c (x) l_c, V_p = 4/3 pi R^3, l_c from the centre to
 //                      the contact point, compression negative (as the FCF code);
 //   Peters chains      (Peters et al. 2005) particles whose most compressive principal stress is

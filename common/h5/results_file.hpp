@@ -8,7 +8,7 @@
 //                                 normal_force, overlap); attributes load_index, load_kPa, ...
 //   /chains/frame_NNNNNN/...      the analyzer's report for that snapshot
 // Crash safety: the file is flushed after every load step (HDF5 1.10, default file format: a file
-// flushed this way opens normally after kill -9, measured in shared/reference/ecosystem.md §5), so it
+// flushed this way opens normally after kill -9, measured in docs/reference/ecosystem.md §5), so it
 // always holds every completed step. No HDF5 types in this header.
 #pragma once
 

@@ -11,7 +11,7 @@
   demlab_plot.py gap GAP_DIR                            gap.json -> overlay.png, residuals.png, report.html
 
 Runs with Debian's python3-matplotlib, python3-h5py and python3-numpy (scripts/install-deps.sh).
-Formulas: reference/science.md sections 1-3 (particle stress, photoelastic intensity, best-fit strain).
+Formulas: docs/reference/science.md sections 1-3 (particle stress, photoelastic intensity, best-fit strain).
 """
 import argparse
 import csv
@@ -31,7 +31,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 
 PAPER_FAILURE = (266.8, 274.7)     # kPa, the paper's DEM reference
 EXPERIMENT = (107.9, 142.25, 20.0) # kPa held, kPa of the failing rapid surcharge, mm settlement at failure (the paper)
-LIGGGHTS_FAILURE = {"paper": 79.46, "quick": 61.80}  # kPa, shared/reference/liggghts (full, case a)
+LIGGGHTS_FAILURE = {"paper": 79.46, "quick": 61.80}  # kPa, tests/data/liggghts (full, case a)
 
 
 def fail(msg):
@@ -211,13 +211,13 @@ def fig_photoelastic(run, out, step=None, fringe_kpa=None, px_per_mm=4):
         ii, jj = np.meshgrid(np.arange(max(i0, 0), min(i1, nx)), np.arange(max(j0, 0), min(j1, nz)))
         rr2 = ((ii + 0.5) / px_per_mm - x) ** 2 + ((jj + 0.5) / px_per_mm - z) ** 2
         inside = rr2 < r * r
-        # sphere: the optical path is the local chord 2 sqrt(R^2 - r^2) (reference/science.md 2.3)
+        # sphere: the optical path is the local chord 2 sqrt(R^2 - r^2) (docs/reference/science.md 2.3)
         chord = np.sqrt(np.clip(1 - rr2 / (r * r), 0, 1))
         val = np.sin(math.pi * d * chord / fs) ** 2
         seen = inside & (y - r * chord < front[jj, ii])
         front[jj[seen], ii[seen]] = (y - r * chord)[seen]
         img[jj[seen], ii[seen]] = val[seen]
-    # G^2 (reference/science.md 2.4)
+    # G^2 (docs/reference/science.md 2.4)
     g = np.zeros_like(img)
     c = img
     g[1:-1, 1:-1] = 0.25 * (((c[1:-1, :-2] - c[1:-1, 2:]) / 2) ** 2 + ((c[:-2, 1:-1] - c[2:, 1:-1]) / 2) ** 2

@@ -1,4 +1,4 @@
-// Golden: the settled LIGGGHTS bed of 3,121 PDMS spheres (shared/reference/liggghts/data/
+// Golden: the settled LIGGGHTS bed of 3,121 PDMS spheres (tests/data/liggghts/data/
 // settled_3121.dump.gz, box 0.03375 x 0.02 m, walls x = 0, W, y = 0, T, z = 0), restarted at rest without
 // contact history with the LIGGGHTS materials of common_materials.in (dt 1.2e-5 s, skin 1e-3 m, g 9.81),
 // carries its weight on the walls, and shares it between floor and side walls as LIGGGHTS does.
@@ -244,7 +244,7 @@ TEST(SettledBed, WallsCarryTheWeightAndSplitItLikeLiggghts) {
               ref.why.c_str());
   RecordProperty("reference", ref.live ? "live" : "stored");
 
-  const std::string dump = std::string(DEMLAB_SHARED_DIR) + "/reference/liggghts/data/settled_3121.dump.gz";
+  const std::string dump = std::string(DEMLAB_LIGGGHTS_DATA_DIR) + "/data/settled_3121.dump.gz";
   const std::vector<DumpGrain> grains = read_dump_gz(dump);
   ASSERT_EQ(grains.size(), 3121u);
 

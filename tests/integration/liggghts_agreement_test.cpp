@@ -1,7 +1,7 @@
 // Agreement with LIGGGHTS on the same test (issue #4): scenarios/quick-liggghts-bed.toml starts from
-// LIGGGHTS's settled case-a bed (shared/reference/liggghts/data/settled_a.dump.gz) with the reference's
+// LIGGGHTS's settled case-a bed (tests/data/liggghts/data/settled_a.dump.gz) with the reference's
 // protocol (servo footing, dead-load surcharge, the hold rule), and must reproduce case a
-// (reference/liggghts/results/case_a.csv): settlements within 15 % at 14.7, 30.4 and 50.0 kPa, and the
+// (tests/data/liggghts/results/case_a.csv): settlements within 15 % at 14.7, 30.4 and 50.0 kPa, and the
 // failure within two ladder steps (2 x 1.962 kPa) of LIGGGHTS's 61.80 kPa.
 #include <gtest/gtest.h>
 
@@ -57,7 +57,7 @@ TEST(LiggghtsAgreement, CaseASettlementsAndFailure) {
   const int st = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << read(out.string() + ".log");
   const auto ours = curve(out / "load_settlement.csv");
-  const auto ref = curve(fs::path(DEMLAB_SHARED_DIR) / "reference/liggghts/results/case_a.csv");
+  const auto ref = curve(fs::path(DEMLAB_LIGGGHTS_DATA_DIR) / "results/case_a.csv");
   for (long p : {14715L, 30411L, 50031L}) {
     ASSERT_TRUE(ours.count(p) && ref.count(p)) << "no settlement at " << p / 1000.0 << " kPa";
     const double rel = ours.at(p) / ref.at(p) - 1.0;

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""scripts/liggghts-observations.py on LIGGGHTS's own case-a run (shared/reference/liggghts): it must
+"""scripts/liggghts-observations.py on LIGGGHTS's own case-a run (tests/data/liggghts): it must
 give the observations folder made by hand from the same run (observations/liggghts-case-a), plus the
 failing step marked converged = 0; the failure interval between the last step at rest and the plunge;
 `failure: none` for a run that ended at rest; with --history, each hold's course from the footing's
 history (a synthetic exponential approach to rest, sampled every 100 steps as in.footing's fix print
 does) and the drop one chunk in; and clear errors, with nothing replaced.
 
-usage: liggghts_observations_test.py SOURCE_DIR SHARED_DIR   (exit 0 = pass)"""
+usage: liggghts_observations_test.py SOURCE_DIR LIGGGHTS_DATA_DIR (tests/data/liggghts)   (exit 0 = pass)"""
 import csv
 import json
 import os
@@ -17,9 +17,9 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from script_check import Checks  # noqa: E402
 
-src_dir, shared = sys.argv[1], sys.argv[2]
+src_dir, liggghts = sys.argv[1], sys.argv[2]
 script = os.path.join(src_dir, "scripts", "liggghts-observations.py")
-detail = os.path.join(shared, "reference", "liggghts", "results", "case_a_detail.csv")
+detail = os.path.join(liggghts, "results", "case_a_detail.csv")
 checks = Checks(script)
 check, run = checks.check, checks.run
 

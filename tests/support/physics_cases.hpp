@@ -2,7 +2,7 @@
 // independent RK4 integrator of the LIGGGHTS normal law, single-impact drivers for sphere-plane and
 // sphere-sphere cases, energy/momentum bookkeeping and a state hash.
 //
-// Everything here is written from the formulas in shared/reference/contact-model.md and
+// Everything here is written from the formulas in docs/reference/contact-model.md and
 // science.md §4.1, not from the solver's headers, so that a test compares two independent
 // implementations (the analytic side never calls solver/core/contact/*).
 #pragma once

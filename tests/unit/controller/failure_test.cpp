@@ -1,5 +1,5 @@
 // The load-controller's failure criterion on recorded curves: LIGGGHTS case a (the reference run of
-// shared/reference/liggghts/results/case_a_detail.csv) must fail at 61.80 kPa, between 59.84 and 61.80,
+// tests/data/liggghts/results/case_a_detail.csv) must fail at 61.80 kPa, between 59.84 and 61.80,
 // and nowhere before; a local collapse that re-seats is not a failure; the settlement limit is.
 #include <gtest/gtest.h>
 
@@ -29,8 +29,8 @@ StepRecord step(int k, double p, double s_mm, bool conv, double ratio = 1.0, boo
 }
 
 TEST(FailureCriterion, LiggghtsCaseAFailsAtItsPlunge) {
-  std::ifstream f(std::string(DEMLAB_SHARED_DIR) + "/reference/liggghts/results/case_a_detail.csv");
-  ASSERT_TRUE(f) << "shared/reference/liggghts/results/case_a_detail.csv missing";
+  std::ifstream f(std::string(DEMLAB_LIGGGHTS_DATA_DIR) + "/results/case_a_detail.csv");
+  ASSERT_TRUE(f) << "tests/data/liggghts/results/case_a_detail.csv missing";
   std::string line;
   std::getline(f, line);
   LoadRecord rec;

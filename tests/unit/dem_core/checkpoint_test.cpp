@@ -1,5 +1,5 @@
 // Checkpoint and restart: a restarted run continues bitwise identically (LIGGGHTS does not achieve
-// this: its granular restarts drift by mm, shared/reference/ecosystem.md), and bad files are refused.
+// this: its granular restarts drift by mm, docs/reference/ecosystem.md), and bad files are refused.
 #include "core/checkpoint.hpp"
 
 #include <cstdio>

@@ -37,6 +37,9 @@ add_compile_options($<$<CONFIG:Release>:-O3> -ffp-contract=off)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
+# JSON and command lines: Debian nlohmann-json3-dev and libcli11-dev (scripts/install-deps.sh), header-only
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 add_subdirectory(proto)

@@ -20,6 +20,8 @@ int cmd_sweep(const Args& args);
 int cmd_plot(const Args& args);
 int cmd_report(const Args& args);
 int cmd_gap(const Args& args);
+int cmd_check(const Args& args);
+int cmd_keygen(const Args& args);
 // Runs scripts/plot/demlab_plot.py with the given arguments; returns its exit status.
 int run_plot_script(const std::vector<std::string>& args, bool quiet);
 // Path of a demlab program (dem-solver, load-controller, analyzer): DEMLAB_BIN_DIR, next to demlab,

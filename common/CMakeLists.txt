@@ -1,4 +1,4 @@
-# demlab_util: errors and small helpers shared by every target (no third-party headers).
+# demlab_util: errors and small helpers shared by every target; JSON is nlohmann's, command lines CLI11's.
 # The commit is read at build time, not at configure time, so an incremental build stamps its results
 # with the commit it was built from (cmake/git_commit.cmake).
 set(DEMLAB_COMMIT_SOURCE ${CMAKE_BINARY_DIR}/generated/git_commit.cpp)
@@ -9,6 +9,7 @@ add_custom_target(demlab_git_commit
 add_library(demlab_util STATIC util/errors.cpp util/args.cpp util/files.cpp util/json_read.cpp ${DEMLAB_COMMIT_SOURCE})
 add_dependencies(demlab_util demlab_git_commit)
 target_include_directories(demlab_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(demlab_util PUBLIC nlohmann_json::nlohmann_json CLI11::CLI11)
 
 # demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.
 find_package(PkgConfig REQUIRED)

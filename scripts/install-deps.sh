@@ -11,6 +11,7 @@ PACKAGES=(
   libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev
   libtomlplusplus-dev
+  nlohmann-json3-dev libcli11-dev
   liggghts openmpi-bin
   clang libclang-rt-14-dev
   slurm-wlm munge

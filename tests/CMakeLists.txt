@@ -63,7 +63,7 @@ endif()
 demlab_add_test(unit_controller SOURCES unit/controller/failure_test.cpp LIBS ctl_core LABELS unit)
 demlab_add_test(unit_analyzer SOURCES unit/analyzer/chains_test.cpp LIBS ana_core LABELS unit)
 demlab_add_test(unit_bus SOURCES unit/bus/protocol_test.cpp unit/bus/curve_test.cpp LIBS demlab_bus LABELS unit)
-demlab_add_test(unit_util SOURCES unit/util/files_test.cpp unit/util/args_test.cpp LIBS demlab_util LABELS unit)
+demlab_add_test(unit_util SOURCES unit/util/files_test.cpp unit/util/args_test.cpp unit/util/json_test.cpp LIBS demlab_util LABELS unit)
 
 # Scripts: turning a LIGGGHTS footing run into observations (scripts/liggghts-observations.py).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)   # scripts/install-deps.sh installs python3

@@ -10,7 +10,23 @@
 
 int main(int argc, char** argv) {
   try {
-    demlab::Args a("analyzer", argc - 1, argv + 1, {"--no-stress-filter"});
+    const demlab::CommandSpec spec{"analyzer", "analyzer --connect-data EP [--bind EP] [--endpoints-file F] [--alpha-deg A] [--no-stress-filter] [--idle-exit-ms N]", "force chains of every snapshot: particle stresses, Peters chains, graph statistics, published and stored", {
+        {"--connect-data", "EP", "the solver's data socket"},
+        {"--bind", "EP", "the chain-report socket (PUB) to bind"},
+        {"--endpoints-file", "F", "write the bound endpoint here"},
+        {"--alpha-deg", "A", "the chain alignment tolerance [deg]"},
+        {"--no-stress-filter", "", "keep every particle, not only the highly stressed"},
+        {"--delay-ms", "N", "wait this long per snapshot (tests of a slow reader)"},
+        {"--idle-exit-ms", "N", "exit when no snapshot arrives for this long [ms]"},
+        {"--curve-keys", "KEYFILE", "this server's CURVE key pair"},
+        {"--curve-allow", "ALLOWFILE", "the clients' public CURVE keys allowed to connect"},
+        {"--curve-server-key", "KEY", "the solver's public CURVE key"},
+}};
+    const demlab::Args a(spec, argc - 1, argv + 1);
+    if (a.help()) {
+      std::printf("%s", a.help_text().c_str());
+      return 0;
+    }
     demlab::ana::AnalyzerOptions o;
     o.connect_data = a.option("--connect-data", "");
     o.bind = a.option("--bind", o.bind);

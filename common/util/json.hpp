@@ -1,124 +1,79 @@
-// A minimal JSON writer (objects, arrays, numbers, strings, booleans) for reports and summaries.
-// Numbers are written with 17 significant digits, so values round-trip.
+// Writing JSON (reports, summaries, gap.json) in document order. The document is an
+// nlohmann::ordered_json built as the caller walks it, so escaping, UTF-8 handling and number output
+// are nlohmann's: a double prints in its shortest form that reads back to the same bits (50.031, not
+// 50.030999999999999), a NaN or infinity as null. This builder only tracks which container is open,
+// which keeps each writer's code in the order of the file it writes.
 #pragma once
 
-#include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace demlab {
 
 class JsonWriter {
  public:
-  JsonWriter& begin_object() { return open('{'); }
-  JsonWriter& end_object() { return close('}'); }
-  JsonWriter& begin_array() { return open('['); }
-  JsonWriter& end_array() { return close(']'); }
+  JsonWriter& begin_object() { return open(nlohmann::ordered_json::object()); }
+  JsonWriter& end_object() { return close(); }
+  JsonWriter& begin_array() { return open(nlohmann::ordered_json::array()); }
+  JsonWriter& end_array() { return close(); }
   JsonWriter& key(const std::string& k) {
-    comma();
-    quoted(k);
-    out_ += indent_ ? ": " : ":";
-    after_key_ = true;
+    key_ = k;
     return *this;
   }
-  JsonWriter& value(double v) {
-    comma();
-    if (!std::isfinite(v)) {
-      out_ += "null";
-    } else {
-      char b[32];
-      std::snprintf(b, sizeof b, "%.17g", v);
-      out_ += b;
-    }
-    return *this;
-  }
-  JsonWriter& value(long long v) {
-    comma();
-    out_ += std::to_string(v);
-    return *this;
-  }
-  JsonWriter& value(int v) { return value(static_cast<long long>(v)); }
-  JsonWriter& value(long v) { return value(static_cast<long long>(v)); }
-  JsonWriter& value(bool v) {
-    comma();
-    out_ += v ? "true" : "false";
-    return *this;
-  }
-  JsonWriter& value(const std::string& v) {
-    comma();
-    quoted(v);
-    return *this;
-  }
-  JsonWriter& value(const char* v) { return value(std::string(v)); }
-  JsonWriter& null() {
-    comma();
-    out_ += "null";
-    return *this;
-  }
+  JsonWriter& value(double v) { return put(v); }
+  JsonWriter& value(long long v) { return put(v); }
+  JsonWriter& value(int v) { return put(static_cast<long long>(v)); }
+  JsonWriter& value(long v) { return put(static_cast<long long>(v)); }
+  JsonWriter& value(bool v) { return put(v); }
+  JsonWriter& value(const std::string& v) { return put(v); }
+  JsonWriter& value(const char* v) { return put(std::string(v)); }
+  JsonWriter& null() { return put(nullptr); }
   template <class T>
   JsonWriter& field(const std::string& k, const T& v) {
     key(k);
     return value(v);
   }
   JsonWriter& pretty(bool on) {
-    indent_ = on;
+    indent_ = on ? 2 : -1;
     return *this;
   }
-  const std::string& str() const { return out_; }
+  // The document so far; containers still open are written as they stand. Invalid UTF-8 in a string
+  // is replaced by U+FFFD rather than throwing, since strings come from file names and user text.
+  std::string str() const { return root_.dump(indent_, ' ', false, nlohmann::ordered_json::error_handler_t::replace); }
+  const nlohmann::ordered_json& document() const { return root_; }
 
  private:
-  JsonWriter& open(char c) {
-    comma();
-    out_ += c;
-    first_.push_back(true);
+  // the slot the next value goes to: the document itself, the open array's end, or the open object's key
+  nlohmann::ordered_json& slot() {
+    if (open_.empty()) return root_;
+    nlohmann::ordered_json& top = *open_.back();
+    if (top.is_array()) {
+      top.push_back(nullptr);
+      return top.back();
+    }
+    return top[key_];
+  }
+  JsonWriter& put(nlohmann::ordered_json v) {
+    slot() = std::move(v);
     return *this;
   }
-  JsonWriter& close(char c) {
-    const bool empty = first_.back();
-    first_.pop_back();
-    if (indent_ && !empty) newline();
-    out_ += c;
+  // A child's address stays valid while it is open: only the innermost open container grows.
+  JsonWriter& open(nlohmann::ordered_json empty) {
+    nlohmann::ordered_json& s = slot();
+    s = std::move(empty);
+    open_.push_back(&s);
     return *this;
   }
-  void comma() {
-    if (after_key_) {
-      after_key_ = false;
-      return;
-    }
-    if (first_.empty()) return;
-    if (!first_.back()) out_ += ',';
-    first_.back() = false;
-    if (indent_) newline();
+  JsonWriter& close() {
+    open_.pop_back();
+    return *this;
   }
-  void newline() {
-    out_ += '\n';
-    out_.append(2 * first_.size(), ' ');
-  }
-  void quoted(const std::string& s) {
-    out_ += '"';
-    for (char c : s) {
-      switch (c) {
-        case '"': out_ += "\\\""; break;
-        case '\\': out_ += "\\\\"; break;
-        case '\n': out_ += "\\n"; break;
-        case '\t': out_ += "\\t"; break;
-        default:
-          if (static_cast<unsigned char>(c) < 0x20) {
-            char b[8];
-            std::snprintf(b, sizeof b, "\\u%04x", c);
-            out_ += b;
-          } else {
-            out_ += c;
-          }
-      }
-    }
-    out_ += '"';
-  }
-  std::string out_;
-  std::vector<bool> first_;
-  bool after_key_ = false;
-  bool indent_ = true;
+  nlohmann::ordered_json root_;
+  std::vector<nlohmann::ordered_json*> open_;
+  std::string key_;
+  int indent_ = 2;
 };
 
 }  // namespace demlab

@@ -1,6 +1,6 @@
-// A small JSON reader for demlab's own files (summary.json, run_state.json, manifest.json, gap.json)
-// and for user observation files: a recursive-descent parser into a tree. Errors are InputErrors that
-// name the file and the line.
+// Reading JSON: demlab's own files (summary.json, run_state.json, manifest.json, gap.json) and user
+// observation files. nlohmann parses; the result is a read-only tree with the dotted-path look-ups
+// the readers use ("failure.load_before_kPa"). Errors are InputErrors that name the file and the line.
 #pragma once
 
 #include <string>

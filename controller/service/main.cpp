@@ -9,7 +9,24 @@
 
 int main(int argc, char** argv) {
   try {
-    demlab::Args a("load-controller", argc - 1, argv + 1, {"--resume"});
+    const demlab::CommandSpec spec{"load-controller", "load-controller SCENARIO.toml --connect-control EP --connect-data EP [--connect-chains EP] --out DIR [--resume] [--threads T] [--solver-timeout-ms N] [--snapshot-every N]", "owns a run: the loading program, the equilibrium test of each step, failure detection, the results folder", {
+        {"--connect-control", "EP", "the solver's control socket"},
+        {"--connect-data", "EP", "the solver's data socket"},
+        {"--connect-chains", "EP", "the analyzer's chain socket"},
+        {"--connect-timeout-ms", "N", "how long to wait for the peers' handshakes [ms]"},
+        {"--out", "DIR", "the results folder"},
+        {"--resume", "", "continue from the folder's last checkpoint"},
+        {"--threads", "T", "the solver's OpenMP threads"},
+        {"--solver-timeout-ms", "N", "how long the solver may stay silent [ms]"},
+        {"--snapshot-every", "N", "ask for a snapshot every N load steps"},
+        {"--curve-keys", "KEYFILE", "this client's CURVE key pair"},
+        {"--curve-server-key", "KEY", "the solver's public CURVE key"},
+}};
+    const demlab::Args a(spec, argc - 1, argv + 1);
+    if (a.help()) {
+      std::printf("%s", a.help_text().c_str());
+      return 0;
+    }
     demlab::ctl::ControllerOptions o;
     o.scenario_path = a.positional(0, "SCENARIO.toml");
     o.control = a.option("--connect-control", "");

@@ -10,7 +10,24 @@
 
 int main(int argc, char** argv) {
   try {
-    demlab::Args a("dem-solver", argc - 1, argv + 1);
+    const demlab::CommandSpec spec{"dem-solver", "dem-solver [--bind-control EP] [--bind-data EP] [--endpoints-file F] [--run-id ID] [--heartbeat-ms N] [--controller-timeout-ms N] [--orphan-exit-ms N] [--lost-checkpoint PATH] [--curve-keys KEYFILE --curve-allow ALLOWFILE]", "the DEM engine as a co-simulation service: owns the particle state, answers commands, publishes snapshots", {
+        {"--bind-control", "EP", "the control socket (ROUTER) to bind"},
+        {"--bind-data", "EP", "the data socket (PUB) to bind"},
+        {"--endpoints-file", "F", "write the bound endpoints here (for tcp://127.0.0.1:*)"},
+        {"--run-id", "ID", "the run id every envelope carries"},
+        {"--snapshot-hwm", "N", "snapshots queued per subscriber before the oldest is dropped"},
+        {"--heartbeat-ms", "N", "heartbeat period [ms]"},
+        {"--controller-timeout-ms", "N", "how long the controller may stay silent [ms]"},
+        {"--orphan-exit-ms", "N", "exit when no controller has spoken for this long [ms]"},
+        {"--lost-checkpoint", "PATH", "where to write a checkpoint when the controller is lost"},
+        {"--curve-keys", "KEYFILE", "this server's CURVE key pair"},
+        {"--curve-allow", "ALLOWFILE", "the clients' public CURVE keys allowed to connect"},
+}};
+    const demlab::Args a(spec, argc - 1, argv + 1);
+    if (a.help()) {
+      std::printf("%s", a.help_text().c_str());
+      return 0;
+    }
     demlab::solver::SolverOptions o;
     o.control_bind = a.option("--bind-control", o.control_bind);
     o.data_bind = a.option("--bind-data", o.data_bind);

@@ -27,6 +27,7 @@ src, build, demlab = (os.path.abspath(a) for a in sys.argv[1:4])
 # physics work; their references are comments and a script default, none read by a test.
 OUTSIDE_OWNERS = {
     "tests/golden/make_golden.py": "regenerates the golden data from a LIGGGHTS reference folder given by --shared",
+    "tests/scripts/standalone_clone_test.py": "this test: the patterns it searches for",
 }
 OUTSIDE_OWNER_DIRS = ("solver/core/", "tests/physics/")
 OUTSIDE = re.compile(r"\.\./shared|shared/reference|shared/paper|/work/")

@@ -72,7 +72,8 @@ add_test(NAME LiggghtsObservationsScript.CaseAAndBadInput
                  ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/data/liggghts)
 set_tests_properties(LiggghtsObservationsScript.CaseAAndBadInput PROPERTIES LABELS unit)
 # A clone stands alone: no path outside the repository, its links resolve, the LIGGGHTS data is
-# committed, and the tests that read it pass with ../shared hidden (tests/scripts/standalone_clone_test.py).
+# committed, and the tests that read it pass with the project folder beside the source tree hidden
+# (tests/scripts/standalone_clone_test.py).
 add_test(NAME StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/standalone_clone_test.py
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:demlab>)

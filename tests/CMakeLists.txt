@@ -79,6 +79,11 @@ add_test(NAME StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:demlab>)
 set_tests_properties(StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared PROPERTIES
                      LABELS "integration;standalone" SKIP_RETURN_CODE 77 TIMEOUT 900)
+# The README's command table against `demlab --help` and each command's own --help.
+add_test(NAME ReadmeCommands.TableMatchesDemlabHelp
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_commands_test.py
+                 ${CMAKE_SOURCE_DIR}/README.md $<TARGET_FILE:demlab>)
+set_tests_properties(ReadmeCommands.TableMatchesDemlabHelp PROPERTIES LABELS unit)
 # A photoelastic photograph and a DIC export into an observation's fields.h5 (scripts/photo-to-fields.py,
 # scripts/dic-to-fields.py), read back by
 # `demlab gap observations`. Debian's interpreter, where python3-h5py lives (scripts/install-deps.sh).

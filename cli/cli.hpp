@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "exec/plot_script.hpp"
 #include "util/args.hpp"
 
 namespace demlab::cli {
@@ -22,10 +23,6 @@ int cmd_report(const Args& args);
 int cmd_gap(const Args& args);
 int cmd_check(const Args& args);
 int cmd_keygen(const Args& args);
-// Runs scripts/plot/demlab_plot.py with the given arguments; returns its exit status.
-int run_plot_script(const std::vector<std::string>& args, bool quiet);
-// Path of a demlab program (dem-solver, load-controller, analyzer): DEMLAB_BIN_DIR, next to demlab,
-// the build tree, then PATH. InputError if not found.
-std::string find_program(const std::string& name);
+using exec::run_plot_script;   // scripts/plot/demlab_plot.py (exec/plot_script.hpp)
 
 }  // namespace demlab::cli

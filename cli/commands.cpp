@@ -36,7 +36,6 @@ std::vector<OptionSpec> selftest_options() {
   for (auto& x : o)
     if (x.names == "--out") x.help = "the selftest folder: selftest.json and one folder per trial";
   const std::vector<OptionSpec> own = {
-      {"--observed", "OBS", "not an option of the selftest: it makes its own observations"},
       {"--trials", "N", "pseudo-observations drawn, each with a hidden cause or none (default 10)"},
       {"--seed", "S", "the draw's seed (default 1)"},
       {"--only", "I,J", "run just these trials of the --trials drawn"},

@@ -14,7 +14,7 @@ target_link_libraries(demlab_util PUBLIC nlohmann_json::nlohmann_json CLI11::CLI
 # demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
-add_library(demlab_bus STATIC bus/protocol.cpp bus/socket.cpp bus/curve.cpp)
+add_library(demlab_bus STATIC bus/protocol.cpp bus/socket.cpp bus/curve.cpp bus/monitor.cpp)
 target_include_directories(demlab_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demlab_bus PUBLIC demlab_proto demlab_util PkgConfig::ZMQ)
 
@@ -25,3 +25,11 @@ target_include_directories(demlab_h5 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(demlab_h5 SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(demlab_h5 PRIVATE ${HDF5_DEFINITIONS})
 target_link_libraries(demlab_h5 PRIVATE ${HDF5_C_LIBRARIES} PUBLIC demlab_util)
+
+# demlab_exec: running many case folders (a local process pool or a Slurm job array) and the plotting
+# script, the sweep runner and the co-simulation launcher (`demlab run`); shared by the commands and the
+# gap diagnosis's driver.
+add_library(demlab_exec STATIC exec/executor.cpp exec/plot_script.cpp exec/sweep_runner.cpp exec/cosim_run.cpp)
+target_include_directories(demlab_exec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(demlab_exec PRIVATE DEMLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}" DEMLAB_VERSION="${PROJECT_VERSION}")
+target_link_libraries(demlab_exec PUBLIC demlab_util dem_scenario demlab_bus)

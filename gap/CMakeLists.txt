@@ -1,5 +1,12 @@
 # demlab_gap: the sim-to-real gap diagnosis without processes: observations, observable vectors, the
-# candidate catalogue and the statistics (docs/gap.md). cli/gap.cpp runs the DEM cases.
+# candidate catalogue and the statistics (docs/gap.md). driver/ (below) runs the DEM cases.
 add_library(demlab_gap STATIC core/observations.cpp core/catalogue.cpp core/stats.cpp core/fields.cpp core/photoelastic.cpp)
 target_include_directories(demlab_gap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demlab_gap PUBLIC demlab_util demlab_h5 dem_scenario Eigen3::Eigen)
+
+# demlab_gap_driver: the diagnosis's simulation driver (the run cache, the search, the writers and the
+# selftest): it runs `demlab run` case folders through demlab_exec and feeds their results to core/.
+add_library(demlab_gap_driver STATIC driver/diagnosis.cpp driver/writers.cpp driver/selftest.cpp)
+target_include_directories(demlab_gap_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(demlab_gap_driver PUBLIC DEMLAB_VERSION="${PROJECT_VERSION}")
+target_link_libraries(demlab_gap_driver PUBLIC demlab_gap demlab_exec dem_scenario)

@@ -16,7 +16,7 @@ target_include_directories(dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dem_core PUBLIC demlab_util Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 # dem_scenario: TOML scenario files -> Model and initial State (toml++).
-add_library(dem_scenario STATIC scenario/scenario.cpp scenario/build.cpp scenario/prepare.cpp scenario/sweep.cpp)
+add_library(dem_scenario STATIC scenario/scenario.cpp scenario/build.cpp scenario/prepare.cpp scenario/sweep.cpp scenario/pack_job.cpp)
 target_include_directories(dem_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dem_scenario PUBLIC dem_core PRIVATE PkgConfig::TOMLPP)
 

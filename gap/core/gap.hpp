@@ -1,7 +1,7 @@
 // The sim-to-real gap diagnosis, free of processes and files of runs: observations, the observable
 // vector a run is compared on, the noise model, the candidate catalogue, and the statistics of
 // docs/gap.md (score test with recalibration projected out, 1-D refits, held-out gap, the verdict).
-// The orchestration (running the DEM cases, caching them, the report) is cli/gap.cpp.
+// The orchestration (running the DEM cases, caching them, the report) is gap/driver/.
 #pragma once
 
 #include <cmath>

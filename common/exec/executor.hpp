@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace demlab::cli {
+namespace demlab::exec {
 
 struct CaseStatus {
   std::string status = "pending";  // pending, running, done, failed
@@ -55,4 +55,4 @@ void execute_cases(const std::filesystem::path& root, const std::vector<std::str
                    std::map<std::string, CaseStatus>& state, const ExecConfig& cfg, const std::function<void()>& on_change,
                    const MoreCases& more);
 
-}  // namespace demlab::cli
+}  // namespace demlab::exec

@@ -1,4 +1,4 @@
-#include "cli/executor.hpp"
+#include "exec/executor.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -20,7 +20,7 @@
 #include "util/files.hpp"
 #include "util/json_read.hpp"
 
-namespace demlab::cli {
+namespace demlab::exec {
 
 namespace fs = std::filesystem;
 
@@ -261,4 +261,4 @@ void execute_cases(const fs::path& out, const std::vector<std::string>& todo, st
   }
 }
 
-}  // namespace demlab::cli
+}  // namespace demlab::exec

@@ -15,6 +15,7 @@
 
 #include "bus/curve.hpp"
 #include "cli/cli.hpp"
+#include "core/physics.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -112,7 +113,7 @@ int main(int argc, char** argv) {
         std::stringstream ss;
         ss << in.rdbuf();
         if (ss.str().find("[sweep]") != std::string::npos) {
-          const auto sw = demlab::scn::load_sweep(f, DEMLAB_VERSION);
+          const auto sw = demlab::scn::load_sweep(f, demlab::dem::physics_fingerprint());
           std::printf("%s: sweep '%s', %zu cases on %s\n", f.c_str(), sw.name.c_str(), sw.cases.size(), sw.base_path.c_str());
         } else {
           const auto sc = demlab::scn::load_scenario(f);

@@ -30,6 +30,7 @@
 #include "core/fields.hpp"
 #include "core/gap.hpp"
 #include "core/photoelastic.hpp"
+#include "core/physics.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -62,14 +63,14 @@ class RunCache {
 
   // Registers a run; returns its id. The scenario is validated here, so a bad override fails before anything runs.
   std::string add(const std::string& text, const std::string& base_path) {
-    std::string revision;
     try {
-      revision = scn::parse_scenario(text, base_path).effects.revision();
+      scn::parse_scenario(text, base_path);
     } catch (const InputError& e) {
       throw InputError(std::string("demlab gap: a derived scenario is invalid: ") + e.what());
     }
+    // keyed on what could change the run: the engine's physics and the scenario's text
     char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(scn::fnv1a64(std::string(DEMLAB_VERSION) + "\n" + (revision.empty() ? "" : revision + "\n") + text)));
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(scn::fnv1a64(dem::physics_fingerprint() + "\n" + text)));
     const std::string id = std::string("run-") + hex;
     const fs::path d = root_ / "cases" / id;
     if (!fs::exists(d / "scenario.toml")) {

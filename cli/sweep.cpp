@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include "cli/cli.hpp"
+#include "core/physics.hpp"
 #include "cli/executor.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -73,7 +74,7 @@ int cmd_sweep(const Args& args) {
   if (jobs < 1 || jobs > 256) throw InputError("demlab sweep: -j " + std::to_string(jobs) + "; allowed 1-256");
   if (retries < 0 || retries > 100) throw InputError("demlab sweep: --retries " + std::to_string(retries) + "; allowed 0-100");
   if (executor != "local" && executor != "slurm") throw InputError("demlab sweep: --executor '" + executor + "'; use local or slurm");
-  const scn::Sweep sw = scn::load_sweep(path, DEMLAB_VERSION);
+  const scn::Sweep sw = scn::load_sweep(path, dem::physics_fingerprint());
   const fs::path out = out_opt.empty() ? fs::path("results") / sw.name : fs::path(out_opt);
   if (threads <= 0) threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / jobs);
 

@@ -13,6 +13,7 @@
 #include "bus/protocol.hpp"
 #include "bus/socket.hpp"
 #include "core/loading.hpp"
+#include "core/physics.hpp"
 #include "h5/results_file.hpp"
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
@@ -249,6 +250,7 @@ class Controller {
     h5_ = std::make_unique<h5::ResultsFile>(h5p.string(), h5::ResultsFile::Mode::kCreate);
     h5_->write_text("/scenario", sc_.text);
     h5_->set_attr("/provenance", "software_version", std::string(DEMLAB_VERSION));
+    h5_->set_attr("/provenance", "physics", dem::physics_fingerprint());
     h5_->set_attr("/provenance", "commit", std::string(demlab::git_commit()));
     h5_->set_attr("/provenance", "solver_version", solver_version_);
     h5_->set_attr("/provenance", "seed", static_cast<long long>(sc_.seed));
@@ -275,9 +277,9 @@ class Controller {
       h->set_relative_tolerance(sc_.hold.relative_tolerance);
       h->set_stop_settlement_m(stop_settlement_);
       if (sc_.loading.rate_kPa_per_s > 0 && k > 0) {
-        // loading_rate: the step's increment over the rate. The first step, which seats the footing
-        // on the bed, is held to equilibrium as usual.
-        h->set_fixed_time_s((p - ladder_[k - 1]) / sc_.loading.rate_kPa_per_s);
+        // loading_rate: the step's increment is ramped at the rate, then held by the rule. The first
+        // step, which seats the footing on the bed, is applied at once.
+        h->set_ramp_time_s((p - ladder_[k - 1]) / sc_.loading.rate_kPa_per_s);
       }
     }, in_flight_);
     record_result(r.reply().load_result(), true);
@@ -601,6 +603,7 @@ class Controller {
     }
     j.field("wall_time_s", complete ? wall_ : resumed_wall_ + elapsed());
     j.field("software_version", std::string(DEMLAB_VERSION));
+    j.field("physics", dem::physics_fingerprint());
     j.field("commit", std::string(demlab::git_commit()));
     j.end_object();
     write_atomic(fs::path(opt_.out_dir) / "summary.json", j.str() + "\n");

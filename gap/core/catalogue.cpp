@@ -103,9 +103,12 @@ std::vector<Candidate> catalogue(const scn::Scenario& sc) {
   {
     Candidate x = make("fluid_drag", "effect", "Pa s", "[effects] fluid_viscosity (Stokes drag + lubrication)");
     x.baseline = sc.effects.fluid_viscosity;
-    x.lo = 0, x.hi = 2.0;
-    x.screen = x.baseline + 0.5;
-    x.trial_lo = 0.3, x.trial_hi = 1.0;
+    // the range stops where the lubrication of the smallest grains reaches its stability cap: beyond it
+    // the drag no longer follows eta but the step, so a fitted "viscosity" there would be an artefact
+    // (1.2 Pa s on scenarios/quick.toml; docs/gap.md)
+    x.lo = 0, x.hi = std::min(2.0, scn::lubrication_cap_viscosity(sc));
+    x.screen = x.baseline + std::min(0.5, 0.5 * x.hi);
+    x.trial_lo = std::min(0.3, 0.25 * x.hi), x.trial_hi = std::min(1.0, 0.85 * x.hi);
     x.overrides = [](double v) { return Overrides{{"effects.fluid_viscosity", lit(v)}}; };
     c.push_back(x);
   }

@@ -6,6 +6,7 @@
 #include <iterator>
 #include <vector>
 
+#include "core/physics.hpp"
 #include "util/errors.hpp"
 
 namespace demlab::dem {
@@ -116,6 +117,8 @@ void read_surface(Reader& r, SurfaceList& l) {
 
 std::uint64_t model_fingerprint(const Model& m) {
   Fnv f;
+  // a checkpoint of another physics version does not continue the same model
+  f.pod(kPhysicsVersion);
   f.pod(m.dt);
   f.pod(m.skin);
   f.pod(static_cast<int>(m.rolling));
@@ -125,11 +128,13 @@ std::uint64_t model_fingerprint(const Model& m) {
   f.pod(m.gravity.z());
   f.pod(m.effects.fluid_density);
   f.pod(m.effects.fluid_viscosity);
-  // the minimum gap counts only with drag on; without, the former default 1e-5 m stands in for it, so
-  // that the fingerprint of a dry model, and its checkpoints, are those from before the default became 4e-5
+  // the lubrication gaps count only with drag on; without, their former defaults stand in for them, so
+  // that the fingerprint of a dry model, and its checkpoints, are those from before the defaults changed
+  // (the minimum gap 1e-5 m before 4e-5)
+  // the same for the maximum gap, whose former default was 0
   const double min_gap = m.effects.drag() ? m.effects.lubrication_min_gap : 1e-5;
   f.pod(min_gap);
-  f.pod(m.effects.lubrication_max_gap);
+  f.pod(m.effects.drag() ? m.effects.lubrication_max_gap : 0.0);
   f.pod(m.effects.cohesion_energy_density);
   f.pod(m.effects.creep_fraction);
   f.pod(m.effects.creep_time);

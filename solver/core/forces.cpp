@@ -16,10 +16,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <omp.h>
 
 #include "core/contact/contact_law.hpp"
+#include "core/fluid.hpp"
 #include "core/neighbor/neighbor.hpp"
 
 namespace demlab::dem {
@@ -67,55 +69,33 @@ void merge_tallies(const std::vector<Tally>& t, Warnings& w) {
   }
 }
 
-// --- optional physics (Model::effects, science.md 7); compiled out of the dry fast path (kFx) ---
+// --- Model::effects: the law's cohesion and creep slots (WithEffects) and the liquid's forces
+// (core/fluid.hpp); compiled out of the dry fast path (kFx = false) ---
 
-constexpr double kPi = 3.14159265358979323846;
+// The contact law of the pass: the dry law, or the same law with the effect slots in place.
+template <class Law, bool kFx>
+using PassLaw = std::conditional_t<kFx, WithEffects<Law>, Law>;
 
-// SJKR contact area between overlapping spheres at centre distance r (LIGGGHTS cohesion sjkr) [m^2].
-inline double sjkr_area_pair(double r, double ri, double rj) {
-  return -kPi / 4.0 * ((r - ri - rj) * (r + ri - rj) * (r - ri + rj) * (r + ri + rj)) / (r * r);
-}
-// The same for a sphere whose centre is at distance d < R from a plane: the intersection disk [m^2].
-inline double sjkr_area_plane(double d, double ri) { return kPi * std::max(ri * ri - d * d, 0.0); }
-
-// Cohesion and creep on one touching contact, after the dry law. `area` is its SJKR area, q its creep
-// history (null when creep is off). Both act along the normal only (central forces: no torque).
-inline void contact_effects(const EffectsSpec& fx, double creep_keep, const PairParams& p, const PairGeometry& geo,
-                            double area, double* q, ContactForce& cf) {
-  double dfn = -fx.cohesion_energy_density * area;
-  if (q) {
-    // standard linear solid on the Hertz force, F_el = K (u - c q) with u = delta^1.5, K = 4/3 Y* sqrt(R*):
-    // q relaxes towards u with time tau, so a held contact creeps from E_0 to E_inf = (1 - c) E_0.
-    const double u = geo.delta * std::sqrt(geo.delta);
-    *q = u - (u - *q) * creep_keep;
-    const double k_hertz = 4.0 / 3.0 * p.y_eff * std::sqrt(geo.r_eff);
-    dfn -= k_hertz * std::min(fx.creep_fraction * *q, u);
-  }
-  cf.force += dfn * geo.n;
-  cf.fn += dfn;
-}
-
-// Body forces of grain i: weight less buoyancy, the applied load, and Stokes drag (force and torque).
+// Body forces of grain i: weight (less buoyancy), the applied load, and Stokes drag.
 template <bool kFx>
 inline void body_forces(const Model& m, const State& s, int i, V3& f, V3& t) {
   const double* ext = s.external_force.data() + 3 * i;
-  const Vec3& g = m.gravity;
-  double w = s.mass[i];
   if constexpr (kFx) {
-    const double r = s.radius[i];
-    w -= m.effects.fluid_density * (4.0 / 3.0 * kPi * r * r * r);
-    const double cd = 6.0 * kPi * m.effects.fluid_viscosity * r, cr = 8.0 * kPi * m.effects.fluid_viscosity * r * r * r;
-    f = V3(ext[0] + w * g.x(), ext[1] + w * g.y(), ext[2] + w * g.z()) - cd * col3(s.v.data(), i);
-    t = -cr * col3(s.omega.data(), i);
+    fluid_body_forces(m.effects, m.gravity, s.mass[i], s.radius[i], ext, col3(s.v.data(), i), col3(s.omega.data(), i),
+                      f, t);
     return;
   }
+  const Vec3& g = m.gravity;
+  const double w = s.mass[i];
   f = V3(ext[0] + w * g.x(), ext[1] + w * g.y(), ext[2] + w * g.z());
   t = V3::Zero();
 }
 
 // Loop 1 body: the pairs of row i.
 template <class Law, bool kFx>
-inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i, Tally& tally) {
+inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& opt, const ContactEffects& fxc, int i,
+                     Tally& tally) {
+  using L = PassLaw<Law, kFx>;
   const double* x = s.x.data();
   const double* v = s.v.data();
   const double* w = s.omega.data();
@@ -140,23 +120,16 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
     const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
     const double rs = ri + rad[j];
     if (r2 >= rs * rs) {
-      // not touching: no force, history kept. LIGGGHTS 3.8.0 calls surfacesClose (which zeroes it) only
-      // within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
-      // dropped at the next list build instead (build_lists).
+      // not touching: no contact force, history kept. LIGGGHTS 3.8.0 calls surfacesClose (which zeroes it)
+      // only within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
+      // dropped at the next list build instead (build_lists; golden cases f and g).
       if constexpr (kFx) {
-        // lubrication between close spheres: F = -6 pi eta R*^2 v_n / h along the line of centres
         const double reach = rs + fx.lubrication_max_gap;
         if (fx.drag() && r2 < reach * reach) {
-          const double h = std::sqrt(r2) - rs;
-          const double r = h + rs;
+          const double r = std::sqrt(r2);
           const V3 n(d0 / r, d1 / r, d2 / r);
-          const double vn = (col3(v, i) - col3(v, j)).dot(n);
-          const double re = effective_radius(ri, rad[j]);
-          // an explicit step of a dashpot c is stable for c dt / m* < 2; the coefficient is capped at
-          // m* / (2 dt), which at the 1.2e-5 s half-scale step acts only below h ~ 10-100 um (eta dependent)
-          const double c_lub = std::min(6.0 * kPi * fx.fluid_viscosity * re * re / std::max(h, fx.lubrication_min_gap),
-                                        lubrication_cap(mass[i], mass[j], m.dt));
-          const V3 f = (-c_lub * vn) * n;
+          const V3 f = lubrication_force(fx, n, r - rs, (col3(v, i) - col3(v, j)).dot(n), effective_radius(ri, rad[j]),
+                                         mass[i], mass[j], m.dt);
           fi += f;
           double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
           put3(slot, 0, -f);
@@ -175,9 +148,15 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
     tally.overlap_seen(geo.delta, std::min(ri, rad[j]), m.overlap_warn_fraction, std::min(s.id[i], s.id[j]));
     ContactHistory h{shear + 3 * k, roll ? roll + 3 * k : nullptr};
     const PairParams& pp = m.materials.pair(mat[i], mat[j]);
-    ContactForce cf = Law::evaluate(pp, geo, h, m.dt, opt);
-    if constexpr (kFx)
-      contact_effects(fx, ws.creep_keep, pp, geo, sjkr_area_pair(r, ri, rad[j]), creep ? creep + k : nullptr, cf);
+    ContactForce cf;
+    if constexpr (kFx) {
+      h.creep = creep ? creep + k : nullptr;
+      ContactEffects e = fxc;
+      e.cohesion_area = SjkrCohesion::pair_area(r, ri, rad[j]);
+      cf = L::evaluate(pp, geo, h, m.dt, opt, e);
+    } else {
+      cf = L::evaluate(pp, geo, h, m.dt, opt);
+    }
     fi += cf.force;
     ti += cf.torque_i;
     double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
@@ -189,9 +168,46 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
   put3(s.torque.data(), i, ti);
 }
 
+// Grain i against a rigid surface (a wall or the foundation), taken as a sphere of infinite radius and
+// mass (contact-model.md 4): n from the surface towards the centre, dist the centre's distance from the
+// surface (< R_i), v_surf the surface's velocity, entry e of the surface's list holding the history.
+template <class L, bool kFx>
+inline ContactForce surface_contact(const Model& m, const State& s, const LawOptions& opt, const ContactEffects& fxc,
+                                    int i, int surface_material, const V3& n, double dist, const V3& v_surf,
+                                    SurfaceList& list, int e, Tally& tally) {
+  const double ri = s.radius[i];
+  const PairGeometry geo =
+      sphere_wall_geometry(n, dist, ri, s.mass[i], col3(s.v.data(), i), col3(s.omega.data(), i), v_surf);
+  tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
+  const PairParams& pp = m.materials.pair(s.material[i], surface_material);
+  ContactHistory h{list.shear.data() + 3 * e, L::RollingModel::kHasHistory ? list.roll.data() + 3 * e : nullptr};
+  if constexpr (kFx) {
+    h.creep = list.creep.empty() ? nullptr : list.creep.data() + e;
+    ContactEffects x = fxc;
+    x.cohesion_area = SjkrCohesion::plane_area(dist, ri);
+    return L::evaluate(pp, geo, h, m.dt, opt, x);
+  }
+  return L::evaluate(pp, geo, h, m.dt, opt);
+}
+
+// A surface contact that is open: LIGGGHTS fix wall/gran zeroes its history at once, whether or not the
+// lists are rebuilt before it closes again (golden case l_wall_recontact).
+inline void open_surface_contact(SurfaceList& list, int e, bool roll_history) {
+  double* sh = list.shear.data() + 3 * e;
+  sh[0] = sh[1] = sh[2] = 0.0;
+  if (roll_history) {
+    double* rh = list.roll.data() + 3 * e;
+    rh[0] = rh[1] = rh[2] = 0.0;
+  }
+  if (!list.creep.empty()) list.creep[e] = 0.0;
+}
+
 // Loop 2 body: finish particle i. kKick: also the final half kick and the state checks of a step.
 template <class Law, bool kKick, bool kFx>
-inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i, Tally& tally) {
+inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOptions& opt, const ContactEffects& fxc,
+                            int i, Tally& tally) {
+  using L = PassLaw<Law, kFx>;
+  constexpr bool roll_hist = L::RollingModel::kHasHistory;
   V3 f = col3(s.force.data(), i);
   V3 t = col3(s.torque.data(), i);
   // column: pairs (k, i) with k < i
@@ -202,46 +218,30 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
     t += col3(slot, 1);
   }
   const double ri = s.radius[i];
-  constexpr bool roll_hist = Law::RollingModel::kHasHistory;
+  const V3 xi = col3(s.x.data(), i);
   // walls, in wall order
   for (int q = ws.wall_row[i]; q < ws.wall_row[i + 1]; ++q) {
     const int wi = ws.wall_entry[2 * q], e = ws.wall_entry[2 * q + 1];
     const PlaneWall& pw = m.walls[wi];
-    SurfaceList& list = s.walls[wi];
-    double* sh = list.shear.data() + 3 * e;
-    double* rh = roll_hist ? list.roll.data() + 3 * e : nullptr;
-    const double dist = V3(pw.normal).dot(col3(s.x.data(), i)) - pw.offset;
+    const double dist = V3(pw.normal).dot(xi) - pw.offset;
     if (!(dist < ri)) {
-      sh[0] = sh[1] = sh[2] = 0.0;
-      if (rh) rh[0] = rh[1] = rh[2] = 0.0;
-      if (kFx && !list.creep.empty()) list.creep[e] = 0.0;
+      open_surface_contact(s.walls[wi], e, roll_hist);
       continue;
     }
-    const PairGeometry geo = sphere_wall_geometry(pw.normal, dist, ri, s.mass[i], col3(s.v.data(), i),
-                                                  col3(s.omega.data(), i), V3::Zero());
-    tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
-    const PairParams& pp = m.materials.pair(s.material[i], pw.material);
-    ContactForce cf = Law::evaluate(pp, geo, ContactHistory{sh, rh}, m.dt, opt);
-    if constexpr (kFx)
-      contact_effects(m.effects, ws.creep_keep, pp, geo, sjkr_area_plane(dist, ri),
-                      list.creep.empty() ? nullptr : list.creep.data() + e, cf);
+    const ContactForce cf =
+        surface_contact<L, kFx>(m, s, opt, fxc, i, pw.material, pw.normal, dist, V3::Zero(), s.walls[wi], e, tally);
     f += cf.force;
     t += cf.torque_i;
   }
   // foundation
   const int e = ws.foundation_entry.empty() ? -1 : ws.foundation_entry[i];
   if (e >= 0) {
-    SurfaceList& list = s.foundation_contacts;
-    double* sh = list.shear.data() + 3 * e;
-    double* rh = roll_hist ? list.roll.data() + 3 * e : nullptr;
     double* out = ws.foundation_force.data() + 3 * e;
     Vec3 nrm;
-    const double dist = foundation_distance(m.foundation, s.foundation.z, Vec3(col3(s.x.data(), i)), nrm);
+    const double dist = foundation_distance(m.foundation, s.foundation.z, Vec3(xi), nrm);
     if (!(dist < ri)) {
-      sh[0] = sh[1] = sh[2] = 0.0;
-      if (rh) rh[0] = rh[1] = rh[2] = 0.0;
+      open_surface_contact(s.foundation_contacts, e, roll_hist);
       out[0] = out[1] = out[2] = 0.0;
-      if (kFx && !list.creep.empty()) list.creep[e] = 0.0;
       ws.foundation_on_base[e] = 0;
     } else {
       if (dist <= 0.0) {
@@ -249,14 +249,8 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
         tally.inside_first = std::min(tally.inside_first, s.id[i]);
       }
       const double d = std::max(dist, 1e-3 * ri);  // keep the lever-arm ratio finite when inside
-      const PairGeometry geo = sphere_wall_geometry(nrm, d, ri, s.mass[i], col3(s.v.data(), i),
-                                                    col3(s.omega.data(), i), V3(0.0, 0.0, s.foundation.vz));
-      tally.overlap_seen(geo.delta, ri, m.overlap_warn_fraction, s.id[i]);
-      const PairParams& pp = m.materials.pair(s.material[i], m.foundation.material);
-      ContactForce cf = Law::evaluate(pp, geo, ContactHistory{sh, rh}, m.dt, opt);
-      if constexpr (kFx)
-        contact_effects(m.effects, ws.creep_keep, pp, geo, sjkr_area_plane(d, ri),
-                        list.creep.empty() ? nullptr : list.creep.data() + e, cf);
+      const ContactForce cf = surface_contact<L, kFx>(m, s, opt, fxc, i, m.foundation.material, nrm, d,
+                                                      V3(0.0, 0.0, s.foundation.vz), s.foundation_contacts, e, tally);
       f += cf.force;
       t += cf.torque_i;
       put3(out, 0, -cf.force);
@@ -307,8 +301,13 @@ void reduce_foundation(const Model& m, State& s, const Workspace& ws) {
 template <class Law, bool kKick, bool kFx>
 void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
   LawOptions opt = m.law;
-  if constexpr (kFx) ws.creep_keep = m.effects.creep() && !setup ? std::exp(-m.dt / m.effects.creep_time) : 1.0;
   opt.shear_update = !setup;
+  ContactEffects fxc;
+  if constexpr (kFx) {
+    fxc.creep.fraction = m.effects.creep_fraction;
+    fxc.creep.keep = m.effects.creep() ? std::exp(-m.dt / m.effects.creep_time) : 1.0;
+    fxc.cohesion_energy_density = m.effects.cohesion_energy_density;
+  }
   const int n = s.n;
   const bool par = n > kParallelMin;
   const int nt = par ? omp_get_max_threads() : 1;
@@ -317,9 +316,9 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
   {
     WarningTally& tl = ws.tallies[omp_get_thread_num()];
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, i, tl);
+    for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, fxc, i, tl);
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) finish_particle<Law, kKick, kFx>(m, s, ws, opt, i, tl);
+    for (int i = 0; i < n; ++i) finish_particle<Law, kKick, kFx>(m, s, ws, opt, fxc, i, tl);
   }
   merge_tallies(ws.tallies, s.warnings);
   reduce_foundation(m, s, ws);
@@ -349,11 +348,6 @@ void force_pass(const Model& m, State& s, Workspace& ws, bool setup) {
 }
 
 }  // namespace
-
-double lubrication_cap_viscosity(double r, double rho, double dt, double min_gap) {
-  const double mass = rho * 4.0 / 3.0 * kPi * r * r * r, re = 0.5 * r;
-  return lubrication_cap(mass, mass, dt) * min_gap / (6.0 * kPi * re * re);
-}
 
 void compute_forces(const Model& m, State& s, Workspace& ws, bool setup) { force_pass<false>(m, s, ws, setup); }
 

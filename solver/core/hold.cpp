@@ -27,9 +27,24 @@ HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_for
   if (!m.foundation.enabled) throw InputError("hold_load: the scenario has no foundation to load");
   if (spec.chunk_steps < 1 || spec.max_chunks < 1 || spec.min_chunks > spec.max_chunks || !(spec.tolerance > 0))
     throw InputError("hold_load: the hold rule needs chunk_steps >= 1, 1 <= min_chunks <= max_chunks and tolerance > 0");
+  if (spec.ramp_steps < 0) throw InputError("hold_load: ramp_steps must be >= 0");
+  HoldOutcome out;
+  // the ramp: the target moves linearly, step by step, from the load held before to the new one
+  const double from = s.foundation.target_force;
+  for (long k = 1; k <= spec.ramp_steps; ++k) {
+    s.foundation.target_force = from + (target_force - from) * (static_cast<double>(k) / static_cast<double>(spec.ramp_steps));
+    step(m, s, ws);
+    ++out.steps;
+    ++out.ramp_steps;
+    if (k % spec.chunk_steps == 0 && on_chunk && !on_chunk(0, out)) return out;
+    if (spec.stop_settlement > 0 && spec.reference_z - s.foundation.z > spec.stop_settlement) {
+      out.stopped = true;
+      if (on_chunk) on_chunk(0, out);
+      return out;
+    }
+  }
   s.foundation.target_force = target_force;
   const double down = target_force - m.foundation.mass * m.gravity.z();
-  HoldOutcome out;
   const double z_start = s.foundation.z;
   // the drop after each chunk (one allocation per hold, none per step)
   std::vector<double>& drop = out.drop;

@@ -1,5 +1,7 @@
-// Holding a foundation load until equilibrium: the LIGGGHTS reference's hold rule (shared/reference/
-// liggghts/README.md, protocol step 5). The load is set, the run advances in chunks, and the hold ends
+// Applying a foundation load and holding it until equilibrium: the LIGGGHTS reference's hold rule
+// (protocol step 5 of the LIGGGHTS reference driver). The load is set at once, or ramped linearly over
+// ramp_steps steps from the foundation's previous target (a loading rate), then the run advances in
+// chunks, and the hold ends
 //   converged  when at least min_chunks chunks ran and the foundation moved less than `tolerance`
 //              in the last chunk, or less than `relative_tolerance` x its drop since the load was
 //              applied (the adaptive part: a grain bed with CDT rolling resistance never comes to
@@ -26,6 +28,7 @@ struct HoldSpec {
   double relative_tolerance = 0;  // [-] of the drop since the load was applied (0 = off)
   double stop_settlement = 0.0;   // [m] below reference_z; 0 = never stop
   double reference_z = 0.0;       // foundation base height the settlement is measured from [m]
+  long ramp_steps = 0;            // steps over which the target rises linearly to the new load (0 = at once)
 };
 
 struct HoldOutcome {
@@ -38,6 +41,7 @@ struct HoldOutcome {
   // the hold's time course: how fast the footing answered the load
   double first_move = 0.0;        // foundation drop over the first chunk (down > 0) [m]
   double half_chunks = 0.0;       // chunks until half of the hold's drop, interpolated; 0 without a drop [-]
+  long ramp_steps = 0;            // steps of the ramp before the hold
   std::vector<double> drop;       // the drop since the load was applied, after each chunk (down > 0) [m]
 };
 
@@ -46,8 +50,10 @@ struct HoldOutcome {
 // that rises and falls back counts its first crossing. 0 when the final drop is not positive.
 double half_time_chunks(const std::vector<double>& drop);
 
-// Sets s.foundation.target_force = target_force and holds. on_chunk(k, outcome so far) runs after every
-// chunk (progress, servicing sockets); returning false aborts the hold (outcome not converged).
+// Raises s.foundation.target_force to target_force (at once, or over spec.ramp_steps steps) and holds.
+// on_chunk(k, outcome so far) runs after every hold chunk k >= 1, and with k = 0 after every chunk_steps
+// steps of the ramp (progress, servicing sockets); returning false aborts (outcome not converged). The
+// hold's chunks, drop and time course count from the end of the ramp; `steps` includes the ramp.
 HoldOutcome hold_load(const Model& m, State& s, Workspace& ws, double target_force, const HoldSpec& spec,
                       const std::function<bool(int, const HoldOutcome&)>& on_chunk = {});
 

@@ -57,8 +57,9 @@ struct EffectsSpec {
   double fluid_viscosity = 0.0;         // fluid_drag: eta_f; Stokes drag -3 pi eta d v and -pi eta d^3 w on
                                         // every grain, lubrication -6 pi eta R*^2 v_n / h on open pairs [Pa s]
   double lubrication_min_gap = 4e-5;    // h is clipped to at least this (surface roughness) [m]
-  double lubrication_max_gap = 0.0;     // lubrication acts on open pairs with gap below this [m] (0 = none);
-                                        // its coefficient is capped at m* / (2 dt) for a stable explicit step
+  double lubrication_max_gap = 1e-4;    // lubrication acts on open pairs with gap below this [m] (0 = none);
+                                        // the pair list reaches this far beyond touching (core/fluid.hpp); its
+                                        // coefficient is capped at m* / (2 dt) for a stable explicit step
   double cohesion_energy_density = 0.0; // adhesion: SJKR, an attractive -k A on touching contacts [J/m^3]
   double creep_fraction = 0.0;          // viscoelastic_creep: c = 1 - E_inf/E_0 of a standard linear
                                         // solid on the Hertz force (Lee-Radok in u = delta^1.5) [-]
@@ -66,11 +67,6 @@ struct EffectsSpec {
   bool drag() const { return fluid_viscosity > 0.0; }
   bool creep() const { return creep_fraction > 0.0; }
   bool any() const { return fluid_density > 0.0 || drag() || cohesion_energy_density > 0.0 || creep(); }
-  // Revision of the active effects' implementation, raised when an effect changes its results, so that
-  // cached runs of that effect (demlab gap) are redone and all others kept. "" for the dry model.
-  // drag 2: the bed is prepared with the viscous forces off (scenario/prepare.cpp).
-  // drag 3: lubrication_min_gap 40 um by default (was 10 um; docs/scenario.md).
-  const char* revision() const { return drag() ? "effects: drag 3" : ""; }
 };
 
 struct Model {

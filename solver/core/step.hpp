@@ -72,7 +72,6 @@ struct Workspace {
   std::vector<int> wall_entry;        // (2 x wall entries)
   std::vector<int> foundation_entry;  // entry of particle i in the foundation list, or -1 (n)
   std::vector<WarningTally> tallies;  // per-thread warning tallies of the force pass
-  double creep_keep = 1.0;            // exp(-dt / tau) of the creep effect in this force pass
   // per-candidate foundation force (for a fixed-order reduction)
   std::vector<double> foundation_force;  // (3 x entries) [N]
   std::vector<unsigned char> foundation_on_base;  // 1 if the contact is on the base face

@@ -1,6 +1,7 @@
 // Scenario -> Model and initial State.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -8,6 +9,7 @@
 #include "core/materials.hpp"
 #include "core/random.hpp"
 #include "scenario/scenario.hpp"
+#include "core/fluid.hpp"
 #include "util/errors.hpp"
 
 namespace demlab::scn {
@@ -317,6 +319,14 @@ SurchargeReport apply_surcharge(const Scenario& sc, const dem::Model& m, dem::St
   for (int i : right) s.external_force(2, i) = -r.force_per_grain_right;
   (void)m;
   return r;
+}
+
+double lubrication_cap_viscosity(const Scenario& sc) {
+  const dem::Model m = build_model(sc);
+  const dem::Material& g = m.materials.material(material_id(m, sc.grains.material));
+  // a bed whose step is set from its imported grains has no step yet: no cap is known before it is read
+  if (!(m.dt > 0) || !(sc.grains.diameter_min > 0)) return std::numeric_limits<double>::infinity();
+  return dem::lubrication_cap_viscosity(0.5 * sc.grains.diameter_min, g.density, m.dt, sc.effects.lubrication_min_gap);
 }
 
 }  // namespace demlab::scn

@@ -462,8 +462,9 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     dem::EffectsSpec& e = sc.effects;
     e.fluid_density = s.in_range("fluid_density", 0.0, 0.0, 3000.0, false, false, "kg/m^3");
     e.fluid_viscosity = s.in_range("fluid_viscosity", 0.0, 0.0, 5.0, false, false, "Pa s");
-    e.lubrication_min_gap = s.in_range("lubrication_min_gap", 4e-5, 0.0, 1e-2, true, false, "m");
-    e.lubrication_max_gap = s.in_range("lubrication_max_gap", 1e-4, 0.0, 1e-2, false, false, "m");
+    const dem::EffectsSpec defaults;
+    e.lubrication_min_gap = s.in_range("lubrication_min_gap", defaults.lubrication_min_gap, 0.0, 1e-2, true, false, "m");
+    e.lubrication_max_gap = s.in_range("lubrication_max_gap", defaults.lubrication_max_gap, 0.0, 1e-2, false, false, "m");
     e.cohesion_energy_density = s.in_range("cohesion_energy_density", 0.0, 0.0, 1e7, false, false, "J/m^3");
     e.creep_fraction = s.in_range("creep_fraction", 0.0, 0.0, 0.95, false, false, "");
     e.creep_time = s.in_range("creep_time", 0.05, 0.0, 1e6, true, false, "s");
@@ -471,9 +472,6 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
       if (mat.name == sc.grains.material && e.fluid_density >= mat.density)
         throw InputError(s.where("fluid_density") + " = " + Section::fmt(e.fluid_density) + ": the grains (" + mat.name +
                          ", " + Section::fmt(mat.density) + " kg/m^3) would float; it must be below their density");
-    if (e.lubrication_max_gap > sc.skin)
-      throw InputError(s.where("lubrication_max_gap") + " = " + Section::fmt(e.lubrication_max_gap) +
-                       ": must not exceed the neighbour skin (" + Section::fmt(sc.skin) + " m), or close pairs are missed");
     s.finish();
   }
   {

@@ -132,6 +132,9 @@ Scenario parse_scenario(const std::string& text, const std::string& path);
 // (see place_foundation). warnings receives non-fatal notes (e.g. a large time step). For grains
 // imported from a dump the time step is 0 until create_grains has read the radii.
 dem::Model build_model(const Scenario& sc, std::vector<std::string>* warnings = nullptr);
+// The viscosity above which the lubrication of the smallest grains at lubrication_min_gap reaches the
+// stable limit m*/(2 dt) of the scenario's step, so that the drag stops following eta (core/fluid.hpp).
+double lubrication_cap_viscosity(const Scenario& sc);
 
 // The load ladder in kPa (explicit or generated).
 std::vector<double> load_ladder(const Scenario& sc);

@@ -112,7 +112,7 @@ std::string apply_overrides(const std::string& text, const std::string& where,
   return os.str();
 }
 
-Sweep load_sweep(const std::string& path, const std::string& version) {
+Sweep load_sweep(const std::string& path, const std::string& physics) {
   Sweep sw;
   sw.path = path;
   toml::table root;
@@ -212,7 +212,7 @@ Sweep load_sweep(const std::string& path, const std::string& version) {
       throw InputError(where + ": " + e.what());
     }
     char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a64(version + "\n" + c.scenario_text)));
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a64(physics + "\n" + c.scenario_text)));
     c.id = sw.name + "-" + hex;
     sw.cases.push_back(std::move(c));
   }

@@ -1,5 +1,6 @@
 // Sweeps: a base scenario and parameter lists; every parameter set resolves to a full scenario text,
-// named by a hash of that text (and the demlab version), so a finished case is recognised on resume.
+// named by a hash of that text and the engine's physics fingerprint (core/physics.hpp), so a finished
+// case is recognised on resume and a case run by other physics is not.
 //
 // Sweep file (TOML, every key documented in docs/sweep.md):
 //   [sweep]
@@ -40,7 +41,7 @@ struct Sweep {
 
 // Reads a sweep file and resolves every case (each resolved scenario is validated like a scenario
 // file: an error names the case, the parameter and the value). InputError on anything wrong.
-Sweep load_sweep(const std::string& path, const std::string& version);
+Sweep load_sweep(const std::string& path, const std::string& physics);
 
 // Sets key = literal in a scenario's TOML text and returns the new text (comments are not kept).
 // Keys: "section.key" or "interaction.A/B.key" (the [[interaction]] entry of materials A and B).

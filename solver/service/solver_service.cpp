@@ -315,11 +315,8 @@ class Service {
     h.relative_tolerance = a.hold().relative_tolerance();
     h.stop_settlement = a.hold().stop_settlement_m();
     h.reference_z = placement_z_;
-    if (a.hold().fixed_time_s() > 0) {
-      // a loading rate: exactly this many chunks; "converged" still reports whether the footing was quiet
-      const double chunk_time = static_cast<double>(h.chunk_steps) * model_->dt;
-      h.min_chunks = h.max_chunks = std::max(1, static_cast<int>(std::ceil(a.hold().fixed_time_s() / chunk_time - 1e-9)));
-    }
+    // a loading rate: the target rises linearly over the ramp's time, then the hold rule as usual
+    if (a.hold().ramp_time_s() > 0) h.ramp_steps = std::max(1L, std::lround(a.hold().ramp_time_s() / model_->dt));
     max_chunks_ = h.max_chunks;
     const double target = model_->foundation.force_of_pressure(a.load_kpa() * 1e3);
     const dem::HoldOutcome o = dem::hold_load(*model_, *state_, *ws_, target, h, [&](int chunk, const dem::HoldOutcome&) {

@@ -65,6 +65,7 @@ struct GoldenCase {
   std::string rolling = "none";
   Vec3 gravity = Vec3::Zero();
   double tolerance = 0;
+  double cohesion_energy_density = 0;  // LIGGGHTS `cohesion sjkr` on every type pair, 0 = off [J/m^3]
   std::vector<CaseMaterial> materials;
   std::vector<CasePair> pairs;
   std::vector<CaseParticle> particles;
@@ -102,6 +103,7 @@ inline GoldenCase parse_setup(const fs::path& path) {
     else if (key == "rolling") ls >> c.rolling;
     else if (key == "gravity") ls >> c.gravity.x() >> c.gravity.y() >> c.gravity.z();
     else if (key == "tolerance") ls >> c.tolerance;
+    else if (key == "cohesion_energy_density") ls >> c.cohesion_energy_density;
     else if (key == "material") {
       CaseMaterial m;
       ls >> m.type >> m.name >> m.youngs >> m.poisson >> m.density;
@@ -254,6 +256,7 @@ inline dem::Model build_model(const GoldenCase& c) {
   m.skin = 1.0e-3;  // as `neighbor 1.0e-3 bin`; only decides list rebuilds, not forces
   m.gravity = c.gravity;
   m.rolling = dem::rolling_model_from_name(c.rolling, c.name + "/setup.txt");
+  m.effects.cohesion_energy_density = c.cohesion_energy_density;
   for (const auto& w : c.walls) {
     const int axis = w.style == "xplane" ? 0 : w.style == "yplane" ? 1 : w.style == "zplane" ? 2 : -1;
     if (axis < 0) throw std::runtime_error("unsupported wall style " + w.style);

@@ -113,8 +113,20 @@ void count_regimes(const GoldenCase& c, const History& ref, long& stick, long& s
     const Vec3 f = p1.f - mass * c.gravity;
     if (f.norm() < 1e-12 * mass * 9.81) continue;  // no contact (gravity only)
     const Vec3 n = c.walls.empty() ? Vec3((p1.x - rows.at(2).x).normalized()) : Vec3(0, 0, 1);
-    const double fn = f.dot(n);
-    const double ft = (f - fn * n).norm();
+    // with `cohesion sjkr` (tangential_reduce off) the cap is mu times the normal force less the cohesion
+    // -k A, A the SJKR contact area of the spheres or of the sphere's disk on the plane
+    double area = 0;
+    if (c.cohesion_energy_density > 0) {
+      const double r1 = p.radius;
+      if (c.walls.empty()) {
+        const double r2 = c.particles[1].radius, d = (p1.x - rows.at(2).x).norm();
+        area = -std::numbers::pi / 4 * (d - r1 - r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2) / (d * d);
+      } else {
+        area = std::numbers::pi * (r1 * r1 - p1.x.z() * p1.x.z());
+      }
+    }
+    const double ft = (f - f.dot(n) * n).norm();
+    const double fn = f.dot(n) + c.cohesion_energy_density * area;
     if (std::fabs(ft - mu * std::fabs(fn)) <= 1e-9 * mu * std::fabs(fn)) ++slip;
     else ++stick;
   }
@@ -206,7 +218,8 @@ TEST_P(LiggghtsContact, ForceAndTorqueHistoriesMatch) {
 INSTANTIATE_TEST_SUITE_P(Golden, LiggghtsContact,
                          ::testing::Values("a_head_on", "b_oblique_stick_slip", "c_oblique_cdt",
                                            "d_wall_oblique_cdt", "e_wall_initial_overlap", "f_pair_recontact",
-                                           "g_pair_recontact_rebuild"),
+                                           "g_pair_recontact_rebuild", "h_pair_sjkr", "i_wall_sjkr_cdt",
+                                           "j_pair_epsd2", "k_wall_epsd2_setup", "l_wall_recontact"),
                          [](const ::testing::TestParamInfo<const char*>& i) { return std::string(i.param); });
 
 }  // namespace

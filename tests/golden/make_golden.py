@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """Golden references from LIGGGHTS 3.8.0 for demlab: single contacts, and a settled bed.
 
-Contact cases (the brief's a-d, plus e-g for setup forces and for a pair contact that re-closes):
+Contact cases (the brief's a-d, e-g for setup forces and for a pair contact that re-closes, h-l for the
+optional models and a wall contact that re-closes):
   a_head_on, b_oblique_stick_slip, c_oblique_cdt   two PDMS spheres, no gravity
   d_wall_oblique_cdt                               a sphere on the primitive zplane, no gravity
   e_wall_initial_overlap                           a sphere starting pressed into the zplane, gravity
   f_pair_recontact, g_pair_recontact_rebuild       a sphere bouncing on a sphere resting on the zplane
                                                    (g: with neighbour-list rebuilds meanwhile)
+  h_pair_sjkr, i_wall_sjkr_cdt                     b and d with cohesion sjkr
+  j_pair_epsd2, k_wall_epsd2_setup                 b and e with rolling_friction epsd2
+  l_wall_recontact                                 a sphere bouncing on the zplane (wall history)
 For every contact case this writes, into OUT/<case>/:
   setup.txt       the case for demlab: materials, coefficients, dt, steps, particles, walls, tolerance
   particles.data  the LIGGGHTS data file (exact initial state, written with repr() so both codes read
@@ -153,9 +157,57 @@ def wall_cases():
     return cases
 
 
+# cohesion energy density of the SJKR cases [J/m^3]: large enough that the attraction is a third of the Hertz
+# force at the peak overlap (so a wrong cap, area or order shows at 1e-2), small enough that the grains
+# still separate
+COHESION = 2.0e5
+
+
+def effect_cases(base):
+    """Cases of the optional models: SJKR cohesion, EPSD2 rolling, a wall contact that re-closes."""
+    cases = {}
+    # h. b with `cohesion sjkr` (tangential_reduce off: the Coulomb cap uses the Hertz force without the
+    #    cohesion, which acts along n after the normal model and before the tangential one)
+    h = dict(base["b_oblique_stick_slip"])
+    # mu 0.3 between the grains: with cohesion the contact slips over many steps while it unloads
+    h.update({"title": "case b with cohesion sjkr, 2e5 J/m^3 (tangential_reduce off), mu 0.3", "cohesion": COHESION,
+              "coeff": {k: (0.3 if k == (1, 1) else mu, e, mur) for k, (mu, e, mur) in h["coeff"].items()}})
+    cases["h_pair_sjkr"] = h
+    # i. d with `cohesion sjkr`: the wall's contact area pi (R^2 - d^2), and CDT's torque on the Hertz
+    #    force without the cohesion
+    i = dict(base["d_wall_oblique_cdt"])
+    i.update({"title": "case d with cohesion sjkr, 2e5 J/m^3, on the primitive zplane, mu 0.2", "cohesion": COHESION,
+              "coeff": {k: (0.2 if k == (1, 2) else mu, e, mur) for k, (mu, e, mur) in i["coeff"].items()}})
+    cases["i_wall_sjkr_cdt"] = i
+    # j. b with `rolling_friction epsd2` (mu_r 0.1): the spring torque k_t R*^2 w_t dt accumulated and
+    #    capped at mu_r |F_n| R*, kept in the contact history
+    j = dict(base["b_oblique_stick_slip"])
+    j.update({"title": "case b with rolling_friction epsd2, mu_r 0.1", "rolling": "epsd2",
+              "coeff": {k: (mu, e, 0.1) for k, (mu, e, _) in j["coeff"].items()}})
+    cases["j_pair_epsd2"] = j
+    # k. e with `rolling_friction epsd2`: the step-0 torque comes from setup, where LIGGGHTS does not
+    #    store the spring torque; the wall's rolling velocity (R - delta/2)/(R - delta) w_i sets its size
+    k = dict(base["e_wall_initial_overlap"])
+    k.update({"title": "case e with rolling_friction epsd2, mu_r 0.1 (setup, wall rolling velocity)",
+              "rolling": "epsd2", "coeff": {key: (mu, e, 0.1) for key, (mu, e, _) in k["coeff"].items()}})
+    cases["k_wall_epsd2_setup"] = k
+    # l. a sphere dropped obliquely with spin onto the zplane bounces (7 ms of flight, 60 um high) and lands
+    #    again long before any neighbour-list rebuild: what a wall contact's history does while it is open
+    #    (mu 0.15, so that both landings slip for many steps)
+    cases["l_wall_recontact"] = {
+        "title": "sphere bouncing obliquely on the zplane: wall contact re-closing before a list build",
+        "dt": 1e-6, "steps": 9000, "store_every": 25, "rolling": "off", "materials": [PDMS, RIGID],
+        "coeff": {(1, 1): (0.59, 0.6, 0.0), (1, 2): (0.15, 0.7, 0.0), (2, 2): (0.5, 0.7, 0.0)},
+        "particles": [(1, 1, R1, [0.1e-3, -0.2e-3, R1 + 3e-6], [0.03, -0.02, -0.05], [-9.0, -14.0, 3.0])],
+        "walls": [("zplane", 0.0, 2)], "gravity": [0.0, 0.0, -9.81],
+    }
+    return cases
+
+
 def all_cases():
     c = pair_cases()
     c.update(wall_cases())
+    c.update(effect_cases(c))
     return c
 
 
@@ -210,7 +262,14 @@ def write_input(path, case, every):
         "fix m3 all property/global coefficientRestitution peratomtypepair %d %s" % (n, matrix(case, 1)),
         "fix m4 all property/global coefficientFriction peratomtypepair %d %s" % (n, matrix(case, 0)),
         "fix m5 all property/global coefficientRollingFriction peratomtypepair %d %s" % (n, matrix(case, 2)),
-        "pair_style gran model hertz tangential history rolling_friction %s" % rolling,
+    ]
+    cohesion = ""
+    if case.get("cohesion"):
+        cohesion = " cohesion sjkr"
+        L.append("fix m6 all property/global cohesionEnergyDensity peratomtypepair %d %s"
+                 % (n, " ".join([r(case["cohesion"])] * (n * n))))
+    L += [
+        "pair_style gran model hertz tangential history%s rolling_friction %s" % (cohesion, rolling),
         "pair_coeff * *",
         "timestep %s" % r(case["dt"]),
     ]
@@ -219,8 +278,8 @@ def write_input(path, case, every):
     if gm > 0:
         L.append("fix grav all gravity %s vector %s %s %s" % (r(gm), r(g[0] / gm), r(g[1] / gm), r(g[2] / gm)))
     for k, (style, offset, typ) in enumerate(case["walls"]):
-        L.append("fix w%d all wall/gran model hertz tangential history rolling_friction %s primitive type %d %s %s"
-                 % (k, rolling, typ, style, r(offset)))
+        L.append("fix w%d all wall/gran model hertz tangential history%s rolling_friction %s primitive type %d %s %s"
+                 % (k, cohesion, rolling, typ, style, r(offset)))
     L += [
         "fix integr all nve/sphere",
         "dump d all custom %d out.dump id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz" % every,
@@ -236,10 +295,12 @@ def write_setup(path, case, every):
     L = ["# demlab golden case: %s" % case["title"],
          "# generated by tests/golden/make_golden.py; LIGGGHTS types are 1-based material ids",
          "dt %s" % r(case["dt"]), "steps %d" % case["steps"], "every %d" % every,
-         "rolling %s" % ("cdt" if case["rolling"] == "cdt" else "none"),
+         "rolling %s" % ("none" if case["rolling"] == "off" else case["rolling"]),
          "gravity %s %s %s" % tuple(r(c) for c in case["gravity"]),
          # relative tolerance of the force/torque histories (see liggghts_contact_test.cpp for the norm)
          "tolerance 1e-6"]
+    if case.get("cohesion"):
+        L.append("cohesion_energy_density %s" % r(case["cohesion"]))
     for k, m in enumerate(case["materials"], start=1):
         L.append("material %d %s %s %s %s" % (k, m["name"], r(m["youngs"]), r(m["poisson"]), r(m["density"])))
     for (i, j), (mu, e, mur) in sorted(case["coeff"].items()):

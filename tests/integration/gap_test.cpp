@@ -489,9 +489,9 @@ TEST_F(Gap, SelftestWritesItsTrials) {
   EXPECT_GE(s.number_or("summary.correct_or_undetectable_named_none", -1), s.number_or("summary.correct", 0));
 }
 
-// loading_rate: every step after the first is held for (increment / rate) of simulated time, rounded up
-// to whole chunks: 5 kPa at 666.7 kPa/s = 7.5 ms = 2.5 chunks of 250 x 12 us -> 3 chunks, 9 ms.
-TEST_F(Gap, LoadingRateHoldsEachStepForItsTime) {
+// loading_rate: every step after the first ramps its increment at the rate, then is held by the rule:
+// 5 kPa at 666.7 kPa/s = 7.5 ms = 625 steps of 12 us, then whole 3 ms chunks (at least min_chunks).
+TEST_F(Gap, LoadingRateRampsEachStepThenHoldsIt) {
   std::string text = read(kTiny);
   text.replace(text.find("start_kPa = 5.886"), 17, "start_kPa = 5.886\nrate_kPa_per_s = 666.6667");
   text.replace(text.find("max_kPa = 400.0"), 15, "max_kPa = 30.0");
@@ -512,8 +512,8 @@ TEST_F(Gap, LoadingRateHoldsEachStepForItsTime) {
     const int chunks = std::stoi(c[4]);
     const double t = std::stod(c[7]);
     if (rows > 0) {
-      EXPECT_EQ(chunks, 3) << line;
-      EXPECT_NEAR(t - t_prev, 0.009, 1e-6) << line;
+      EXPECT_GE(chunks, 3) << line;
+      EXPECT_NEAR(t - t_prev, 0.0075 + chunks * 0.003, 1e-6) << "a 7.5 ms ramp, then the hold's chunks: " << line;
     }
     if (rows == 0) {
       EXPECT_GE(chunks, 3) << "the first step is held to equilibrium: " << line;

@@ -258,6 +258,91 @@ TEST(ViscoelasticCreep, SettlementUnderADeadLoadFollowsTheStandardLinearSolid) {
   EXPECT_GT(std::pow(plane_overlap(c.state), 1.5), 1.6 * u0);
 }
 
+// A crept contact carries at most mu |F_n| of the normal force it actually carries, not of the
+// instantaneous Hertz force: a grain pressed on a floor by a dead load creeps for 3 tau, then a
+// sideways push 4 mu F (more than the 7/2 mu F a rolling sphere can take) makes it slide. Restitution 1
+// (no dashpots), so that the cap bounds the tangential force in stick as in slip: |F_t| <= mu |F_n| to
+// 1e-12 at every step. With the cap on the un-crept force it was up to 1 / (1 - c) = 1.67 times that.
+TEST(ViscoelasticCreep, ASlidingContactNeverExceedsCoulomb) {
+  dem::EffectsSpec fx;
+  fx.creep_fraction = 0.4;
+  fx.creep_time = 0.01;
+  const dem::Material wall = rigid_wall_for(kPdms);
+  const double mu = 0.5;
+  const double k_h = 4.0 / 3.0 * y_star(kPdms, wall) * std::sqrt(kR);
+  const double f = 0.05;   // dead load [N] (no gravity)
+  SpherePlaneCase c;
+  setup_sphere_plane(c, kPdms, wall, {mu, 1.0, 0.0}, kR, 1e-6, 0.5e-3, Vec3::Zero(), Vec3::Zero(),
+                     -std::pow(f / k_h, 2.0 / 3.0));
+  c.model.effects = fx;
+  c.state.external_force.col(0) = Vec3(0, 0, -f);
+  dem::set_threads(c.ws, 1);
+  dem::prepare(c.model, c.state, c.ws);
+  dem::run(c.model, c.state, c.ws, std::lround(3 * fx.creep_time / c.model.dt));
+  c.state.external_force.col(0) = Vec3(4 * mu * f, 0, -f);
+  long slipping = 0;
+  double worst = -1;
+  for (int k = 0; k < 5000; ++k) {
+    dem::step(c.model, c.state, c.ws);
+    const Vec3 contact = c.state.force.col(0) - c.state.external_force.col(0);
+    const double fn = contact.z(), ft = contact.head<2>().norm();
+    ASSERT_GT(fn, 0.5 * f) << "the grain must stay pressed on the floor";
+    worst = std::max(worst, ft / (mu * fn) - 1.0);
+    if (ft > (1 - 1e-9) * mu * fn) ++slipping;
+  }
+  record("creep_sliding_excess_over_coulomb", worst);
+  EXPECT_GT(slipping, 4000) << "the grain must slide";
+  EXPECT_LE(worst, 1e-12) << "a crept contact carries more than mu |F_n|";
+  EXPECT_GT(c.state.x(0, 0), 1e-5) << "the grain must have moved";
+}
+
+// Lubrication acts from the first step a pair comes within lubrication_max_gap, also when its gap was
+// larger than the skin at the last list build: two grains 0.52 mm apart (skin 0.5 mm, range 0.1 mm)
+// close at 2v, and no list is rebuilt before they are in range (each moves less than skin/2). At the
+// first step in range the force on grain 0 is the Stokes drag plus 6 pi eta R*^2 v_n / h of the
+// velocities the force pass saw (v at the half step, recovered from the kick).
+TEST(FluidDrag, LubricationReachesPairsThatWereBeyondTheSkinAtTheLastBuild) {
+  dem::EffectsSpec fx;
+  fx.fluid_viscosity = 0.05;
+  fx.lubrication_max_gap = 1e-4;
+  fx.lubrication_min_gap = 1e-5;
+  const double skin = 0.5e-3, r2 = 1.2e-3, g0 = skin + 0.2 * fx.lubrication_max_gap, v = 0.05;
+  dem::Model m = make_model({kPdms}, {0.5, 0.5, 0.0}, 1e-6, skin);
+  m.effects = fx;
+  m.validate();
+  dem::State s;
+  dem::Workspace ws;
+  dem::resize_state(s, 2);
+  dem::set_particle(m, s, 0, 0, 0, kR, Vec3(0, 0, 0));
+  dem::set_particle(m, s, 1, 1, 0, r2, Vec3(kR + r2 + g0, 0, 0));
+  dem::update_derived(s);
+  s.v.col(0) = Vec3(v, 0, 0);
+  s.v.col(1) = Vec3(-v, 0, 0);
+  dem::set_threads(ws, 1);
+  dem::prepare(m, s, ws);
+  const std::int64_t builds = s.neighbor_builds;
+  const double re = kR * r2 / (kR + r2), m0 = sphere_mass(kR, kPdms.density), m1 = sphere_mass(r2, kPdms.density);
+  bool in_range = false;
+  for (int k = 0; k < 20000 && !in_range; ++k) {
+    dem::step(m, s, ws);
+    const double h = s.x(0, 1) - s.x(0, 0) - kR - r2;
+    const double vh0 = s.v(0, 0) - 0.5 * m.dt * s.force(0, 0) / m0;   // the velocities of the force pass
+    const double vh1 = s.v(0, 1) - 0.5 * m.dt * s.force(0, 1) / m1;
+    const double stokes0 = -6 * kPi * fx.fluid_viscosity * kR * vh0;
+    if (h >= fx.lubrication_max_gap) {
+      ASSERT_NEAR(s.force(0, 0), stokes0, 1e-15) << "lubrication beyond its range, h = " << h;
+      continue;
+    }
+    in_range = true;
+    const double c = 6 * kPi * fx.fluid_viscosity * re * re / std::max(h, fx.lubrication_min_gap);
+    const double lub = -c * (vh0 - vh1);   // on grain 0, along +x; the grains close, so it pushes 0 back
+    ASSERT_LT(lub, 0.0);
+    EXPECT_NEAR(s.force(0, 0), stokes0 + lub, 1e-9 * std::fabs(lub)) << "first step in range, h = " << h;
+  }
+  ASSERT_TRUE(in_range) << "the grains never came within lubrication range";
+  EXPECT_EQ(s.neighbor_builds, builds) << "the case must enter the range before a list rebuild";
+}
+
 // A grain dropped off-centre on a grain resting on the floor: impact, sliding off, rest.
 void two_grain_drop(const dem::EffectsSpec& fx, dem::Model& m, dem::State& s, dem::Workspace& ws) {
   m = make_model({kPdms, rigid_wall_for(kPdms)}, {0.5, 0.5, 0.0}, 1e-6, 0.5e-3);

@@ -4,7 +4,9 @@
 //                   the torque flips with the relative spin, so a grain never comes to rest (jitter).
 //  * Epsd2Rolling - elastic-plastic spring (LIGGGHTS `epsd2`, k_r = k_t R*^2, Iwashita & Oda 1998;
 //                   no dashpot, Wensrich & Katterfeld 2012). Reaches a true static state.
-// Each returns the rolling torque T_r; the law applies -T_r to i and +T_r to j.
+// Each returns the rolling torque T_r; the law applies -T_r to i and +T_r to j. `store` is false during
+// setup, when LIGGGHTS evaluates the torque with the full step but keeps the history as it was
+// (rolling_model_epsd2.h: update_history = computeflag && shearupdate).
 #pragma once
 
 #include <cmath>
@@ -16,7 +18,7 @@ namespace demlab::dem {
 struct NoRolling {
   static constexpr bool kHasHistory = false;
   static V3 torque(const PairGeometry&, double /*mu_r*/, double /*fn*/, double /*fn_elastic*/,
-                     double /*kt*/, double /*dt*/, double* /*hist*/) {
+                     double /*kt*/, double /*dt*/, double* /*hist*/, bool /*store*/) {
     return V3::Zero();
   }
 };
@@ -25,7 +27,7 @@ struct CdtRolling {
   static constexpr bool kHasHistory = false;
   // fn_elastic = k_n delta (no damping) [N].
   static V3 torque(const PairGeometry& g, double mu_r, double /*fn*/, double fn_elastic,
-                     double /*kt*/, double /*dt*/, double* /*hist*/) {
+                     double /*kt*/, double /*dt*/, double* /*hist*/, bool /*store*/) {
     const double wmag = g.w_roll.norm();
     if (!(wmag > 0.0)) return V3::Zero();
     // normalised by the full |w_rel| before the torsional part is removed, as LIGGGHTS does
@@ -37,9 +39,11 @@ struct CdtRolling {
 
 struct Epsd2Rolling {
   static constexpr bool kHasHistory = true;
-  // hist: the stored spring torque [N m] (3), updated in place. fn = total normal force [N].
+  // hist: the stored spring torque [N m] (3), updated in place when `store`. fn = normal force with
+  // damping [N]. The stored torque is not rotated with the contact: LIGGGHTS 3.8 adds the increment to
+  // the stored vector as it is (golden cases j_pair_epsd2, k_wall_epsd2_setup).
   static V3 torque(const PairGeometry& g, double mu_r, double fn, double /*fn_elastic*/, double kt,
-                     double dt, double* hist) {
+                     double dt, double* hist, bool store) {
     const V3 wt = g.w_roll - g.w_roll.dot(g.n) * g.n;  // tangential part of the relative spin
     const double kr = kt * g.r_eff * g.r_eff;
     V3 t(hist[0], hist[1], hist[2]);
@@ -47,6 +51,7 @@ struct Epsd2Rolling {
     const double tmag = t.norm();
     const double tmax = std::fabs(fn) * g.r_eff * mu_r;
     if (tmag > tmax) t *= tmax / tmag;
+    if (!store) return t;
     hist[0] = t.x;
     hist[1] = t.y;
     hist[2] = t.z;

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "core/neighbor/neighbor.hpp"
+#include "core/fluid.hpp"
 #include "core/contact/geometry.hpp"
 #include "util/errors.hpp"
 
@@ -27,6 +28,15 @@ struct Grid {
     return (cz * ny + cy) * nx + cx;
   }
 };
+
+// Resizes a list buffer, growing its capacity by a quarter beyond the need when it must grow: a bed
+// that compacts lists a few per cent more pairs build after build, and each of those builds would
+// otherwise reallocate every per-pair buffer (no allocation in a step once the run's size is reached).
+template <class V>
+void resize_list(V& v, std::size_t n) {
+  if (n > v.capacity()) v.reserve(n + n / 4);
+  v.resize(n);
+}
 
 // Bins particles by counting sort (ascending index within a cell). Non-finite particles go nowhere.
 Grid bin_particles(const State& s, double cutoff, Workspace& ws) {
@@ -75,9 +85,9 @@ Grid bin_particles(const State& s, double cutoff, Workspace& ws) {
   return g;
 }
 
-// Visits candidates j > i of particle i within R_i + R_j + skin; f(j) is called in no particular order.
+// Visits candidates j > i of particle i within R_i + R_j + reach; f(j) is called in no particular order.
 template <class F>
-void for_each_candidate(const State& s, const Grid& g, const Workspace& ws, double skin, int i, F&& f) {
+void for_each_candidate(const State& s, const Grid& g, const Workspace& ws, double reach, int i, F&& f) {
   const int c = ws.particle_cell[i];
   if (c < 0) return;
   const int cx = c % g.nx, cy = (c / g.nx) % g.ny, cz = c / (g.nx * g.ny);
@@ -98,7 +108,7 @@ void for_each_candidate(const State& s, const Grid& g, const Workspace& ws, doub
           if (j <= i) continue;
           const double* xj = s.x.col(j).data();
           const double ddx = xi[0] - xj[0], ddy = xi[1] - xj[1], ddz = xi[2] - xj[2];
-          const double cut = ri + s.radius[j] + skin;
+          const double cut = ri + s.radius[j] + reach;
           if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) f(j);
         }
       }
@@ -136,9 +146,9 @@ const double* data_or_null(const std::vector<double>& v) { return v.empty() ? nu
 void rebuild_surface(SurfaceList& list, SurfaceList& scratch, bool with_roll, bool with_creep,
                      const std::vector<int>& candidates) {
   scratch.idx = candidates;
-  scratch.shear.resize(3 * candidates.size());
-  scratch.roll.resize(with_roll ? 3 * candidates.size() : 0);
-  scratch.creep.resize(with_creep ? candidates.size() : 0);
+  resize_list(scratch.shear, 3 * candidates.size());
+  resize_list(scratch.roll, with_roll ? 3 * candidates.size() : 0);
+  resize_list(scratch.creep, with_creep ? candidates.size() : 0);
   merge_history(list.idx.data(), list.size(),
                 HistoryIn{list.shear.data(), data_or_null(list.roll), data_or_null(list.creep)},
                 scratch.idx.data(), scratch.size(),
@@ -177,21 +187,21 @@ void sync_workspace(const State& s, Workspace& ws) {
   ws.col_row.assign(n + 1, 0);
   for (int k = 0; k < np; ++k) ++ws.col_row[s.pairs.col[k] + 1];
   for (int i = 0; i < n; ++i) ws.col_row[i + 1] += ws.col_row[i];
-  ws.col_pos.resize(np);
+  resize_list(ws.col_pos, np);
   ws.row_count.assign(n, 0);
   for (int i = 0; i < n; ++i)
     for (int k = s.pairs.row[i]; k < s.pairs.row[i + 1]; ++k) {
       const int j = s.pairs.col[k];
       ws.col_pos[k] = ws.col_row[j] + ws.row_count[j]++;
     }
-  ws.col_ft.resize(6 * static_cast<std::size_t>(np));
-  ws.col_touch.resize(np);
+  resize_list(ws.col_ft, 6 * static_cast<std::size_t>(np));
+  resize_list(ws.col_touch, np);
   // per-particle view of the wall lists (counting sort by particle, walls in order)
   ws.wall_row.assign(n + 1, 0);
   for (const auto& l : s.walls)
     for (int i : l.idx) ++ws.wall_row[i + 1];
   for (int i = 0; i < n; ++i) ws.wall_row[i + 1] += ws.wall_row[i];
-  ws.wall_entry.resize(2 * static_cast<std::size_t>(ws.wall_row[n]));
+  resize_list(ws.wall_entry, 2 * static_cast<std::size_t>(ws.wall_row[n]));
   ws.row_count.assign(n, 0);
   for (std::size_t w = 0; w < s.walls.size(); ++w)
     for (int e = 0; e < s.walls[w].size(); ++e) {
@@ -238,7 +248,11 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
   const bool with_creep = m.effects.creep();
   double rmax = 0.0;
   for (int i = 0; i < n; ++i) rmax = std::max(rmax, s.radius[i]);
-  const double cutoff = 2.0 * rmax + m.skin;
+  // pairs are listed within R_i + R_j + skin, plus the reach of the liquid's forces on open pairs
+  // (core/fluid.hpp): each grain moves less than skin/2 before the next build, so every pair that comes
+  // within that reach before then is listed
+  const double reach = m.skin + fluid_reach(m.effects);
+  const double cutoff = 2.0 * rmax + reach;
   const Grid g = bin_particles(s, std::max(cutoff, 1e-12), ws);
 
   // --- pairs: count, prefix, fill, sort each row (parallel and deterministic) ---
@@ -247,15 +261,15 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
 #pragma omp parallel for schedule(dynamic, 256) if (s.n > kParallelMin)
   for (int i = 0; i < n; ++i) {
     int cnt = 0;
-    for_each_candidate(s, g, ws, m.skin, i, [&](int) { ++cnt; });
+    for_each_candidate(s, g, ws, reach, i, [&](int) { ++cnt; });
     next.row[i + 1] = cnt;
   }
   for (int i = 0; i < n; ++i) next.row[i + 1] += next.row[i];
   const int np = next.row[n];
-  next.col.resize(np);
-  next.shear.resize(3 * static_cast<std::size_t>(np));
-  next.roll.resize(with_roll ? 3 * static_cast<std::size_t>(np) : 0);
-  next.creep.resize(with_creep ? static_cast<std::size_t>(np) : 0);
+  resize_list(next.col, np);
+  resize_list(next.shear, 3 * static_cast<std::size_t>(np));
+  resize_list(next.roll, with_roll ? 3 * static_cast<std::size_t>(np) : 0);
+  resize_list(next.creep, with_creep ? static_cast<std::size_t>(np) : 0);
   const PairList& old = s.pairs;
   // old lists are merged whenever they exist: after grow_state the first old_n particles keep their
   // indices (and their history); resize_state clears the lists
@@ -264,7 +278,7 @@ void build_lists(const Model& m, State& s, Workspace& ws) {
   for (int i = 0; i < n; ++i) {
     int* out = next.col.data() + next.row[i];
     int cnt = 0;
-    for_each_candidate(s, g, ws, m.skin, i, [&](int j) { out[cnt++] = j; });
+    for_each_candidate(s, g, ws, reach, i, [&](int j) { out[cnt++] = j; });
     std::sort(out, out + cnt);
     const int b = next.row[i];
     if (i < old_n) {

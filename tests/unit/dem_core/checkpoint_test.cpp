@@ -140,8 +140,9 @@ TEST(Checkpoint, FingerprintIgnoresTheLubricationGapOfADryModel) {
   a.m.effects.lubrication_min_gap = 1e-5;
   b.effects.lubrication_min_gap = 4e-5;
   EXPECT_EQ(model_fingerprint(a.m), model_fingerprint(b));
-  // pinned: checkpoints written by earlier builds stay readable only while this holds
-  EXPECT_EQ(model_fingerprint(a.m), 6962072510914269436ull);
+  // pinned: checkpoints written by earlier builds of the same physics version (core/physics.hpp) stay
+  // readable only while this holds; a new physics version changes it on purpose
+  EXPECT_EQ(model_fingerprint(a.m), 15283138910862968002ull);
   b.effects.creep_time *= 2;   // other parameters count as before, on or off
   EXPECT_NE(model_fingerprint(a.m), model_fingerprint(b));
   Model c = a.m, d = a.m;

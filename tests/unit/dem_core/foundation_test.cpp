@@ -187,6 +187,37 @@ TEST_F(FoundationOnBed, MoreLoadMeansMoreSettlement) {
   }
 }
 
+// A loading rate is a ramp: the target rises linearly from the load held before to the new one over
+// ramp_steps steps, and the footing's grain force follows it (servo control). Halfway through a
+// 0.2 N ramp over 0.12 s the grains carry half the increment; a step change would carry all of it
+// within a few ms (what the servo does at the ramp's end).
+TEST_F(FoundationOnBed, RampRaisesTheLoadAtTheRateThenHolds) {
+  place(FoundationControl::kServo, 0.0, 0.0);
+  HoldSpec h = quiet_hold(200);
+  ASSERT_TRUE(hold_load(m, s, ws, 0.1, h).converged);
+  h.ramp_steps = 10000;   // 0.12 s
+  double worst = 0;
+  int ramp_chunks = 0;
+  const auto follow = [&](int chunk, const HoldOutcome& o) {
+    if (chunk != 0) return true;
+    ++ramp_chunks;
+    const double expected = 0.1 + 0.2 * static_cast<double>(o.ramp_steps) / static_cast<double>(h.ramp_steps);
+    EXPECT_DOUBLE_EQ(s.foundation.target_force, expected) << "after " << o.ramp_steps << " steps";
+    worst = std::max(worst, std::fabs(s.foundation.grain_force.z() - expected));
+    return true;
+  };
+  const HoldOutcome o = hold_load(m, s, ws, 0.3, h, follow);
+  EXPECT_EQ(o.ramp_steps, h.ramp_steps);
+  EXPECT_EQ(ramp_chunks, h.ramp_steps / h.chunk_steps);
+  EXPECT_EQ(o.steps, h.ramp_steps + o.chunks * h.chunk_steps);
+  EXPECT_TRUE(o.converged) << "held to rest after the ramp";
+  EXPECT_DOUBLE_EQ(s.foundation.target_force, 0.3);
+  // the servo lags by |v|/G; the footing sinks at under 1 mm/s, so the lag is below 0.002 N: 0.01 N
+  // (5 % of the increment) covers it, and half the increment (what a step change shows) does not
+  EXPECT_LT(worst, 0.01) << "the grain force does not follow the ramp";
+  test::expect_no_warnings(s);
+}
+
 }  // namespace
 }  // namespace demlab::dem
 

@@ -278,7 +278,7 @@ TEST(Effects, PolydispersityGivesAUniformSizeSpread) {
 TEST(Effects, BadEffectValuesAreNamed) {
   expect_error(quick_text() + "\n[effects]\nfluid_density = 1200.0\n", {"fluid_density", "float"});
   expect_error(quick_text() + "\n[effects]\ncreep_fraction = 1.5\n", {"creep_fraction", "allowed range"});
-  expect_error(quick_text() + "\n[effects]\nfluid_viscosity = 0.1\nlubrication_max_gap = 5e-3\n", {"lubrication_max_gap", "skin"});
+  expect_error(quick_text() + "\n[effects]\nfluid_viscosity = 0.1\nlubrication_max_gap = 0.02\n", {"lubrication_max_gap", "allowed range"});
   expect_error(quick_text() + "\n[effects]\nsurface_tension = 1.0\n", {"surface_tension"});
   const std::string rate = edit("loading", "start_kPa", "start_kPa = 5.886\nrate_kPa_per_s = -1.0");
   expect_error(rate, {"rate_kPa_per_s", "allowed range"});

@@ -857,6 +857,26 @@ TEST(Stats, TheHeldOutRowsConfirmACandidateOnlyWhereTheyCan) {
   EXPECT_TRUE(explains_gap(60.0, 17.0, 17, 80.0, 32.9, 10, 0.55)) << "a shrink of half the gap does";
 }
 
+// fluid_drag's range ends at the viscosity where the smallest grains' lubrication reaches its stable
+// cap m*/(2 dt) (core/fluid.hpp): on the reduced box that is 6 pi eta R*^2 / h_min = m* / (2 dt) at
+// R = d_min / 2, h_min = 40 um, dt = 1.2e-5 s, 970 kg/m^3, about 1.2 Pa s, below the former 2 Pa s.
+TEST(Catalogue, FluidDragStopsAtTheLubricationCap) {
+  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
+  const scn::Scenario base = scn::load_scenario(path);
+  const dem::Model m = scn::build_model(base);
+  const double r = 0.5 * base.grains.diameter_min, mass = 970.0 * 4.0 / 3.0 * M_PI * r * r * r, re = 0.5 * r;
+  const double eta_cap = 0.5 * (0.5 * mass) / m.dt * base.effects.lubrication_min_gap / (6 * M_PI * re * re);
+  for (const auto& c : catalogue(base))
+    if (c.name == "fluid_drag") {
+      EXPECT_NEAR(c.hi, eta_cap, 1e-12 * eta_cap);
+      EXPECT_GT(c.hi, 1.0);
+      EXPECT_LT(c.hi, 1.5);
+      EXPECT_LT(c.trial_hi, c.hi);
+      return;
+    }
+  FAIL() << "no fluid_drag candidate";
+}
+
 TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
   // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
   // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)

@@ -46,6 +46,7 @@ add_subdirectory(controller)
 add_subdirectory(analyzer)
 add_subdirectory(gap)
 add_subdirectory(benchmarks)
+add_subdirectory(dashboard)
 add_subdirectory(cli)
 
 if(DEMLAB_BUILD_TESTS)

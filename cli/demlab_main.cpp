@@ -3,6 +3,7 @@
 //   demlab pack SCENARIO.toml [--out DIR] [--threads T]   build and report the scenario's packing
 //   demlab bench [--grains N] [--threads T] [--steps S] [--liggghts] [--json]   engine throughput
 //   demlab version
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -34,7 +35,7 @@ struct CommandHelp {
   const char* summary;
 };
 constexpr CommandHelp kCommands[] = {
-    {"run", "run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--no-figures] [--quiet]",
+    {"run", "run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--no-figures] [--quiet] [--dashboard [PORT]]",
      "the co-simulation: dem-solver, analyzer and load-controller on this machine, loaded to failure"},
     {"sweep", "sweep SWEEP.toml [-j N] [--out DIR] [--executor local|slurm] [--retries R] [--threads T] [--dry-run]",
      "one demlab run per parameter set; resumable; manifest.json and aggregate.csv"},
@@ -58,6 +59,8 @@ constexpr CommandHelp kCommands[] = {
     {"keygen", "keygen KEYFILE", "write a CURVE key pair (public + secret, Z85) for --curve-keys"},
     {"monitor", "monitor ENDPOINT [--chains EP] [--count N] [--timeout-s S]",
      "live view of a running dem-solver's data socket (any number of monitors, late joiners welcome)"},
+    {"dashboard", "dashboard --connect-data EP [--connect-chains EP] [--results DIR] [--port 8765] [--bind 127.0.0.1] [--token-file F] [--url-file F]",
+     "live web page of a run: curve, hold, force chains, status (docs/dashboard.md); a token is required off 127.0.0.1"},
     {"pack", "pack SCENARIO.toml [--out DIR] [--threads T]", "build the scenario's packing (pour + settle, surcharge, foundation) and report it"},
     {"bench", "bench [--grains N] [--threads T] [--steps S] [--repeat R] [--liggghts] [--json]",
      "engine throughput on the settled paper bed (particle-steps/s, bytes per grain)"},
@@ -98,7 +101,16 @@ int main(int argc, char** argv) {
   const std::string cmd = argv[1];
   if (command_help(argc, argv)) return 0;
   try {
-    if (cmd == "run") return cmd_run(Args("demlab " + cmd, argc - 2, argv + 2, {"--resume", "--overwrite", "--quiet", "--curve", "--no-figures"}));
+    if (cmd == "run") {
+      // --dashboard takes an optional port: a bare one means the default, 8765
+      std::vector<std::string> keep(argv + 2, argv + argc);
+      for (std::size_t k = 0; k < keep.size(); ++k)
+        if (keep[k] == "--dashboard" && (k + 1 == keep.size() || keep[k + 1].empty() || !std::isdigit(static_cast<unsigned char>(keep[k + 1][0]))))
+          keep[k] = "--dashboard=8765";
+      std::vector<char*> av;
+      for (auto& a : keep) av.push_back(a.data());
+      return cmd_run(Args("demlab " + cmd, static_cast<int>(av.size()), av.data(), {"--resume", "--overwrite", "--quiet", "--curve", "--no-figures"}));
+    }
     if (cmd == "plot") return cmd_plot(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "report") return cmd_report(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "check") {
@@ -148,6 +160,7 @@ int main(int argc, char** argv) {
       return cmd_gap(Args("demlab " + cmd, static_cast<int>(av.size()), av.data(), {"--no-truth"}));
     }
     if (cmd == "monitor") return cmd_monitor(Args("demlab " + cmd, argc - 2, argv + 2));
+    if (cmd == "dashboard") return cmd_dashboard(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "pack") return cmd_pack(Args("demlab " + cmd, argc - 2, argv + 2));
     if (cmd == "bench-cosim") return cmd_bench_cosim(Args("demlab " + cmd, argc - 2, argv + 2, {"--json"}));
     if (cmd == "bench") return cmd_bench(Args("demlab " + cmd, argc - 2, argv + 2, {"--liggghts", "--json"}));

@@ -127,7 +127,10 @@ int cmd_run(const Args& args) {
   const long snapshot_every = args.integer("--snapshot-every", 0);
   const bool curve = args.flag("--curve");
   const bool args_no_figures_ = args.flag("--no-figures");
+  const long dashboard_port = args.integer("--dashboard", -1);  // demlab_main turns a bare --dashboard into 8765
   args.reject_unknown();
+  if (args.has("--dashboard") && (dashboard_port < 0 || dashboard_port > 65535))
+    throw InputError("demlab run: --dashboard " + std::to_string(dashboard_port) + ": give a port 1-65535, 0 for any free one, or none for 8765");
   if (curve && transport != "tcp") throw InputError("demlab run: --curve needs --transport tcp");
   if (transport != "tcp" && transport != "ipc")
     throw InputError("demlab run: --transport '" + transport + "'; use tcp (loopback) or ipc");
@@ -194,6 +197,7 @@ int cmd_run(const Args& args) {
               static_cast<int>(ladder.size()), ladder.back(), out.string().c_str(), out.string().c_str(), data.c_str(), chains.c_str(),
               curve ? (" --curve-keys " + (out / "keys" / "client.key").string() + " --curve-server-key " + (out / "keys" / "server.key").string()).c_str() : "");
   std::fflush(stdout);
+  const int dashboard = args.has("--dashboard") ? start_dashboard(out.string(), data, chains, static_cast<int>(dashboard_port), cli_curve) : -1;
 
   // progress from the solver's data socket
   zmq::context_t ctx(1);
@@ -212,6 +216,7 @@ int cmd_run(const Args& args) {
       std::fprintf(stderr, "\ndemlab run: interrupted; stopping the processes (the results folder keeps every completed step)\n");
       for (pid_t p : {controller, analyzer, solver}) kill(p, SIGTERM);
       for (pid_t p : {controller, analyzer, solver}) wait_child(p, 5000);
+      stop_dashboard(dashboard, 0);
       return 130;
     }
     int status = 0;
@@ -257,6 +262,7 @@ int cmd_run(const Args& args) {
   const int solver_code = wait_child(solver, code == 0 ? 10000 : 2000);
   kill(analyzer, SIGTERM);
   wait_child(analyzer, 5000);
+  stop_dashboard(dashboard, 2500);
   std::ifstream log(out / "logs" / "load-controller.log");
   std::string last_error;
   for (std::string l; std::getline(log, l);)

@@ -11,6 +11,8 @@ PACKAGES=(
   libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev
   libtomlplusplus-dev
+  libcpp-httplib-dev            # demlab dashboard: HTTP + Server-Sent Events
+  chromium chromium-driver      # the dashboard's browser tests (headless, driven over WebDriver)
   liggghts openmpi-bin
   clang libclang-rt-14-dev
   slurm-wlm munge

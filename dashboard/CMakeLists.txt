@@ -2,7 +2,7 @@
 # and an HTTP + Server-Sent Events server (Debian's cpp-httplib). The page's files (web/) are compiled
 # in, so the program serves them itself, offline.
 find_package(Threads REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 set(DEMLAB_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
 set(DEMLAB_WEB_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/generated/web_assets.cpp)
 add_custom_command(OUTPUT ${DEMLAB_WEB_SOURCE}

@@ -1,5 +1,6 @@
 #include "dashboard/http_server.hpp"
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -12,6 +13,7 @@ namespace {
 
 void json_error(httplib::Response& res, int status, const std::string& text) {
   JsonWriter w;
+  w.pretty(false);  // one line: an SSE data field ends at a newline
   w.begin_object().field("error", text).field("status", status).end_object();
   res.status = status;
   res.set_content(w.str() + "\n", "application/json");
@@ -67,7 +69,11 @@ void serve_stream(LiveRun& run, const HttpOptions& opt, httplib::Response& res) 
           return false;
         }
         std::string out;
-        for (const auto& m : msgs) out += "id: " + std::to_string(m.seq) + "\ndata: " + m.json + "\n\n";
+        for (const auto& m : msgs) {
+          std::string one = m.json;
+          std::replace(one.begin(), one.end(), '\n', ' ');  // a newline would end the SSE data field
+          out += "id: " + std::to_string(m.seq) + "\ndata: " + one + "\n\n";
+        }
         if (out.empty()) {
           *idle_ms += 500;
           if (*idle_ms < opt.keepalive_ms) return true;
@@ -83,6 +89,12 @@ void serve_stream(LiveRun& run, const HttpOptions& opt, httplib::Response& res) 
 
 void install_routes(httplib::Server& server, LiveRun& run, const AccessPolicy& access, const HttpOptions& opt) {
   server.new_task_queue = [n = opt.threads] { return new httplib::ThreadPool(static_cast<std::size_t>(n)); };
+  // SO_REUSEADDR only: a restarted dashboard takes its port back at once, but (unlike httplib's default,
+  // which adds SO_REUSEPORT) a second dashboard on a port in use fails instead of sharing it
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, reinterpret_cast<void*>(&yes), sizeof yes);
+  });
   server.set_payload_max_length(64 * 1024);
   server.set_read_timeout(10, 0);
   server.set_keep_alive_timeout(5);

@@ -20,6 +20,7 @@ std::string fixed(double v, int digits) {
 
 std::string quoted(const std::string& s) {
   JsonWriter w;
+  w.pretty(false);  // one line: an SSE data field ends at a newline
   w.value(s);
   return w.str();
 }
@@ -181,6 +182,7 @@ std::string RunHistory::observe_verdict(const Verdict& v) {
   if (v.complete) controller_ = "done";
   if (same) return "";
   JsonWriter w;
+  w.pretty(false);  // one line: an SSE data field ends at a newline
   w.begin_object().field("type", "verdict").key("verdict").begin_object();
   w.field("known", v.known).field("complete", v.complete).field("failure", v.failure);
   w.field("load_before_kpa", v.load_before_kpa).field("load_after_kpa", v.load_after_kpa);
@@ -254,6 +256,7 @@ std::string RunHistory::state_json(std::int64_t now_ms, std::uint64_t seq) const
   for (std::size_t k = 0; k < events_.size(); ++k) s += (k ? "," : "") + events_[k];
   s += "]";
   JsonWriter w;
+  w.pretty(false);  // one line: an SSE data field ends at a newline
   w.begin_object().field("known", verdict_.known).field("complete", verdict_.complete).field("failure", verdict_.failure);
   w.field("load_before_kpa", verdict_.load_before_kpa).field("load_after_kpa", verdict_.load_after_kpa);
   w.field("settlement_mm", verdict_.settlement_mm).field("reason", verdict_.reason).field("error", verdict_.error).end_object();

@@ -97,3 +97,17 @@ if(DEMLAB_FUZZ)
   target_link_options(envelope_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(envelope_fuzzer PRIVATE demlab_bus)
 endif()
+
+# The live dashboard: its library alone (unit), then in a real browser against real runs (browser:
+# Debian's chromium driven over chromedriver; screenshots in build/test-artefacts/dashboard/).
+if(TARGET demlab_dashboard)
+  file(GLOB DEMLAB_UNIT_DASHBOARD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/dashboard/*_test.cpp)
+  demlab_add_test(unit_dashboard SOURCES ${DEMLAB_UNIT_DASHBOARD_TESTS} LIBS demlab_dashboard LABELS unit)
+  add_executable(browser_tests browser/dashboard_browser_test.cpp)
+  target_link_libraries(browser_tests PRIVATE demlab_util PkgConfig::HTTPLIB GTest::gtest GTest::gtest_main)
+  target_include_directories(browser_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(browser_tests PRIVATE DEMLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}" DEMLAB_BUILD_DIR="${CMAKE_BINARY_DIR}"
+    DEMLAB_BINARY="$<TARGET_FILE:demlab>")
+  add_dependencies(browser_tests demlab dem-solver load-controller analyzer)
+  gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS browser TIMEOUT 400)
+endif()

@@ -84,7 +84,8 @@ function connect() {
   };
   source.onerror = () => {
     live = false;
-    setBanner('unreachable', 'dashboard unreachable — retrying (the run goes on without it)');
+    if (run.status.state === 'finished') setBanner('finished', 'run finished; the dashboard has stopped');
+    else setBanner('unreachable', 'dashboard unreachable — retrying (the run goes on without it)');
     // EventSource retries by itself (retry: 1000); when the server refuses, check why
     if (source.readyState === EventSource.CLOSED) setTimeout(checkAccess, 1000);
   };

@@ -51,14 +51,16 @@ function applyUpdate(u) {
       applyStep(u.step);
       if (u.hold.index !== run.hold.index) run.hold = { index: u.hold.index, drops: [] };
       run.hold.drops.push(u.hold.drop_mm);
-      break;
-    case 'frame': run.frame = u.frame; break;
-    case 'chains': run.chainStats.set(u.stats.load_index, u.stats); run.network = u.network; break;
-    case 'verdict': run.verdict = u.verdict; break;
-    case 'event': addEvent(u.event); break;
+      dirty('status', 'curve', 'hold');
+      return;
+    case 'frame': run.frame = u.frame; dirty('status', 'curve', 'network'); return;
+    case 'chains': run.chainStats.set(u.stats.load_index, u.stats); run.network = u.network; dirty('network', 'chainstats'); return;
+    case 'verdict': run.verdict = u.verdict; dirty('status', 'curve'); return;
+    case 'event': addEvent(u.event); return;
+    case 'status': dirty('status'); return;
     case 'resync': reload(); return;
   }
-  dirty();
+  dirty('status', 'curve');
 }
 function addEvent(e) {
   const li = document.createElement('li');
@@ -122,19 +124,26 @@ $('token-form').addEventListener('submit', (ev) => {
   connect();
 });
 
-// ---- drawing, at most once a frame
-let scheduled = false;
-function dirty() {
+// ---- drawing: only the panels whose data changed, at most 4 times a second (a browser left open on
+// a run must cost the machine little: the solver may be sharing it)
+const kDrawEveryMs = 250;
+const stale = new Set();
+let scheduled = false, lastDraw = 0;
+function dirty(...panels) {
+  for (const p of (panels.length ? panels : ['status', 'curve', 'hold', 'network', 'chainstats'])) stale.add(p);
   if (scheduled) return;
   scheduled = true;
-  requestAnimationFrame(() => { scheduled = false; draw(); });
+  setTimeout(() => requestAnimationFrame(() => { scheduled = false; lastDraw = Date.now(); draw(); }),
+             Math.max(0, lastDraw + kDrawEveryMs - Date.now()));
 }
 function draw() {
-  drawStatus();
-  drawCurve();
-  drawHold();
-  drawNetwork();
-  drawChainStats();
+  const todo = new Set(stale);
+  stale.clear();
+  if (todo.has('status')) drawStatus();
+  if (todo.has('curve')) drawCurve();
+  if (todo.has('hold')) drawHold();
+  if (todo.has('network')) drawNetwork();
+  if (todo.has('chainstats')) drawChainStats();
   const now = Date.now();
   for (const p of run.pendingShown) run.shown[p.index] = { closed_ms: p.closed_ms, shown_ms: now };
   run.pendingShown = [];
@@ -237,6 +246,7 @@ function drawHold() {
   $('hold-label').textContent = run.hold.index >= 0 ? 'load step ' + (run.hold.index + 1) + ', ' + d.length + ' chunks' : '–';
   plot($('hold'), [0, Math.max(1, d.length)], range(d, 0), 'chunk of the hold', 'drop since the hold began [mm]', true, (el, sx, sy) => {
     polyline(el, d.map((y, k) => [sx(k + 1), sy(y)]), 'line');
+    for (let k = 0; k < d.length; ++k) el('circle', { cx: sx(k + 1), cy: sy(d[k]), r: 2, class: 'point' });
   });
   $('hold').dataset.chunks = d.length;
 }

@@ -221,8 +221,11 @@ TEST(DashboardBrowser, LiveRunLateJoinerVerdictAndScreenshot) {
   EXPECT_TRUE(a.wait_for("['unreachable','finished','gone'].includes(document.getElementById('banner').dataset.state)", 20s));
 
   // latency from a load step's end (its snapshot reaching the dashboard) to the point drawn, for the record
-  const demlab::JsonValue shown = a.eval("return JSON.stringify(window.demlabDashboard.shown);");
-  std::printf("[ latency ] closed_ms -> shown_ms per step: %s\n", shown.string.c_str());
+  // (printed, never asserted: timings are not a test's business)
+  const demlab::JsonValue lat = a.eval(
+      "const d = Object.values(window.demlabDashboard.shown).map(s => s.shown_ms - s.closed_ms).sort((x, y) => x - y);"
+      "return d.length + ' steps, median ' + d[Math.floor(d.length / 2)] + ' ms, max ' + d[d.length - 1] + ' ms';");
+  std::printf("[ latency ] load step's end (its snapshot at the dashboard) -> point drawn: %s\n", lat.string.c_str());
 }
 
 TEST(DashboardBrowser, KilledAndRestartedMidRunThePageRecoversAndResultsAreUnchanged) {

@@ -16,6 +16,7 @@ int cmd_pack(const Args& args);
 int cmd_bench(const Args& args);
 int cmd_run(const Args& args);
 int cmd_monitor(const Args& args);
+int cmd_dashboard(const Args& args);
 int cmd_bench_cosim(const Args& args);
 int cmd_sweep(const Args& args);
 int cmd_plot(const Args& args);

@@ -1,5 +1,6 @@
 // demlab: the command users type. Its commands and their options are declared in cli/commands.cpp;
 // this file only picks the command, parses its line and calls it.
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "bus/curve.hpp"
 #include "cli/cli.hpp"
 #include "cli/commands.hpp"
+#include "core/physics.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/sweep.hpp"
 #include "util/errors.hpp"
@@ -31,7 +33,7 @@ int cmd_check(const Args& a) {
     std::stringstream ss;
     ss << in.rdbuf();
     if (ss.str().find("[sweep]") != std::string::npos) {
-      const auto sw = scn::load_sweep(f, DEMLAB_VERSION);
+      const auto sw = scn::load_sweep(f, dem::physics_fingerprint());
       std::printf("%s: sweep '%s', %zu cases on %s\n", f.c_str(), sw.name.c_str(), sw.cases.size(), sw.base_path.c_str());
     } else {
       const auto sc = scn::load_scenario(f);
@@ -98,8 +100,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    // --dashboard takes an optional port: a bare one means the default, 8765
+    std::vector<std::string> line(argv + 2, argv + argc);
+    if (cmd == "run")
+      for (std::size_t k = 0; k < line.size(); ++k)
+        if (line[k] == "--dashboard" && (k + 1 == line.size() || line[k + 1].empty() || !std::isdigit(static_cast<unsigned char>(line[k + 1][0]))))
+          line[k] = "--dashboard=8765";
+    std::vector<char*> av;
+    for (auto& a : line) av.push_back(a.data());
     // "gap selftest ..." keeps "selftest" as the first positional, which cmd_gap dispatches on
-    const Args args(*spec, argc - 2, argv + 2);
+    const Args args(*spec, static_cast<int>(av.size()), av.data());
     if (args.help()) {
       std::printf("%s", args.help_text().c_str());
       return 0;
@@ -112,6 +122,7 @@ int main(int argc, char** argv) {
     if (cmd == "sweep") return cmd_sweep(args);
     if (cmd == "gap") return cmd_gap(args);
     if (cmd == "monitor") return cmd_monitor(args);
+    if (cmd == "dashboard") return cmd_dashboard(args);
     if (cmd == "pack") return cmd_pack(args);
     if (cmd == "bench-cosim") return cmd_bench_cosim(args);
     if (cmd == "bench") return cmd_bench(args);

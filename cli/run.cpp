@@ -8,6 +8,7 @@
 
 #include "cli/cli.hpp"
 #include "exec/cosim_run.hpp"
+#include "util/errors.hpp"
 
 namespace demlab::cli {
 
@@ -25,7 +26,10 @@ int cmd_run(const Args& args) {
   const long snapshot_every = args.integer("--snapshot-every", 0);
   const bool curve = args.flag("--curve");
   const bool args_no_figures_ = args.flag("--no-figures");
+  const long dashboard_port = args.integer("--dashboard", -1);  // demlab_main turns a bare --dashboard into 8765
   args.reject_unknown();
+  if (args.has("--dashboard") && (dashboard_port < 0 || dashboard_port > 65535))
+    throw InputError("demlab run: --dashboard " + std::to_string(dashboard_port) + ": give a port 1-65535, 0 for any free one, or none for 8765");
   exec::RunOptions o;
   o.path = path;
   o.sc = sc;
@@ -38,6 +42,7 @@ int cmd_run(const Args& args) {
   o.snapshot_every = snapshot_every;
   o.curve = curve;
   o.no_figures = args_no_figures_;
+  o.dashboard_port = dashboard_port;
   return exec::run_cosim(o);
 }
 

@@ -11,7 +11,9 @@ PACKAGES=(
   libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev
   libtomlplusplus-dev
-  nlohmann-json3-dev libcli11-dev
+  nlohmann-json3-dev libcli11-dev   # JSON and command lines
+  libcpp-httplib-dev            # demlab dashboard: HTTP + Server-Sent Events
+  chromium chromium-driver      # the dashboard's browser tests (headless, driven over WebDriver)
   liggghts openmpi-bin
   clang libclang-rt-14-dev
   slurm-wlm munge

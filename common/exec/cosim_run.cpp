@@ -1,6 +1,7 @@
 #include "exec/cosim_run.hpp"
 #include "exec/plot_script.hpp"
 
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -22,6 +23,7 @@
 #include "bus/socket.hpp"
 #include "scenario/scenario.hpp"
 #include "util/errors.hpp"
+#include "util/files.hpp"
 
 namespace demlab::exec {
 
@@ -113,6 +115,51 @@ int wait_child(pid_t pid, int timeout_ms) {
   return 137;
 }
 
+// `demlab run --dashboard PORT`: `demlab dashboard` as a fourth process beside the run (its log and URL
+// in OUT/logs); prints the URL. -1 (and a warning) when it could not start: a dashboard is never worth
+// a lost run. stop_dashboard waits linger_ms first, so open pages get the verdict.
+int start_dashboard(const std::string& out_dir, const std::string& data, const std::string& chains, int port,
+                      const std::vector<std::string>& curve_args) {
+  const fs::path out = out_dir;
+  const fs::path url_file = out / "logs" / "dashboard.url";
+  fs::remove(url_file);
+  std::error_code ec;
+  const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
+  std::vector<std::string> argv{self, "dashboard", "--connect-data", data, "--connect-chains", chains, "--results",
+                                fs::absolute(out).string(), "--port", std::to_string(port), "--url-file", url_file.string()};
+  argv.insert(argv.end(), curve_args.begin(), curve_args.end());
+  const pid_t pid = spawn(argv, out / "logs" / "dashboard.log");
+  // the URL once it listens; a dashboard that cannot start (port in use) is a warning, never a lost run
+  for (int k = 0; k < 200; ++k) {
+    const std::string url = read_file_or_empty(url_file);
+    if (!url.empty()) {
+      std::printf("demlab run: dashboard at %s", url.c_str());
+      std::fflush(stdout);
+      return pid;
+    }
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      std::fprintf(stderr, "demlab run: warning: the dashboard exited at start (see %s); the run goes on without it\n",
+                   (out / "logs" / "dashboard.log").string().c_str());
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::fprintf(stderr, "demlab run: warning: the dashboard did not start (see %s); the run goes on without it\n",
+               (out / "logs" / "dashboard.log").string().c_str());
+  kill(pid, SIGKILL);
+  wait_child(pid, 1000);
+  return -1;
+}
+
+void stop_dashboard(int pid, int linger_ms) {
+  if (pid <= 0) return;
+  // let open pages read the verdict (the dashboard re-reads summary.json every second)
+  std::this_thread::sleep_for(std::chrono::milliseconds(linger_ms));
+  kill(pid, SIGTERM);
+  wait_child(pid, 3000);
+}
+
 int run_cosim(const RunOptions& o) {
   const std::string path = o.path;
   const scn::Scenario sc = o.sc;
@@ -125,6 +172,7 @@ int run_cosim(const RunOptions& o) {
   const long snapshot_every = o.snapshot_every;
   const bool curve = o.curve;
   const bool no_figures = o.no_figures;
+  const long dashboard_port = o.dashboard_port;
   if (curve && transport != "tcp") throw InputError("demlab run: --curve needs --transport tcp");
   if (transport != "tcp" && transport != "ipc")
     throw InputError("demlab run: --transport '" + transport + "'; use tcp (loopback) or ipc");
@@ -191,6 +239,7 @@ int run_cosim(const RunOptions& o) {
               static_cast<int>(ladder.size()), ladder.back(), out.string().c_str(), out.string().c_str(), data.c_str(), chains.c_str(),
               curve ? (" --curve-keys " + (out / "keys" / "client.key").string() + " --curve-server-key " + (out / "keys" / "server.key").string()).c_str() : "");
   std::fflush(stdout);
+  const int dashboard = dashboard_port >= 0 ? start_dashboard(out.string(), data, chains, static_cast<int>(dashboard_port), cli_curve) : -1;
 
   // progress from the solver's data socket
   zmq::context_t ctx(1);
@@ -209,6 +258,7 @@ int run_cosim(const RunOptions& o) {
       std::fprintf(stderr, "\ndemlab run: interrupted; stopping the processes (the results folder keeps every completed step)\n");
       for (pid_t p : {controller, analyzer, solver}) kill(p, SIGTERM);
       for (pid_t p : {controller, analyzer, solver}) wait_child(p, 5000);
+      stop_dashboard(dashboard, 0);
       return 130;
     }
     int status = 0;
@@ -254,6 +304,7 @@ int run_cosim(const RunOptions& o) {
   const int solver_code = wait_child(solver, code == 0 ? 10000 : 2000);
   kill(analyzer, SIGTERM);
   wait_child(analyzer, 5000);
+  stop_dashboard(dashboard, 2500);
   std::ifstream log(out / "logs" / "load-controller.log");
   std::string last_error;
   for (std::string l; std::getline(log, l);)

@@ -22,6 +22,7 @@ struct RunOptions {
   long snapshot_every = 0;          // a snapshot every K load steps (0: the scenario's)
   bool curve = false;               // CURVE-encrypted sockets with fresh keys
   bool no_figures = false;          // skip figures and report.html
+  long dashboard_port = -1;         // start `demlab dashboard` on this port beside the run (0: any free one; -1: none)
 };
 
 // Path of a demlab program (dem-solver, load-controller, analyzer): DEMLAB_BIN_DIR, next to the running

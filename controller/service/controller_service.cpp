@@ -269,6 +269,7 @@ class Controller {
       auto* a = c.mutable_apply_load();
       a->set_index(static_cast<std::uint32_t>(k));
       a->set_load_kpa(p);
+      a->set_loads_total(static_cast<std::uint32_t>(ladder_.size()));
       auto* h = a->mutable_hold();
       h->set_chunk_steps(static_cast<std::uint32_t>(sc_.hold.chunk_steps));
       h->set_min_chunks(static_cast<std::uint32_t>(sc_.hold.min_chunks));

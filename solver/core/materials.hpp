@@ -2,7 +2,7 @@
 //
 // Each material pair's parameters are mixed once, validated, and stored in a dense table, so the
 // force loop only does a lookup. Mixing rules are LIGGGHTS 3.8.0's (global_properties.cpp), restated in
-// shared/reference/contact-model.md §0.
+// docs/reference/contact-model.md §0.
 #pragma once
 
 #include <string>

@@ -124,7 +124,7 @@ void import_liggghts_dump(const Model& m, State& s, const std::string& path,
                           const std::vector<int>& type_to_material) {
   std::stringstream in;
   if (path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0) {
-    // gzip-compressed dumps (as shipped in shared/reference/liggghts/data) are read through gzip -dc
+    // gzip-compressed dumps (as shipped in tests/data/liggghts/data) are read through gzip -dc
     std::ifstream probe(path);
     if (!probe) throw InputError(path + ": cannot open LIGGGHTS dump");
     const std::string cmd = "gzip -dc '" + path + "'";

@@ -1,6 +1,6 @@
 // Packing generation and exchange: grains inserted on a jittered staggered lattice above the box floor
 // and settled under gravity until quiet (the LIGGGHTS reference's protocol,
-// shared/reference/liggghts/gen_bed.py + in.settle), or imported from a LIGGGHTS dump.
+// tests/data/liggghts/gen_bed.py + in.settle), or imported from a LIGGGHTS dump.
 #pragma once
 
 #include <cstdint>

@@ -301,6 +301,7 @@ class Service {
                        std::to_string(expected));
     holding_index_ = static_cast<int>(a.index());
     load_index_ = static_cast<int>(a.index());
+    if (a.loads_total() > 0) loads_total_ = static_cast<int>(a.loads_total());
     load_kPa_ = a.load_kpa();
     phase_ = "holding";
     reply_peer_ = peer;
@@ -430,6 +431,7 @@ class Service {
     pb::Progress* p = e.mutable_progress();
     p->set_phase(phase);
     p->set_load_index(load_index_);
+    p->set_loads_total(loads_total_);
     p->set_load_kpa(load_kPa_);
     const bool placed = model_->foundation.enabled;
     p->set_settlement_m(placed ? placement_z_ - state_->foundation.z : 0.0);
@@ -554,6 +556,7 @@ class Service {
   std::vector<double> reference_;
   double placement_z_ = 0, load_kPa_ = 0;
   int load_index_ = -1, max_chunks_ = 0;
+  int loads_total_ = 0;            // the loading program's length, as the controller last said
   std::optional<int> holding_index_;
   std::uint32_t snapshot_every_ = 0;
   long last_periodic_ = 0;

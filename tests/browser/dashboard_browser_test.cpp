@@ -196,6 +196,11 @@ TEST(DashboardBrowser, LiveRunLateJoinerVerdictAndScreenshot) {
   EXPECT_TRUE(a.wait_for("Number(document.getElementById('hold').dataset.chunks) >= 1", 10s)) << "the current hold's drop";
   EXPECT_TRUE(a.wait_for("Number(document.getElementById('network').dataset.chains) > 0", 30s)) << "force chains drawn";
   EXPECT_TRUE(a.wait_for("Number(document.getElementById('chainstats').dataset.reports) >= 2", 30s)) << "chain statistics";
+  // the status line knows the loading program's length (the controller tells the solver), so it has an ETA
+  EXPECT_TRUE(a.wait_for("document.getElementById('st-step').textContent.includes(' / ')", 10s))
+      << a.text("document.getElementById('st-step').textContent");
+  EXPECT_TRUE(a.wait_for("document.getElementById('st-eta').textContent.startsWith('\\u2264')", 10s))
+      << a.text("document.getElementById('st-eta').textContent");
 
   // a second browser, joining late, gets the whole curve so far at once
   const double before_join = a.number(kClosedCount);

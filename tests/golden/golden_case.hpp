@@ -231,18 +231,8 @@ inline void choose_reference(const std::string& case_name, Reference& ref) {
   }
   ref.tmp = templ;
   const fs::path log = ref.tmp / "make_golden.log";
-  // make_golden.py reads the LIGGGHTS bed and materials from a folder laid out as <root>/reference/liggghts;
-  // the repository's copy (tests/data/liggghts) is handed to it under that layout, so a clone needs nothing beside it
-  const fs::path root = ref.tmp / "liggghts-root";
-  std::error_code ec;
-  fs::create_directories(root / "reference", ec);
-  fs::create_directory_symlink(fs::path(DEMLAB_LIGGGHTS_DATA_DIR), root / "reference" / "liggghts", ec);
-  if (ec) {
-    ADD_FAILURE() << "cannot link " << DEMLAB_LIGGGHTS_DATA_DIR << " into " << root << ": " << ec.message();
-    return;
-  }
   const std::string cmd = "python3 '" + (fs::path(DEMLAB_SOURCE_DIR) / "tests/golden/make_golden.py").string() +
-                          "' --out '" + ref.tmp.string() + "' --shared '" + root.string() + "' --every 1 --case " + case_name +
+                          "' --out '" + ref.tmp.string() + "' --liggghts-data '" + std::string(DEMLAB_LIGGGHTS_DATA_DIR) + "' --every 1 --case " + case_name +
                           " > '" + log.string() + "' 2>&1";
   if (std::system(cmd.c_str()) != 0) {
     ADD_FAILURE() << "make_golden.py failed:\n" << cmd << "\n" << read_text(log);

@@ -20,7 +20,7 @@ For every contact case this writes, into OUT/<case>/:
                   and LIGGGHTS' neighbour-list build count in a comment line
 
 Case settled_bed (tests/golden/settled_bed_test.cpp) is different: it restarts the settled 3,121-grain
-LIGGGHTS bed (shared/reference/liggghts/data/settled_3121.dump.gz, no contact history, at rest) with
+LIGGGHTS bed (tests/data/liggghts/data/settled_3121.dump.gz, no contact history, at rest) with
 common_materials.in and the box walls, runs 8,000 steps of 1.2e-5 s and records every 1,000 steps the
 rms speed and the vertical force of the floor and of the four side walls on the grains (reference.csv).
 
@@ -377,7 +377,7 @@ def run_case(name, case, out_dir, every, exe, version):
 
 
 # ---- settled bed (tests/golden/settled_bed_test.cpp) ----
-BED = {"dump": "reference/liggghts/data/settled_3121.dump.gz", "materials": "reference/liggghts/common_materials.in",
+BED = {"dump": "data/settled_3121.dump.gz", "materials": "common_materials.in",
        "W": 0.03375, "T": 0.02, "dt": 1.2e-5, "steps": 8000, "every": 1000}
 
 
@@ -439,13 +439,13 @@ def write_bed_input(path):
         f.write("\n".join(L) + "\n")
 
 
-def run_bed(out_dir, exe, version, shared):
+def run_bed(out_dir, exe, version, data):
     cdir = os.path.join(out_dir, "settled_bed")
     os.makedirs(cdir, exist_ok=True)
     write_bed_input(os.path.join(cdir, "in.liggghts"))
     with tempfile.TemporaryDirectory(prefix="demlab_golden_") as tmp:
-        bed_data_from_dump(os.path.join(shared, BED["dump"]), os.path.join(tmp, "bed.data"))
-        shutil.copy(os.path.join(shared, BED["materials"]), os.path.join(tmp, "common_materials.in"))
+        bed_data_from_dump(os.path.join(data, BED["dump"]), os.path.join(tmp, "bed.data"))
+        shutil.copy(os.path.join(data, BED["materials"]), os.path.join(tmp, "common_materials.in"))
         shutil.copy(os.path.join(cdir, "in.liggghts"), tmp)
         p = subprocess.run([exe, "-in", "in.liggghts", "-log", "log.liggghts", "-echo", "none"],
                            cwd=tmp, capture_output=True, text=True)
@@ -478,8 +478,8 @@ def main():
                     help="dump every N steps (default: the case's store_every, 10 unless set, to keep data/ small)")
     ap.add_argument("--case", action="append", help="only this case (repeatable)")
     ap.add_argument("--liggghts", default=os.environ.get("LIGGGHTS", "liggghts"), help="LIGGGHTS executable")
-    ap.add_argument("--shared", default=os.path.normpath(os.path.join(HERE, "..", "..", "..", "shared")),
-                    help="the project's shared/ folder (holds reference/liggghts/)")
+    ap.add_argument("--liggghts-data", default=os.path.normpath(os.path.join(HERE, "..", "data", "liggghts")),
+                    help="the LIGGGHTS reference data (default: tests/data/liggghts)")
     ap.add_argument("--list", action="store_true", help="print the case names and exit")
     a = ap.parse_args()
     cases = all_cases()
@@ -497,7 +497,7 @@ def main():
     version = liggghts_version(a.liggghts)
     for n in names:
         if n == "settled_bed":
-            run_bed(a.out, a.liggghts, version, a.shared)
+            run_bed(a.out, a.liggghts, version, a.liggghts_data)
         else:
             run_case(n, cases[n], a.out, a.every or cases[n].get("store_every", 10), a.liggghts, version)
         print("make_golden.py: %s -> %s" % (n, os.path.join(a.out, n)))

@@ -23,13 +23,11 @@ import tempfile
 
 src, build, demlab = (os.path.abspath(a) for a in sys.argv[1:4])
 
-# Files that may still name a path outside the repository, and why. They belong to the solver
-# physics work; their references are comments and a script default, none read by a test.
+# Files that may name a path outside the repository, and why.
 OUTSIDE_OWNERS = {
-    "tests/golden/make_golden.py": "regenerates the golden data from a LIGGGHTS reference folder given by --shared",
     "tests/scripts/standalone_clone_test.py": "this test: the patterns it searches for",
 }
-OUTSIDE_OWNER_DIRS = ("solver/core/", "tests/physics/")
+OUTSIDE_OWNER_DIRS = ()
 OUTSIDE = re.compile(r"\.\./shared|shared/reference|shared/paper|/work/")
 # the data files the tests and scenarios open (tests/CMakeLists.txt, scenarios/quick-liggghts-bed.toml, benchmarks/beds.hpp)
 NEEDED = ["tests/data/liggghts/data/settled_3121.dump.gz", "tests/data/liggghts/data/settled_a.dump.gz",

@@ -1,8 +1,7 @@
 # The co-simulation as three containers over TCP, with a results volume.
-#   docker build -f docker/base.Dockerfile -t demlab-base .
-#   docker compose -f docker/compose.yaml up --build --abort-on-container-exit --exit-code-from controller
+#   bash scripts/containers.sh run      (makes the images, then podman-compose up; see docs/containers.md)
 # The controller's exit code is the run's (0 complete, 4 solver lost). The same topology without
-# containers: docker/launch.sh (what CI tests).
+# containers: docker/launch.sh.
 services:
   solver:
     build: { context: .., dockerfile: docker/solver.Dockerfile }
@@ -14,6 +13,6 @@ services:
     build: { context: .., dockerfile: docker/controller.Dockerfile }
     depends_on: [solver, analyzer]
     volumes: [results:/results]
-    command: ["scenarios/quick.toml", "--out", "/results/quick"]
+    command: ["${DEMLAB_SCENARIO:-scenarios/quick.toml}", "--out", "/results/run"]
 volumes:
   results: {}

@@ -18,6 +18,9 @@ PACKAGES=(
   clang libclang-rt-14-dev
   slurm-wlm munge
   python3 python3-matplotlib python3-h5py python3-numpy
+  # the services in containers (scripts/containers.sh): netavark and aardvark-dns come in the same
+  # install as podman, so podman's first use picks them (service names resolve between containers)
+  podman runc podman-compose debootstrap netavark aardvark-dns
 )
 
 missing=()

@@ -79,6 +79,14 @@ add_test(NAME StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:demlab>)
 set_tests_properties(StandaloneClone.NoPathOutsideAndDataTestsPassWithoutShared PROPERTIES
                      LABELS "integration;standalone" SKIP_RETURN_CODE 77 TIMEOUT 900)
+# The services in containers: a Debian 12 base image from debootstrap, podman build, podman-compose
+# to failure on quick.toml, compared with `demlab run` (tests/scripts/containers_test.py). Alone:
+# ctest -L container
+add_test(NAME Containers.ComposeRunMatchesDemlabRun
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/containers_test.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} $<TARGET_FILE:demlab>)
+set_tests_properties(Containers.ComposeRunMatchesDemlabRun PROPERTIES
+                     LABELS "integration;container" SKIP_RETURN_CODE 77 TIMEOUT 900)
 # The README's command table against `demlab --help` and each command's own --help.
 add_test(NAME ReadmeCommands.TableMatchesDemlabHelp
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_commands_test.py

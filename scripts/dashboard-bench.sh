@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The dashboard's cost to a run, for docs/dashboard.md: the run's wall time (summary.json's
-# wall_time_s, the load-controller's clock) with no dashboard, with the dashboard and one headless
-# Chromium page open, and with five pages; REPEAT runs of each, interleaved, medians and ratios.
+# wall_time_s, the load-controller's clock) with no dashboard, with the dashboard and no page, with one
+# headless Chromium page open, and with five pages; REPEAT runs of each, interleaved, medians and
+# ratios. The pages render on the same cores as the run: the no-page case is the dashboard's own cost.
 # Usage: scripts/dashboard-bench.sh [SCENARIO (tests/data/tiny.toml)] [REPEAT (3)]
 # Needs build/cli/demlab and /usr/bin/chromium (scripts/install-deps.sh). Loopback only.
 set -euo pipefail
@@ -37,18 +38,18 @@ one_run() {  # $1 = browsers (-1: no dashboard); prints wall_time_s
 
 declare -A times
 for r in $(seq 1 "$REPEAT"); do
-  for n in -1 1 5; do
+  for n in -1 0 1 5; do
     t=$(one_run "$n")
     times[$n]+="$t "
     echo "repeat $r, browsers $n: $t s" >&2
   done
 done
-python3 - "${times[-1]}" "${times[1]}" "${times[5]}" <<'PY'
+python3 - "${times[-1]}" "${times[0]}" "${times[1]}" "${times[5]}" <<'PY'
 import statistics, sys
-base, one, five = ([float(x) for x in a.split()] for a in sys.argv[1:4])
+base, none, one, five = ([float(x) for x in a.split()] for a in sys.argv[1:5])
 mb = statistics.median(base)
 print(f"no dashboard:            median {mb:.2f} s  {base}")
-for name, v in (("dashboard + 1 browser", one), ("dashboard + 5 browsers", five)):
+for name, v in (("dashboard, no browser", none), ("dashboard + 1 browser", one), ("dashboard + 5 browsers", five)):
     m = statistics.median(v)
     print(f"{name}: median {m:.2f} s  ratio {m / mb:.3f}  {v}")
 PY

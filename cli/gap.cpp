@@ -155,7 +155,7 @@ int cmd_gap_selftest(const Args& a, const std::string& self) {
     throw InputError("demlab gap selftest: --evaluate is not an option of the selftest: it judges every trial's hidden cause at its true magnitude itself (--no-truth skips that)");
   if (trials < 1 || trials > 1000) throw InputError("demlab gap selftest: --trials " + std::to_string(trials) + "; allowed 1-1000");
   // --only I,J,...: run just these trials of the N drawn (the draws do not depend on which are run),
-  // so a long selftest can be split over machines or sessions and its trials compared one by one
+  // so a long selftest can be split over machines or runs and its trials compared one by one
   std::vector<int> only;
   {
     std::stringstream ss(only_spec);

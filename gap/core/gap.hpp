@@ -239,8 +239,8 @@ struct Noise {
 // course-spread rows of one group of steps (the fitted, or the held-out) are averages over the same
 // steps: their variance without the floors is correlated as their observed values are from step to
 // step (Pearson's r over the steps they share, at least 5), so one hold course counts once and not
-// once per row (the shares at 2, 4 and 8 windows of selftest trial 7's observation correlate by
-// 0.87-0.97 from step to step).
+// once per row (shares of one hold course at 2, 4 and 8 windows are nearly the same average: measured
+// correlations 0.87-0.97 from step to step, docs/gap-log.md).
 Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& seed_runs, double ladder_step_kPa,
                   double hold_resolution_s = 0);
 
@@ -249,8 +249,8 @@ Noise noise_model(const std::vector<Feature>& f, const std::vector<Eigen::Vector
 // moved_k - baseline_k (the same seed's run with and without the candidate), pooled over the settlement
 // rows as the seeds' own variance is. Away from the magnitudes run on every seed the picture is seed 0's
 // response, and seed 0's response departs from the mean's by about that much: a packing settles under
-// a fluid by an amount of its own that hardly depends on the viscosity, so seed 0's settlement rows
-// once outweighed the hold times and fitted 0.254 Pa s against a true 0.88 (selftest trial 7).
+// a fluid by an amount of its own that hardly depends on the viscosity, so without this spread seed 0's
+// settlement rows outweigh the hold times that carry the viscosity (a measured case: docs/gap-log.md).
 Noise with_response_spread(const Noise& noise, const std::vector<Feature>& f, const std::vector<Eigen::VectorXd>& baseline,
                            const std::vector<Eigen::VectorXd>& moved);
 
@@ -383,8 +383,8 @@ double seed_mean_step(const std::vector<std::pair<double, Eigen::VectorXd>>& pic
 // `mask` (W the noise's weight matrix there, s the sensitivity per unit of magnitude), scaled by
 // sqrt(max(1, chi2_min / dof)) as the profile's threshold is. Infinite when s carries no information.
 // The profile of fit_profile interpolates between single runs, whose chaotic run-to-run scatter makes
-// it jagged: its interval can be far narrower than the noise allows (friction 0.404-0.405 against a true
-// 0.341 in selftest trial 0, where this half-width is about 0.02-0.03).
+// it jagged: its interval can be far narrower than the noise allows, while this one follows from the
+// noise and the sensitivity alone (the Fisher information of a linear model).
 double linear_half_width(const Eigen::VectorXd& s, const Noise& noise, const std::vector<bool>& mask, double chi2_min, long dof);
 
 // Which of several one-magnitude fits fit their rows about as well as the best one: the likelihood
@@ -400,8 +400,8 @@ bool heldout_tie(double a, double b);
 // (fits_about_as_well): the admissible ones first, each group by held-out chi2, except that the first
 // place goes to the admissible candidate with the lowest fitted-row chi2 among those whose held-out chi2
 // ties with the lowest (heldout_tie). The held-out rows, a third of the steps, choose when they can;
-// when they cannot, the fitted rows are the remaining evidence. Selftest trial 0 (friction 0.341
-// hidden): stiffness 10.44 and friction 10.56 held out, 12.2 and 11.7 fitted; stiffness was named.
+// when they cannot, the fitted rows are the remaining evidence: two held-out chi2 within the tie
+// level say nothing about which of the two is right, the fitted rows still may.
 std::vector<std::size_t> verdict_order(const std::vector<double>& chi2_fit, const std::vector<double>& chi2_heldout,
                                        const std::vector<bool>& admissible);
 
@@ -426,10 +426,9 @@ bool own_evidence(double fit_base, double fit, long dof, double heldout_base, do
 // Held-out rows that the baseline already predicts within noise cannot confirm anything; then they
 // need only not contradict (the candidate's held-out chi2 within noise too) a candidate that either
 // lowers them by 4 or whose fitted rows are decisive by themselves (the likelihood ratio of
-// own_evidence). Selftest trial 6 (creep 0.321 hidden): the observation failed at 129.5 kPa and the
-// baseline's packings at 45-74, so the held-out rows (95-128 kPa) compared the packings' last
-// settlements at rest, whose spread fits anything (chi2 7.1 on 24 rows); creep 0.30 took the fitted
-// rows from 91.2 to 13.6 and the held-out to 3.3, a drop of 3.9, and the answer had been `none`.
+// own_evidence). An observation that fails far above the baseline's packings has held-out rows beyond
+// the baseline's failure that compare the packings' last settlements at rest, whose spread fits
+// anything: demanding a held-out drop there would turn a cause its fitted rows show plainly into `none`.
 bool explains_gap(double fit_base, double fit, long dof, double heldout_base, double heldout, int n_heldout, double shrink);
 
 // A line search on the magnitudes run on every seed, from their seed means (magnitude, mean): when the
@@ -453,9 +452,8 @@ LineStep line_search_step(const std::vector<std::pair<double, Eigen::VectorXd>>&
 // baseline's, pooled. Row k of a run at magnitude eta on packing seed s is a_sk + b_k t + e, with
 // t = (eta - center) / scale, a_sk one offset per seed and per row, b_k one slope per row shared by the
 // seeds, fitted by least squares. So the seed mean's response is a line through all the runs rather
-// than an interpolation between single ones: in selftest trial 5 (drag 0.725 Pa s hidden) the seed
-// means at 0.431 and 0.48 fitted with chi2 7.9 and 11.7 and the true value's with 5.4; one packing's
-// chaotic departures decided the magnitude, and the search stopped at 0.431.
+// than an interpolation between single ones, so one packing's chaotic departure at one magnitude
+// cannot decide where the search stops.
 struct ResponseRun {
   double eta = 0;
   int seed = 0;   // the packing seed's index, 0 .. seeds - 1

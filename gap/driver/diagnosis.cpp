@@ -232,10 +232,10 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   const int n_conf = std::min<int>(st.confirm, n_lead);
   // A leader is confirmed at its fitted magnitude. One whose seed-0 search came back to its baseline is
   // confirmed at its screen's one-step magnitude instead (or the screening magnitude when that step
-  // leaves the range): seed 0's own response can run against the mean's. In selftest trial 7 (drag 0.88
-  // hidden), drag at 0.26 and 0.5 Pa s settled seed 0 by 0.4 mm more at 20.6 kPa than seed 0 without
-  // (z +2), the hidden drag's own packing by 0.1 mm; its search returned to 0 and the trial was named
-  // none. The seed mean at that magnitude, rather than seed 0, then decides (the seed-mean step below).
+  // leaves the range): seed 0's own response can run against the mean's (a packing can settle under a
+  // candidate by more than the noise in a direction the other packings do not), so a search on seed 0
+  // alone can return to the baseline while the cause is there. The seed mean at that magnitude, rather
+  // than seed 0, then decides (the seed-mean step below).
   std::map<int, double> conf_at;
   std::map<int, std::vector<VectorXd>> conf;   // per candidate, by seed
   std::map<int, int> conf_left;                // per candidate, its confirmation runs not yet done
@@ -304,10 +304,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   // the seed-0 search moved by the seed mean's own difference from seed 0 at the baseline and at the
   // confirmation (gap::seed_mean_picture) gives the next magnitude (gap::seed_mean_step). It is run on
   // every seed where the picture promises a fitted-row chi2 at least 1 lower, and kept when its seed
-  // mean fits the fitted rows better. The interval is then the picture's. (Until 2026-12-20, fifth
-  // session, only where the promise would make the candidate admissible: the promise is local, and
-  // selftest trial 7 with hold courses never ran drag's 0.515, promised 71.2 against the leader's 39.6,
-  // while the hidden 0.88 fits 40.4.)
+  // mean fits the fitted rows better. The interval is then the picture's. Any promised gain is run, not
+  // only one that would make the candidate admissible: the promise is local, and a step it undervalues
+  // may lead on to the minimum.
   // The picture is judged with the packings' spread in their response to the candidate added to the
   // noise (gap::with_response_spread, from the confirmation's seeds against the baseline's): away from
   // the magnitudes run on every seed it is seed 0's response, which departs from the mean's by that much.
@@ -316,13 +315,12 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   //
   // Phase 5: each confirmed candidate's response model. The seed means the steps above compare are each
   // three packings' chaotic responses; one magnitude's mean can fit better than its neighbours' by
-  // chance, and a search through them stops there (selftest trial 5: drag 0.431 against a true 0.725).
+  // chance, and a search through them stops there.
   // Every confirmed candidate gets a line through all its runs and the baseline's instead
   // (gap::fit_response, seed offsets and one slope per row), with the line's own prediction variance in
   // the noise, before the verdict compares them: a candidate the verdict would not name now is searched
-  // as far as its rows point, like the one it would (until 2026-12-20, fifth session, the leader alone:
-  // selftest trial 7 with hold courses named rolling resistance, fitted-row chi2 39.6, while drag stood
-  // at 0.325 Pa s with 76.7 and the hidden 0.88 fits 40.4 on the same seeds). The line is local: its
+  // as far as its rows point, like the one it would: a candidate left where its first steps stopped
+  // would be compared at a magnitude it was never fitted at. The line is local: its
   // runs are those between the magnitudes run on every seed next to the current one on either side (the
   // window). Its minimum within the window, widened by half its span on either side, is run on every
   // seed when no magnitude run on every seed lies within 2 % of the range of it and the model promises
@@ -434,9 +432,9 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
       s.ls.run = !near && s.ls.gain >= 1.0;
       // the bracket: a round that does not step, with the model's minimum at or beyond the
       // outermost magnitude run on every seed on the side away from the baseline, has no run that
-      // bounds the minimum there. A line through runs below a response that bends points short
-      // (trial 7: the chord 0.254-0.530 Pa s put drag at 0.52, true 0.88, where the seed means fit
-      // 15.5 at 0.530 and 11.5 at 0.806), so one magnitude further is run, once (gap::bracket_step)
+      // bounds the minimum there. A line through runs below a response that bends points short of
+      // the minimum (a chord under a convex response), so one magnitude further is run, once
+      // (gap::bracket_step)
       s.br = gap::Bracket{};
       if (!s.ls.run && !s.bracketed) {
         s.br = gap::bracket_step(magnitudes(c), p.best, x.cand.baseline, x.cand.lo, x.cand.hi, tol);
@@ -673,13 +671,13 @@ Diagnosis diagnose(const Settings& st, const gap::Observations& obs, RunCache& c
   for (int c : ok) wsum += weight(d.cands[c].chi2_test);
   // within noise by the omnibus test of gap::noise_p_value (chi2 over all rows and the largest single
   // |z|, Bonferroni-combined), the test the selftest uses to call a hidden effect detectable: chi2 over
-  // 35 rows once called a hold-time row at z 5.2 noise (trial 7, drag 0.88 Pa s hidden)
+  // many rows alone dilutes one row far out (a single hold-time row at z 5 among 35)
   // ... unless the best candidate's own evidence says otherwise: its fitted-row chi2 below the baseline's
   // by more than the likelihood ratio of one magnitude at p = 0.001 (10.83, chi2 scaled as in
   // `admissible`; with the screen's ~11 candidates about 1 % under no effect), and its held-out chi2
-  // lower by at least 4. The omnibus test looks at the baseline alone: selftest trial 8 (creep 0.235
-  // hidden) had p = 0.69 over 51 rows, while creep at 0.19 took the fitted rows' chi2 from 33.0 to 8.2
-  // on 33 rows and the held-out rows' from 13.7 to 9.2 (the null trials' best drops: 6.2 and 0)
+  // lower by at least 4. The omnibus test looks at the baseline alone: an effect spread thinly over many
+  // rows can leave the baseline within noise while one magnitude of a candidate lowers the fitted rows'
+  // chi2 far more than chance allows
   d.lr_evidence = false;
   if (best >= 0 && ok.count(best)) {
     const CandidateResult& b = d.cands[best];

@@ -357,8 +357,8 @@ int run_selftest(Settings st, const SelftestOptions& o, const ExecConfig& ec) {
       const VectorXd e = gap::predict(d.features, cache.result(x.obs_id), p0) - gap::predict(d.features, cache.result(x.twin_id), p0);
       const std::vector<bool> all(d.features.size(), true);
       r.effect_chi2 = gap::chi2(e, d.noise, all);
-      // chi2 over every row, or one row far out: the hold row of drag 0.88 (trial 7) alone was z 5.2,
-      // while chi2 over all 35 rows gave p = 0.04
+      // chi2 over every row, or one row far out: a single row at z 5 among 35 gives chi2 over all of
+      // them only p = 0.04
       r.effect_p = gap::noise_p_value(e, d.noise);
       r.detectable = r.effect_p < 0.01;
     }

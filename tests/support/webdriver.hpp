@@ -1,5 +1,5 @@
 // A headless Chromium driven over WebDriver (Debian's chromium + chromium-driver), for the dashboard's
-// browser tests: chromedriver listens on a free loopback port, each Browser is one session (its own
+// browser tests: chromedriver listens on a free loopback port, each Browser is one WebDriver client (its own
 // Chromium, its own fresh profile). Conditions are waited for by polling a JavaScript expression, never
 // by sleeping a fixed time. The flags are the ones this machine needs (no sandbox as root, no GPU, and
 // no background networking: the network is closed).

@@ -1,6 +1,5 @@
-// The gap diagnosis's pieces without DEM runs: observation files (and their errors), the observable
-// vector, the score test on a linear model with a known answer, the profile fit, chi-square tails,
-// the catalogue's overrides (every one yields a valid scenario), and the JSON reader.
+// The gap diagnosis's statistics without DEM runs: chi-square tails, the score test on a linear model
+// with a known answer, profile fits and searches, the verdict's rules, and the observation noise model.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -22,378 +21,10 @@
 #include "util/files.hpp"
 #include "util/json_read.hpp"
 
+#include "unit/gap/gap_test_support.hpp"
+
 namespace demlab::gap {
 namespace {
-
-namespace fs = std::filesystem;
-
-fs::path temp_dir(const std::string& name) { return test::fresh_dir("gap", name); }
-using test::error_of;
-
-void write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
-
-
-TEST(Observations, ReadsColumnsByNameAndTheFailureInterval) {
-  const fs::path d = temp_dir("obs");
-  write(d / "load_settlement.csv", "settlement_mm,extra,load_kPa,sigma_mm\n0,x,5,0.01\n0.5,y,10,0.02\n1.1,z,15,0.02\n9,w,20,0.5\n");
-  write(d / "failure.json", "{\"failure_kPa_min\": 15, \"failure_kPa_max\": 20}");
-  const Observations o = read_observations(d.string());
-  ASSERT_EQ(o.curve.load_kPa.size(), 4u);
-  EXPECT_EQ(o.curve.load_kPa[2], 15);
-  EXPECT_EQ(o.curve.settlement_mm[2], 1.1);
-  EXPECT_EQ(o.curve.sigma_mm[3], 0.5);
-  EXPECT_TRUE(o.failure.detected);
-  EXPECT_EQ(o.failure.max_kPa, 20);
-  // a spreadsheet's export: byte-order mark, CRLF line ends, spaces after the commas, a blank line
-  write(d / "load_settlement.csv", "\xEF\xBB\xBFload_kPa, settlement_mm\r\n5, 0\r\n\r\n10, 0.5\r\n15, 1.1\r\n");
-  const Observations x = read_observations(d.string());
-  ASSERT_EQ(x.curve.load_kPa.size(), 3u);
-  EXPECT_EQ(x.curve.settlement_mm[2], 1.1);
-}
-
-// The LIGGGHTS reference case a ends with its failing step (+8.6 mm at 61.8 kPa after steps of about
-// 0.1 mm); without a converged column that row would be compared as a settlement at rest, so it is named
-TEST(Observations, APlungeWithoutConvergedIsNamedAsAWarning) {
-  const fs::path d = temp_dir("plunge");
-  std::string csv = "load_kPa,settlement_mm\n";
-  for (int k = 0; k < 10; ++k) csv += std::to_string(40.0 + 2 * k) + "," + std::to_string(3.0 + 0.1 * k + (k >= 6 ? 0.8 : 0.0)) + "\n";
-  write(d / "load_settlement.csv", csv + "61.8,13.42\n");
-  const Observations o = read_observations(d.string());
-  ASSERT_EQ(o.warnings.size(), 1u) << "the re-seated 0.8 mm collapse at 52 kPa is data, the 8.5 mm plunge is not";
-  EXPECT_NE(o.warnings[0].find("load_settlement.csv"), std::string::npos) << o.warnings[0];
-  EXPECT_NE(o.warnings[0].find("61.8 kPa"), std::string::npos) << o.warnings[0];
-  EXPECT_NE(o.warnings[0].find("converged = 0"), std::string::npos) << o.warnings[0];
-  EXPECT_EQ(plunge_steps(o.curve), std::vector<std::size_t>{10});
-  // marked as not at rest, it is the observer's statement, and nothing is said
-  std::string marked = "load_kPa,settlement_mm,converged\n";
-  for (int k = 0; k < 10; ++k) marked += std::to_string(40.0 + 2 * k) + "," + std::to_string(3.0 + 0.1 * k) + ",1\n";
-  write(d / "load_settlement.csv", marked + "61.8,13.42,0\n");
-  EXPECT_TRUE(read_observations(d.string()).warnings.empty());
-}
-
-TEST(Observations, BadFilesNameTheFileLineAndColumn) {
-  const fs::path d = temp_dir("bad");
-  EXPECT_NE(error_of([&] { read_observations((d / "nope").string()); }).find("not a folder"), std::string::npos);
-  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("load_settlement.csv"), std::string::npos);
-  write(d / "load_settlement.csv", "load,settlement\n1,2\n");
-  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("load_kPa and settlement_mm"), std::string::npos);
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n10,abc\n15,1\n");
-  const std::string e = error_of([&] { read_observations(d.string()); });
-  EXPECT_NE(e.find("load_settlement.csv:3"), std::string::npos) << e;
-  EXPECT_NE(e.find("settlement_mm"), std::string::npos) << e;
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n4,1\n15,1\n");
-  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("does not increase"), std::string::npos);
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm\n5,0\n10,1\n15,2\n");
-  write(d / "failure.json", "{\"failure_kPa_min\": 30, \"failure_kPa_max\": 20}");
-  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("min <= max"), std::string::npos);
-  write(d / "failure.json", "{\"failure_kPa_min\": 30,");
-  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("failure.json:1: invalid JSON"), std::string::npos);
-}
-
-Observations synthetic(int n, double fail_min) {
-  Observations o;
-  for (int k = 0; k < n; ++k) {
-    o.curve.load_kPa.push_back(5.0 + 5.0 * k);
-    o.curve.settlement_mm.push_back(0.1 * k);
-  }
-  o.failure = {true, true, fail_min, fail_min + 5};
-  return o;
-}
-
-TEST(Features, DefaultHoldoutIsTheLastThirdOfTheLoadSteps) {
-  const Observations o = synthetic(10, 45);   // loads 5..50, failure 45-50
-  const auto f = make_features(o, Holdout{});
-  ASSERT_EQ(f.size(), 10u);                   // 9 settlements (step 0 is the zero) + failure load
-  int held = 0;
-  for (std::size_t k = 0; k < 9; ++k) held += f[k].held_out;
-  EXPECT_EQ(held, 3);                         // ceil(9 / 3)
-  EXPECT_TRUE(f[8].held_out && f[7].held_out && f[6].held_out && !f[5].held_out);
-  EXPECT_FALSE(f[9].held_out) << "the failure load is fitted unless --holdout names it";
-  EXPECT_EQ(f[9].observable, "failure_load");
-  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,failure_load"))[9].held_out);
-  EXPECT_DOUBLE_EQ(f[9].observed, 47.5);
-  EXPECT_EQ(f[0].stage, "elastic");           // 10 kPa <= 22.5
-  EXPECT_EQ(f[5].stage, "approach");          // 35 kPa
-  EXPECT_EQ(f[8].stage, "failure");           // 50 kPa > 45
-  const auto g = make_features(o, parse_holdout("above=30"));
-  EXPECT_FALSE(g[4].held_out);                // 30 kPa
-  EXPECT_TRUE(g[5].held_out);
-  EXPECT_TRUE(g[9].held_out);                 // the failure load, 47.5 kPa, is above 30 too
-  EXPECT_NE(error_of([] { parse_holdout("last=2"); }).find("last=F"), std::string::npos);
-  EXPECT_NE(error_of([] { parse_holdout("bogus"); }).find("unknown item"), std::string::npos);
-  EXPECT_NE(error_of([] { parse_holdout("last=abc"); }).find("last=F"), std::string::npos) << "a typo is not last=0";
-  EXPECT_NE(error_of([] { parse_holdout("above=30kPa"); }).find("above=P"), std::string::npos);
-}
-
-TEST(Features, PredictInterpolatesAndCensors) {
-  const Observations o = synthetic(5, 20);
-  const auto f = make_features(o, Holdout{});
-  RunResult run;
-  run.curve.load_kPa = {5, 10, 20};
-  run.curve.settlement_mm = {1.0, 2.0, 6.0};
-  run.failure = {true, true, 10, 20};
-  run.last_load_kPa = 20;
-  const Eigen::VectorXd y = predict(f, run, 5.0);
-  EXPECT_DOUBLE_EQ(y[0], 1.0);   // 10 kPa: 2 - 1
-  EXPECT_DOUBLE_EQ(y[1], 3.0);   // 15 kPa: interpolated 4 - 1
-  EXPECT_DOUBLE_EQ(y[3], 5.0);   // 25 kPa: beyond the run's last load -> its last settlement
-  EXPECT_DOUBLE_EQ(y[4], 15.0);  // failure midpoint
-  run.failure.detected = false;
-  EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[4], 20.0);  // censored at the last load
-  // a run's collapse (converged = 0, where the stop rule fired) is no settlement at rest: the loads at
-  // and beyond it are compared with the last settlement at rest, and the failure load carries the rest
-  run.failure.detected = true;
-  run.curve.at_rest = {1, 1, 0};
-  const Eigen::VectorXd z = predict(f, run, 5.0);
-  EXPECT_DOUBLE_EQ(z[0], 1.0);   // 10 kPa, at rest
-  EXPECT_DOUBLE_EQ(z[1], 1.0);   // 15 kPa: towards the collapse, the last settlement at rest
-  EXPECT_DOUBLE_EQ(z[3], 1.0);   // 25 kPa
-  EXPECT_DOUBLE_EQ(z[4], 15.0);  // the failure load as before
-}
-
-// An uncapped baseline is compared as a capped run would report it: a failure beyond the cap's last
-// ladder load becomes a hold there; one below it stays; settlements are untouched.
-TEST(Features, CensorAtTheCapLikeACappedRun) {
-  const Observations o = synthetic(5, 20);
-  const auto f = make_features(o, Holdout{});
-  RunResult run;
-  run.curve.load_kPa = {5, 10, 20, 30, 40};
-  run.curve.settlement_mm = {1.0, 2.0, 6.0, 7.0, 9.0};
-  run.failure = {true, true, 30, 40};
-  run.last_load_kPa = 40;
-  Eigen::VectorXd y = predict(f, run, 5.0);
-  ASSERT_DOUBLE_EQ(y[4], 35.0);
-  const Eigen::VectorXd raw = y;
-  censor_at(y, f, run, 25.0);   // the capped run would hold 20 kPa, its last load at or below 25
-  EXPECT_DOUBLE_EQ(y[4], 20.0);
-  EXPECT_EQ(y.head(4), raw.head(4));
-  y = raw;
-  censor_at(y, f, run, 40.0);   // seen below the cap
-  EXPECT_DOUBLE_EQ(y[4], 35.0);
-  y = raw;
-  censor_at(y, f, run, 0.0);    // no cap
-  EXPECT_DOUBLE_EQ(y[4], 35.0);
-  run.failure.detected = false;   // held the whole ladder, capped at 30: holds 30
-  y = predict(f, run, 5.0);
-  censor_at(y, f, run, 30.0);
-  EXPECT_DOUBLE_EQ(y[4], 30.0);
-}
-
-// The seed spread is pooled over +-2 load steps: a collapse one seed has at one load widens the band
-// of its neighbours, not of rows further away, and not of the failure load.
-TEST(Features, SeedSpreadIsPooledOverNeighbouringLoads) {
-  const Observations o = synthetic(10, 45);
-  const auto f = make_features(o, Holdout{});
-  Eigen::VectorXd a = Eigen::VectorXd::Zero(10), b = Eigen::VectorXd::Zero(10);
-  b[4] = 2.0;   // one seed collapses at row 4 (+2 mm), the other does not
-  const Eigen::VectorXd s = noise_sigma(f, {a, b}, 2.0);
-  const double spread = std::sqrt(2.0);   // sample sd of {0, 2}
-  for (int k : {2, 3, 4, 5, 6}) EXPECT_GE(s[k], spread) << k;
-  EXPECT_LT(s[1], 0.1);
-  EXPECT_LT(s[7], 0.2);
-  EXPECT_DOUBLE_EQ(s[9], std::hypot(5.0 / std::sqrt(12.0), 1.0));   // the failure load: its interval and half a step only
-}
-
-// Hold times: a demlab results folder gives them through its clock (sim_time_s, with the hold chunk
-// from chunks); an observation folder through hold_s. They enter as one robust mean over the fitted
-// steps and one over the held-out steps, each up to the observed failure.
-TEST(HoldTimes, ReadFromTheRunClockOrGivenOneRowFittedOneHeldOut) {
-  const fs::path d = temp_dir("hold");
-  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,chunks,sim_time_s\n0,5,0,20,1.0\n1,10,0.1,5,1.5\n2,15,0.2,4,1.9\n");
-  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": false}, \"last_load_kPa\": 15}");
-  const RunResult r = read_run(d.string());
-  ASSERT_EQ(r.curve.hold_s.size(), 3u);
-  EXPECT_DOUBLE_EQ(r.curve.hold_s[1], 0.5);
-  EXPECT_NEAR(r.curve.hold_s[2], 0.4, 1e-12);
-  EXPECT_NEAR(r.curve.hold_resolution_s, 0.1, 1e-12);   // 0.5 s / 5 chunks, 0.4 s / 4 chunks
-  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,sim_time_s\n0,5,0,1.0\n1,10,0.1,0.9\n");
-  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("sim_time_s = 0.9 does not increase"), std::string::npos);
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm,hold_s\n5,0,0\n10,0.1,0\n");
-  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("hold_s = 0 must be > 0"), std::string::npos);
-
-  // 13 steps, loads 5..65, failure 60-65: elastic <= 30 kPa (steps 1-5), approach 35-60 (6-11), failure 65
-  // (12); the last third (4 steps: 50-65) held out
-  Observations o = synthetic(13, 60);
-  o.curve.hold_s.assign(13, 0.01);
-  o.curve.hold_s[3] = 1.0;   // one collapse among the fitted holds
-  o.curve.hold_s[12] = 5.0;  // the failure's own hold
-  const auto f = make_features(o, Holdout{});
-  std::vector<Feature> hold;
-  for (const auto& x : f)
-    if (x.observable == "hold_time") hold.push_back(x);
-  ASSERT_EQ(hold.size(), 2u);
-  EXPECT_FALSE(hold[0].held_out);
-  EXPECT_DOUBLE_EQ(hold[0].load_from_kPa, 10);
-  EXPECT_DOUBLE_EQ(hold[0].load_kPa, 45);
-  EXPECT_EQ(hold[0].stage, "elastic");   // 5 of its 8 steps
-  EXPECT_DOUBLE_EQ(hold[0].observed, 0.01) << "the interquartile mean ignores the one long hold";
-  EXPECT_DOUBLE_EQ(hold[0].sigma_obs, 0.0) << "and so does its standard error (winsorized)";
-  EXPECT_TRUE(hold[1].held_out);
-  EXPECT_DOUBLE_EQ(hold[1].load_from_kPa, 50);
-  EXPECT_DOUBLE_EQ(hold[1].load_kPa, 60) << "the hold after the observed failure is not a hold to rest";
-  EXPECT_EQ(hold[1].stage, "approach");
-  EXPECT_DOUBLE_EQ(hold[1].observed, 0.01);
-  EXPECT_TRUE(make_features(o, parse_holdout("last=0.333,hold_time"))[12].held_out);
-
-  // the model: its holds at the row's loads, its failing step left out; a run that failed before the
-  // row's loads gives its last 3 holds
-  RunResult run;
-  for (int k = 0; k < 9; ++k) {
-    run.curve.load_kPa.push_back(5.0 + 5.0 * k);
-    run.curve.settlement_mm.push_back(0.1 * k);
-    run.curve.hold_s.push_back(k < 6 ? 0.02 : 0.5);
-  }
-  run.curve.hold_s[8] = 9.0;   // the collapse at 45 kPa
-  run.failure = {true, true, 40, 45};
-  run.last_load_kPa = 45;
-  const Eigen::VectorXd y = predict(f, run, 5.0);
-  const std::size_t h0 = 12;   // 12 settlement rows come first
-  EXPECT_DOUBLE_EQ(y[h0], (4 * 0.02 + 0.5) / 5);   // steps 1-7 (10-40 kPa), the middle 5 of 7
-  EXPECT_DOUBLE_EQ(y[h0 + 1], 0.5);                 // 50-60 kPa: failed before; steps 5-7, median
-  run.curve.hold_s.clear();
-  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold times"), std::string::npos);
-
-  // the noise floor: half the model's hold chunk, or 5 % of the observed hold
-  const std::vector<Eigen::VectorXd> same(2, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.size())));
-  const Eigen::VectorXd s = noise_sigma(f, same, 5.0, 0.004);
-  EXPECT_DOUBLE_EQ(s[h0], 0.002);
-  EXPECT_DOUBLE_EQ(noise_sigma(f, same, 5.0, 0.0)[h0], 0.0005);
-}
-
-// Early shares: the share of each step's settlement that came in the first hold chunk (first_chunk_mm
-// over the step's increment), which viscous drag lowers and creep raises. A demlab results folder's
-// window is its hold chunk; an observation folder states it (first_chunk_s). One robust mean over the
-// fitted and one over the held-out steps, up to the observed failure, over the steps whose increment
-// stands out of the measurement noise.
-TEST(EarlyShare, OneRowFittedOneHeldOutOverTheStepsAboveTheNoise) {
-  const fs::path d = temp_dir("early");
-  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,chunks,sim_time_s,first_chunk_mm\n0,5,0,20,1.0,0.3\n1,10,0.1,5,1.5,0.05\n");
-  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": false}, \"last_load_kPa\": 10}");
-  const RunResult r = read_run(d.string());
-  EXPECT_NEAR(r.curve.first_chunk_s, 0.1, 1e-12) << "a run's window is its hold chunk";
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm,first_chunk_mm\n5,0,0\n10,0.1,0.05\n");
-  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("first_chunk_mm needs first_chunk_s"), std::string::npos);
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm,first_chunk_mm,first_chunk_s\n5,0,0,0.003\n10,0.1,0.05,0.004\n");
-  EXPECT_NE(error_of([&] { read_run(d.string()); }).find("first_chunk_s = 0.004 differs"), std::string::npos);
-
-  // 13 steps, loads 5..65, failure 60-65; the last third (50-65 kPa) held out. Increments 0.1 mm with
-  // sigma 0.02 mm per reading (the increment's 0.028 mm: threshold 0.057 mm), except step 4 (0.04 mm)
-  Observations o = synthetic(13, 60);
-  o.curve.sigma_mm.assign(13, 0.02);
-  for (int k = 4; k < 13; ++k) o.curve.settlement_mm[static_cast<std::size_t>(k)] -= 0.06;
-  o.curve.first_chunk_mm.assign(13, 0.05);   // share 0.5
-  o.curve.first_chunk_mm[4] = 0.04;          // share 1 on a 0.04 mm increment: below the noise, left out
-  o.curve.first_chunk_mm[2] = 0.09;          // one outlier among the fitted steps (share 0.9)
-  o.curve.first_chunk_s = 0.003;
-  const auto f = make_features(o, Holdout{});
-  std::vector<Feature> e;
-  for (const auto& x : f)
-    if (x.observable == "early_share") e.push_back(x);
-  ASSERT_EQ(e.size(), 2u);
-  EXPECT_FALSE(e[0].held_out);
-  EXPECT_EQ(e[0].step_loads_kPa, (std::vector<double>{10, 15, 20, 30, 35, 40, 45})) << "25 kPa: its 0.04 mm is noise";
-  EXPECT_DOUBLE_EQ(e[0].observed, 0.5) << "the interquartile mean ignores the one outlier";
-  EXPECT_TRUE(e[1].held_out);
-  EXPECT_EQ(e[1].step_loads_kPa, (std::vector<double>{50, 55, 60})) << "the step after the observed failure is left out";
-  EXPECT_DOUBLE_EQ(e[1].window_s, 0.003);
-  const auto all_out = make_features(o, parse_holdout("last=0.333,early_share"));
-  ASSERT_EQ(all_out[12].observable, "early_share") << "one group: every step is held out";
-  EXPECT_TRUE(all_out[12].held_out);
-  EXPECT_EQ(all_out[13].observable, "failure_load");
-
-  // the model: its shares at the row's step loads; a run that failed before them gives its last 3
-  RunResult run;
-  for (int k = 0; k < 9; ++k) {
-    run.curve.load_kPa.push_back(5.0 + 5.0 * k);
-    run.curve.settlement_mm.push_back(0.2 * k);
-    run.curve.first_chunk_mm.push_back(k < 5 ? 0.06 : 0.12);   // shares 0.3, then 0.6
-  }
-  run.curve.first_chunk_s = 0.003;
-  run.curve.at_rest.assign(9, 1);
-  run.curve.at_rest[8] = 0;   // the collapse at 45 kPa: no share
-  run.failure = {true, true, 40, 45};
-  run.last_load_kPa = 45;
-  const std::size_t e0 = 12;   // after the 12 settlement rows (no hold times)
-  const Eigen::VectorXd y = predict(f, run, 5.0);
-  EXPECT_DOUBLE_EQ(y[e0], 0.45) << "the row's 7 loads: 45 kPa did not come to rest, of the other 6 (0.3 x 3, 0.6 x 3) the middle 4";
-  EXPECT_DOUBLE_EQ(y[e0 + 1], 0.6) << "failed before 50 kPa: its last 3 steps at rest";
-  run.curve.first_chunk_s = 0.002841;   // a stiffer candidate's shorter step: its own chunk is compared
-  EXPECT_DOUBLE_EQ(predict(f, run, 5.0)[e0], 0.45);
-  run.curve.first_chunk_s = 0.0061;     // beyond a factor of 2: not the same observable
-  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("hold chunk"), std::string::npos);
-  run.curve.first_chunk_mm.clear();
-  EXPECT_NE(error_of([&] { predict(f, run, 5.0); }).find("first_chunk_mm"), std::string::npos);
-
-  // the noise: the observation's own sampling error, the seeds' spread and a floor of 0.02
-  const std::vector<Eigen::VectorXd> same(2, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.size())));
-  EXPECT_NEAR(noise_sigma(f, same, 5.0, 0.003)[e0], std::hypot(0.02, e[0].sigma_obs), 1e-15);
-  EXPECT_GT(e[0].sigma_obs, 0.0) << "the outlier is winsorized, not gone";
-}
-
-// A cached run from an older demlab lacks columns the diagnosis now reads; the cache redoes such runs.
-TEST(EarlyShare, ARunWithoutTheColumnsTheDiagnosisReadsIsNamed) {
-  const fs::path d = temp_dir("columns");
-  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,converged,chunks,force_ratio,sim_time_s\n0,5,0,1,20,1,0.3\n");
-  EXPECT_EQ(missing_run_columns(d.string()), "first_chunk_mm");
-  write(d / "load_settlement.csv", "step,load_kPa,settlement_mm,converged,chunks,sim_time_s,first_chunk_mm\n0,5,0,1,20,0.3,0.1\n");
-  EXPECT_EQ(missing_run_columns(d.string()), "");
-  EXPECT_EQ(missing_run_columns((d / "nothing").string()), "load_settlement.csv");
-}
-
-// A demlab results folder as observations: the step it stopped on (converged = 0, the collapse) is not
-// a settlement at rest, so it is no settlement row; the failure load row carries it.
-TEST(Features, TheCollapseATestStoppedOnIsNoSettlementRow) {
-  const fs::path d = temp_dir("rest");
-  write(d / "load_settlement.csv",
-        "step,load_kPa,settlement_mm,converged,chunks\n0,5,0,1,20\n1,10,0.1,1,5\n2,15,0.2,1,5\n3,20,0.3,1,6\n4,25,9.0,0,60\n");
-  write(d / "summary.json", "{\"complete\": true, \"failure\": {\"detected\": true, \"load_before_kPa\": 20, \"load_after_kPa\": 25}}");
-  const Observations o = read_observations(d.string());
-  EXPECT_EQ(o.source, "demlab run");
-  ASSERT_EQ(o.curve.at_rest.size(), 5u);
-  const auto f = make_features(o, Holdout{});
-  ASSERT_EQ(f.size(), 4u);   // 10, 15, 20 kPa and the failure load
-  EXPECT_DOUBLE_EQ(f[2].load_kPa, 20);
-  EXPECT_EQ(f[3].observable, "failure_load");
-  EXPECT_DOUBLE_EQ(f[3].observed, 22.5);
-  EXPECT_TRUE(f[2].held_out && !f[1].held_out) << "the last third of the 3 rows compared";
-  write(d / "load_settlement.csv", "load_kPa,settlement_mm,converged\n5,0,1\n10,0.1,yes\n");
-  EXPECT_NE(error_of([&] { read_observations(d.string()); }).find("converged = 'yes' must be 0 or 1"), std::string::npos);
-}
-
-TEST(HoldTimes, InterquartileMean) {
-  EXPECT_TRUE(std::isnan(interquartile_mean({})));
-  EXPECT_DOUBLE_EQ(interquartile_mean({3, 1, 100}), 3);
-  EXPECT_DOUBLE_EQ(interquartile_mean({1, 2, 3, 100}), 2.5);          // drops 1 and 100
-  EXPECT_DOUBLE_EQ(interquartile_mean({5, 5, 5, 5, 5, 5, 5, 90}), 5);  // drops the lowest and highest 2
-}
-
-TEST(HoldTimes, InterquartileMeanStandardError) {
-  EXPECT_DOUBLE_EQ(interquartile_mean_se({}), 0.0);
-  EXPECT_DOUBLE_EQ(interquartile_mean_se({7, 7, 7, 7, 7}), 0.0);
-  // 1..8: winsorized {3,3,3,4,5,6,6,6}, s = sqrt(14/7), over (4/8) sqrt(8): exactly 1
-  EXPECT_NEAR(interquartile_mean_se({8, 1, 7, 2, 6, 3, 5, 4}), 1.0, 1e-12);
-  // it estimates the interquartile mean's own scatter: 12 normal holds, 4000 times over (and for
-  // heavy-tailed holds, a Student t with 3 degrees of freedom, where the plain mean's error would be
-  // far larger); the average estimate within 15 % of the scatter of the means
-  std::mt19937_64 rng(7);
-  for (const bool heavy : {false, true}) {
-    std::normal_distribution<double> nd(10.0, 2.0);
-    std::student_t_distribution<double> td(3.0);
-    std::vector<double> means;
-    double se = 0;
-    const int reps = 4000;
-    for (int r = 0; r < reps; ++r) {
-      std::vector<double> v;
-      for (int k = 0; k < 12; ++k) v.push_back(heavy ? 10.0 + 2.0 * td(rng) : nd(rng));
-      means.push_back(interquartile_mean(v));
-      se += interquartile_mean_se(v) / reps;
-    }
-    double m = 0, q = 0;
-    for (double x : means) m += x / reps;
-    for (double x : means) q += (x - m) * (x - m) / (reps - 1);
-    EXPECT_NEAR(se / std::sqrt(q), 1.0, 0.15) << (heavy ? "t(3)" : "normal");
-  }
-}
 
 TEST(Stats, ChiSquareTailMatchesKnownQuantiles) {
   EXPECT_NEAR(chi2_sf(3.841458820694124, 1), 0.05, 1e-9);
@@ -574,24 +205,23 @@ TEST(Stats, ARowThePackingsRespondToEachInTheirOwnWayWeighsLessInThePicture) {
 }
 
 TEST(Stats, AFitMuchWorseThanTheBestIsNotAdmissible) {
-  // trial 2 of the selftest: drag 19.1, creep 134.5 on 18 fitted rows; the best fits well, so c = 1
+  // 19.1 against 134.5 on 18 fitted rows: the best fits well, so the scale c = 1
   EXPECT_EQ(fits_about_as_well({19.1, 134.5}, 17), (std::vector<bool>{true, false}));
   // within the p = 0.001 likelihood ratio of one magnitude
   EXPECT_EQ(fits_about_as_well({15.0, 25.8, 25.9}, 17), (std::vector<bool>{true, true, false}));
-  // trial 1: both fit poorly (75, 112 on 17 rows): scaled by 75/16, the difference is 7.9
+  // both fit poorly (75, 112 on 17 rows): scaled by 75/16, the difference is 7.9
   EXPECT_EQ(fits_about_as_well({112.0, 75.0}, 16), (std::vector<bool>{true, true}));
   EXPECT_TRUE(fits_about_as_well({}, 5).empty());
 }
 
 TEST(Stats, TheVerdictBreaksAHeldOutTieByTheFittedRows) {
   using V = std::vector<std::size_t>;
-  // selftest trial 0 (friction hidden): stiffness, friction, polydispersity; stiffness's held-out chi2
-  // is lower by 0.12, a tie, and friction fits the fitted rows better
+  // three candidates: the first's held-out chi2 is lower by 0.12, a tie, and the second fits the fitted
+  // rows better
   EXPECT_EQ(verdict_order({12.16, 11.69, 17.74}, {10.44, 10.56, 16.86}, {true, true, true}), (V{1, 0, 2}));
-  // not a tie: trial 1 (wall friction hidden), wall friction 33.9 held out against stiffness's 38.6,
-  // though stiffness fits the fitted rows better (75 against 112)
+  // not a tie: 33.9 held out against 38.6, though the second fits the fitted rows better (75 against 112)
   EXPECT_EQ(verdict_order({112.0, 75.0}, {33.9, 38.6}, {true, true}), (V{0, 1}));
-  // an inadmissible fit never takes the first place, however its rows come out (trial 2: creep)
+  // an inadmissible fit never takes the first place, however its rows come out
   EXPECT_EQ(verdict_order({19.1, 134.5}, {25.7, 17.4}, {true, false}), (V{0, 1}));
   EXPECT_EQ(verdict_order({134.5, 19.1}, {25.0, 25.7}, {false, true}), (V{1, 0}));
   // the tie is with the lowest held-out chi2, not a chain of ties: 30 ties with 28.5, 31.6 only with 30
@@ -830,11 +460,11 @@ TEST(Stats, AnUnbracketedMinimumIsRunOneStepFurther) {
   EXPECT_LT(std::fabs(beyond - truth), 0.5 * std::fabs(chord - truth)) << "chord " << chord << ", beyond the edge " << beyond;
 }
 
-// Trial 8 of the selftest (creep 0.235 hidden): the baseline within noise by the omnibus test, but creep
-// at 0.19 took the fitted rows from 33.0 to 8.2 on 33 rows and the held-out rows from 13.7 to 9.2.
+// A baseline within noise by the omnibus test, and a candidate that takes the fitted rows from 33.0 to 8.2
+// on 33 rows and the held-out rows from 13.7 to 9.2: its own evidence names it.
 TEST(Stats, ACandidatesOwnEvidenceNeedsALikelihoodRatioAndTheHeldOutRows) {
   EXPECT_TRUE(own_evidence(33.0, 8.2, 32, 13.7, 9.2));
-  EXPECT_FALSE(own_evidence(11.8, 5.7, 31, 9.9, 9.2)) << "trial 3 (nothing hidden): a drop of 6.1";
+  EXPECT_FALSE(own_evidence(11.8, 5.7, 31, 9.9, 9.2)) << "a drop of 6.1 is within chance";
   EXPECT_FALSE(own_evidence(33.0, 8.2, 32, 13.7, 10.0)) << "the held-out rows must agree (a drop of 3.7)";
   EXPECT_FALSE(own_evidence(120.0, 100.0, 20, 30.0, 10.0)) << "chi2 / dof = 5 scales the drop of 20 to 4";
   EXPECT_TRUE(own_evidence(160.0, 100.0, 20, 30.0, 10.0));
@@ -844,7 +474,7 @@ TEST(Stats, ACandidatesOwnEvidenceNeedsALikelihoodRatioAndTheHeldOutRows) {
 // baseline must confirm the candidate; held-out rows it already predicts must only not contradict one
 // whose fitted rows are decisive
 TEST(Stats, TheHeldOutRowsConfirmACandidateOnlyWhereTheyCan) {
-  // trial 6 (creep 0.321 hidden): the held-out rows beyond the baseline's failure fit anything
+  // held-out rows beyond the baseline's failure, which the packings' spread fits whatever the candidate
   EXPECT_TRUE(explains_gap(91.2, 13.6, 45, 7.1, 3.3, 24, 0.32));
   EXPECT_FALSE(explains_gap(20.0, 13.6, 45, 7.1, 3.3, 24, 0.32)) << "a fitted-row drop of 6.4 is not decisive";
   EXPECT_FALSE(explains_gap(91.2, 13.6, 45, 7.1, 60.0, 24, -1.0)) << "held-out chi2 60 on 24 rows contradicts it";
@@ -852,93 +482,15 @@ TEST(Stats, TheHeldOutRowsConfirmACandidateOnlyWhereTheyCan) {
   EXPECT_TRUE(explains_gap(69.2, 17.1, 13, 52.1, 17.7, 8, 0.42));
   // there the fitted rows alone do not do: the held-out drop must be 4
   EXPECT_FALSE(explains_gap(69.2, 17.1, 13, 52.1, 49.0, 8, 0.03)) << "a held-out drop of 3.1 where they can judge";
-  // trial 2 (drag 0.469 hidden, an earlier method): held-out 32.9 on 10 rows, shrink 45 %, still rejected
+  // held-out 32.9 on 10 rows after a shrink of 45 %: still rejected
   EXPECT_FALSE(explains_gap(60.0, 17.0, 17, 80.0, 32.9, 10, 0.45));
   EXPECT_TRUE(explains_gap(60.0, 17.0, 17, 80.0, 32.9, 10, 0.55)) << "a shrink of half the gap does";
-}
-
-// fluid_drag's range ends at the viscosity where the smallest grains' lubrication reaches its stable
-// cap m*/(2 dt) (core/fluid.hpp): on the reduced box that is 6 pi eta R*^2 / h_min = m* / (2 dt) at
-// R = d_min / 2, h_min = 40 um, dt = 1.2e-5 s, 970 kg/m^3, about 1.2 Pa s, below the former 2 Pa s.
-TEST(Catalogue, FluidDragStopsAtTheLubricationCap) {
-  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
-  const scn::Scenario base = scn::load_scenario(path);
-  const dem::Model m = scn::build_model(base);
-  const double r = 0.5 * base.grains.diameter_min, mass = 970.0 * 4.0 / 3.0 * M_PI * r * r * r, re = 0.5 * r;
-  const double eta_cap = 0.5 * (0.5 * mass) / m.dt * base.effects.lubrication_min_gap / (6 * M_PI * re * re);
-  for (const auto& c : catalogue(base))
-    if (c.name == "fluid_drag") {
-      EXPECT_NEAR(c.hi, eta_cap, 1e-12 * eta_cap);
-      EXPECT_GT(c.hi, 1.0);
-      EXPECT_LT(c.hi, 1.5);
-      EXPECT_LT(c.trial_hi, c.hi);
-      return;
-    }
-  FAIL() << "no fluid_drag candidate";
-}
-
-TEST(Catalogue, EveryCandidateYieldsAValidScenario) {
-  // the reduced box and the paper-size box: every magnitude parses, and a lattice bed still fits under
-  // its insertion height (a wider size spread needs a coarser lattice; at paper size it once did not)
-  for (const std::string name : {"quick", "paper-experiment"}) {
-    const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/" + name + ".toml";
-    const scn::Scenario base = scn::load_scenario(path);
-    const std::string text = read_file(path);
-    const auto cands = catalogue(base);
-    ASSERT_EQ(cands.size(), 11u) << name;
-    for (const auto& c : cands) {
-      EXPECT_LE(c.lo, c.screen) << c.name;
-      EXPECT_LE(c.screen, c.hi) << c.name;
-      EXPECT_NE(c.screen, c.baseline) << c.name;
-      EXPECT_LE(c.trial_lo, c.trial_hi) << c.name;
-      for (double v : {c.lo, c.screen, c.trial_hi, c.hi}) {
-        const std::string t = scn::apply_overrides(text, path, c.overrides(v), fs::path(path).parent_path().string());
-        scn::Scenario sc;
-        ASSERT_NO_THROW(sc = scn::parse_scenario(t, path)) << name << ": " << c.name << " = " << v;
-        EXPECT_LE(dem::lattice_top(scn::lattice_spec(sc)), sc.grains.insertion_height) << name << ": " << c.name << " = " << v;
-      }
-    }
-  }
-  const std::string path = std::string(DEMLAB_SOURCE_DIR) + "/scenarios/quick.toml";
-  const std::string text = read_file(path);
-  const auto cands = catalogue(scn::load_scenario(path));
-  // the overrides do what they say
-  const auto& buoy = cands[1];
-  ASSERT_EQ(buoy.name, "buoyancy");
-  const scn::Scenario b = scn::parse_scenario(scn::apply_overrides(text, path, buoy.overrides(400.0), ""), path);
-  EXPECT_DOUBLE_EQ(b.effects.fluid_density, 400.0);
-  // rolling resistance is LIGGGHTS's and the paper's CDT on a base without a rolling model, and on every
-  // pair of the grains; a base that names its own model keeps it
-  const auto& roll = cands[0];
-  ASSERT_EQ(roll.name, "rolling_resistance");
-  const scn::Scenario r = scn::parse_scenario(scn::apply_overrides(text, path, roll.overrides(0.1), ""), path);
-  EXPECT_EQ(r.rolling_model, "cdt");
-  for (const auto& it : r.interactions)
-    if (it.a == r.grains.material || it.b == r.grains.material) {
-      EXPECT_DOUBLE_EQ(it.rolling_friction, 0.1) << it.a << "/" << it.b;
-    }
-  const std::string epsd = scn::apply_overrides(text, path, {{"contact.rolling_model", "\"epsd2\""}}, "");
-  const Candidate roll2 = catalogue(scn::parse_scenario(epsd, path))[0];
-  EXPECT_EQ(scn::parse_scenario(scn::apply_overrides(epsd, path, roll2.overrides(0.1), ""), path).rolling_model, "epsd2");
-}
-
-TEST(JsonRead, ParsesNestedValuesAndReportsTheLine) {
-  const JsonValue j = parse_json("{\"a\": {\"b\": [1, 2.5e3, true, null, \"x\\\"y\"]}, \"c\": -0.5, \"ok\": false}", "t.json");
-  EXPECT_DOUBLE_EQ(j.number_or("c", 0), -0.5);
-  EXPECT_FALSE(j.bool_or("ok", true));
-  const JsonValue* b = j.at("a.b");
-  ASSERT_TRUE(b && b->is_array());
-  EXPECT_DOUBLE_EQ(b->items[1].number, 2500);
-  EXPECT_EQ(b->items[4].string, "x\"y");
-  EXPECT_EQ(j.at("a.z"), nullptr);
-  EXPECT_NE(error_of([] { parse_json("{\n\"a\": 1,\n\"b\" 2}", "f.json"); }).find("f.json:3"), std::string::npos);
-  EXPECT_NE(error_of([] { parse_json("[1, 2] x", "g.json"); }).find("after the JSON value"), std::string::npos);
 }
 
 // A leader's confirmation runs at its fitted magnitude; back at its baseline, at the screen's one-step
 // magnitude, or the screening magnitude when that step is unusable.
 TEST(Stats, ConfirmationMagnitudeProbesALeaderWhoseSearchCameBack) {
-  // drag of selftest trial 7: range 0-2 Pa s, screened at 0.5, one-step 0.259
+  // a range of 0-2, screened at 0.5, the score test's one-step magnitude 0.259
   EXPECT_DOUBLE_EQ(confirmation_magnitude(0.344, 0.0, 0.259, 0.0, 2.0, 0.5), 0.344);   // fitted away from the baseline
   EXPECT_DOUBLE_EQ(confirmation_magnitude(0.0, 0.0, 0.259, 0.0, 2.0, 0.5), 0.259);     // back: the one-step magnitude
   EXPECT_DOUBLE_EQ(confirmation_magnitude(0.03, 0.0, 0.259, 0.0, 2.0, 0.5), 0.259);    // within 2 % of the range counts as back

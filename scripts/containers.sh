@@ -70,7 +70,7 @@ build_images() {
   "${PODMAN[@]}" build -q -f docker/base.Dockerfile -t localhost/demlab-base "$ctx" > /dev/null \
     || { rm -rf "$ctx"; die "podman build of docker/base.Dockerfile failed"; }
   rm -rf "$ctx"
-  compose build > /dev/null
+  compose build > /dev/null || die "podman-compose build of docker/compose.yaml failed (rerun: podman-compose -f docker/compose.yaml build)"
   echo "containers.sh: built localhost/demlab-base and the solver, analyzer and controller images"
 }
 

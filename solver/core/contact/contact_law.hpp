@@ -52,9 +52,9 @@ template <class Normal, class Damping, class Tangential, class Rolling = NoRolli
           class Creep = NoCreep>
 struct ContactLaw {
   using RollingModel = Rolling;
-  using CohesionModel = Cohesion;
-  using CreepModel = Creep;
-  static constexpr bool kEffects = Cohesion::kActive || Creep::kActive;
+  // this law with other cohesion and creep slots (the effects' variant of the same law)
+  template <class OtherCohesion, class OtherCreep>
+  using WithSlots = ContactLaw<Normal, Damping, Tangential, Rolling, OtherCohesion, OtherCreep>;
 
   static ContactForce evaluate(const PairParams& p, const PairGeometry& g, ContactHistory h, double dt,
                                const LawOptions& opt, const ContactEffects& fx = {}) {
@@ -94,7 +94,6 @@ using HertzMindlinEpsd2 = ContactLaw<HertzNormal, RestitutionDamping, MindlinTan
 
 // The same law with the optional slots of Model::effects (cohesion and creep) in place.
 template <class Law>
-using WithEffects = ContactLaw<HertzNormal, RestitutionDamping, MindlinTangential, typename Law::RollingModel,
-                               SjkrCohesion, SlsCreep>;
+using WithEffects = typename Law::template WithSlots<SjkrCohesion, SlsCreep>;
 
 }  // namespace demlab::dem

@@ -52,6 +52,7 @@ std::vector<OptionSpec> selftest_options() {
 std::vector<CommandSpec> make_specs() {
   std::vector<OptionSpec> gap = diagnosis_options();
   gap.insert(gap.begin(), {"--observed", "OBS", "the observation folder (load_settlement.csv, failure.json, ...; docs/gap.md)"});
+  gap.insert(gap.begin() + 1, {"--library", "LIB", "diagnose against this response library, in seconds and with no DEM run (docs/gap-library.md)"});
   return {
       {"demlab run",
        "demlab run SCENARIO.toml [--out DIR] [--resume] [--overwrite] [--threads T] [--transport tcp|ipc] [--curve] [--no-figures] [--quiet] [--dashboard [PORT]]",
@@ -80,6 +81,18 @@ std::vector<CommandSpec> make_specs() {
        "demlab gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--fields F1,F2] [--field-noise S] "
        "[--hold-course E] [--max-kPa P|none] [--no-truth] [--cache DIR] [the diagnosis options of `gap`] [-j N] --out DIR",
        "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json", selftest_options()},
+      {"demlab gap library build",
+       "demlab gap library build --scenario BASE.toml --out LIB [--seeds K] [--candidates LIST] [-j N] [--threads T] [--executor local|slurm] "
+       "[--partition P] [--retries R] [--cache DIR]",
+       "the response library of a baseline scenario: the baseline and every candidate at 3 magnitudes per direction on K packing seeds; "
+       "resumable (docs/gap-library.md)",
+       {{"--scenario", "BASE.toml", "the baseline scenario"},
+        {"--out", "LIB", "the library folder (manifest.json, scenario.toml, runs/)"},
+        {"--seeds", "K", "packing seeds of the baseline and of every candidate point (default 8)"},
+        {"--candidates", "LIST", "only these candidates, comma-separated (default: the whole catalogue)"},
+        kJobs, kThreads, kExecutor, kPartition, kRetries,
+        {"--cache", "DIR", "the runs' case folders (default LIB/cache; not part of the library)"}}},
+      {"demlab gap library info", "demlab gap library info LIB", "what a response library covers: scenario, physics, seeds, load cap, magnitudes, cost", {}},
       {"demlab gap fields", "demlab gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] [--fringe-kPa F|auto] [--pixel-mm P] --out FILE.h5",
        "field observations (fields.h5: the DIC-like maximum shear strain, the chain statistics and, with --fringe-kPa, a synthetic "
        "photoelastic image at the given loads) from a demlab results folder",

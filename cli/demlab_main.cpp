@@ -69,12 +69,14 @@ int main_version() {
   return 0;
 }
 
-// the command a line names: "gap selftest", "gap fields" and "gap observations" are commands of their own
+// the command a line names: "gap selftest", "gap fields", "gap observations", "gap library build" and
+// "gap library info" are commands of their own
 std::string command_name(int argc, char** argv) {
   const std::string cmd = argv[1];
   if (cmd == "gap" && argc > 2) {
     const std::string sub = argv[2];
     if (sub == "selftest" || sub == "fields" || sub == "observations") return cmd + " " + sub;
+    if (sub == "library" && argc > 3) return cmd + " " + sub + " " + argv[3];
   }
   return cmd;
 }

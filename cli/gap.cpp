@@ -13,6 +13,8 @@
 #include "cli/cli.hpp"
 #include "driver/diagnosis.hpp"
 #include "driver/selftest.hpp"
+#include "library/build.hpp"
+#include "library/diagnose.hpp"
 #include "util/errors.hpp"
 #include "util/files.hpp"
 
@@ -231,6 +233,33 @@ int cmd_gap_observations(const Args& a) {
   return gap::driver::print_observation_rows(dir, spec);
 }
 
+// `demlab gap library build|info`
+int cmd_gap_library(const Args& a, const std::string& self) {
+  if (a.positional_count() < 2) throw InputError("demlab gap library: needs build or info");
+  const std::string sub = a.positional(1, "build|info");
+  if (sub == "info") {
+    if (a.positional_count() < 3) throw InputError("demlab gap library info: needs LIB, a library folder");
+    const std::string lib = a.positional(2, "LIB");
+    a.reject_unknown();
+    return gap::library::print_library_info(lib);
+  }
+  if (sub != "build") throw InputError("demlab gap library: unknown subcommand '" + sub + "'; use build or info");
+  gap::library::BuildOptions o;
+  o.scenario_path = a.option("--scenario", "");
+  if (o.scenario_path.empty()) throw InputError("demlab gap library build: --scenario BASE.toml is required");
+  o.out = a.option("--out", "");
+  if (o.out.empty()) throw InputError("demlab gap library build: --out LIB is required");
+  o.cache = a.option("--cache", "");
+  o.seeds = static_cast<int>(a.integer("--seeds", 8));
+  std::stringstream ss(a.option("--candidates", ""));
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) o.candidates.push_back(item);
+  o.exec = exec_config(a, self);
+  o.exec.job_name = "gap-library";
+  a.reject_unknown();
+  return gap::library::build_library(o);
+}
+
 }  // namespace
 
 int cmd_gap(const Args& a) {
@@ -239,11 +268,19 @@ int cmd_gap(const Args& a) {
     const std::string sub = a.positional(0, "selftest");
     if (sub == "fields") return cmd_gap_fields(a);
     if (sub == "observations") return cmd_gap_observations(a);
-    if (sub != "selftest") throw InputError("demlab gap: unknown subcommand '" + sub + "'; use selftest, fields or observations");
+    if (sub == "library") return cmd_gap_library(a, self);
+    if (sub != "selftest") throw InputError("demlab gap: unknown subcommand '" + sub + "'; use library, selftest, fields or observations");
     return cmd_gap_selftest(a, self);
   }
   const std::string observed = a.option("--observed", "");
   if (observed.empty()) throw InputError("demlab gap: --observed OBS is required (a folder with load_settlement.csv)");
+  if (a.has("--library")) {
+    const std::string lib = a.option("--library", "");
+    const fs::path out = a.option("--out", "results/gap");
+    const std::string holdout = a.option("--holdout", gap::kDefaultHoldoutSpec);
+    a.reject_unknown();
+    return gap::library::run_library_diagnosis(lib, observed, holdout, out);
+  }
   Settings st = read_settings(a, "auto");
   const fs::path out = a.option("--out", "results/gap");
   const ExecConfig ec = exec_config(a, self);

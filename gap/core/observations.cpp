@@ -355,7 +355,10 @@ RunResult read_run(const std::string& dir) {
   r.curve = read_curve(fs::path(dir) / "load_settlement.csv", false);
   const JsonValue j = read_json_file((fs::path(dir) / "summary.json").string());
   if (!j.bool_or("complete", false)) throw InputError(dir + "/summary.json: the run is not complete");
-  read_course_h5(fs::path(dir) / "results.h5", r.curve);
+  // a response library keeps a run's courses as hold_course.csv (gap/library/store.hpp), a results
+  // folder in results.h5
+  if (const fs::path hc = fs::path(dir) / "hold_course.csv"; fs::exists(hc)) read_course_csv(hc, r.curve);
+  else read_course_h5(fs::path(dir) / "results.h5", r.curve);
   r.failure = failure_of_summary(j);
   r.last_load_kPa = j.number_or("last_load_kPa", r.curve.load_kPa.back());
   r.wall_time_s = j.number_or("wall_time_s", 0);

@@ -106,6 +106,18 @@ class RunCache {
       return out;
     };
     todo = expand(ids);
+    const auto t_start = std::chrono::steady_clock::now();
+    std::size_t done_at_start = std::string::npos;
+    // the time left at the pace of the runs finished in this invocation (cached ones took none)
+    const auto eta = [&](std::size_t done, std::size_t total) -> std::string {
+      const std::size_t fresh = done - std::min(done, done_at_start);
+      if (fresh == 0 || done >= total) return "";
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() / static_cast<double>(fresh) *
+                       static_cast<double>(total - done);
+      char b[48];
+      std::snprintf(b, sizeof b, ", about %dh%02dm left", static_cast<int>(s / 3600), static_cast<int>(std::fmod(s, 3600.0) / 60));
+      return b;
+    };
     auto bar = [&] {
       std::size_t done = 0, running = 0, failed = 0;
       const std::size_t total = seen.size();   // grows as chains ask for more runs
@@ -115,11 +127,12 @@ class RunCache {
         running += st == "running";
         failed += st == "failed";
       }
+      if (done_at_start == std::string::npos) done_at_start = done;
       const int w = 30;
       const int filled = total ? static_cast<int>(w * done / total) : w;
-      std::fprintf(stderr, "%s[%s%s] %zu/%zu runs done, %zu running%s  %s%s", isatty(2) ? "\r" : "", std::string(filled, '#').c_str(),
+      std::fprintf(stderr, "%s[%s%s] %zu/%zu runs done, %zu running%s%s  %s%s", isatty(2) ? "\r" : "", std::string(filled, '#').c_str(),
                    std::string(w - filled, '.').c_str(), done, total, running, failed ? (", " + std::to_string(failed) + " failed").c_str() : "",
-                   phase.c_str(), isatty(2) ? "   " : "\n");
+                   eta(done, total).c_str(), phase.c_str(), isatty(2) ? "   " : "\n");
       std::fflush(stderr);
     };
     if (todo.empty()) return;

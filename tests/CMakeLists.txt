@@ -47,6 +47,8 @@ if(TARGET demlab_gap)
   if(DEMLAB_UNIT_GAP_TESTS)
     demlab_add_test(unit_gap SOURCES ${DEMLAB_UNIT_GAP_TESTS} LIBS demlab_gap LABELS unit)
   endif()
+  file(GLOB DEMLAB_UNIT_GAP_LIBRARY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/gap_library/*_test.cpp)
+  demlab_add_test(unit_gap_library SOURCES ${DEMLAB_UNIT_GAP_LIBRARY_TESTS} LIBS demlab_gap_library LABELS unit)
 endif()
 
 # Integration: the real demlab binary, run as a user runs it.

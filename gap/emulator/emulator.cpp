@@ -81,7 +81,7 @@ Emulator::Emulator(const std::vector<Candidate>& catalogue, const std::vector<Sa
 }
 
 Prediction Emulator::baseline() const {
-  return {base_mean_, base_cov_, base_cov_ / n0_};
+  return {base_mean_, base_cov_, base_cov_ / n0_, n0_ - 1};
 }
 
 std::vector<double> Emulator::nodes(std::size_t c) const {
@@ -114,6 +114,9 @@ Prediction Emulator::at(std::size_t c, double eta) const {
   p.mean = base_mean_ + pchip(x, d, e);
   p.packing = (1 - w) * nd[lo].packing + w * nd[hi].packing;
   p.emulator = base_cov_ / n0_ + (1 - w) * nd[lo].d_cov / nd[lo].seeds + w * nd[hi].d_cov / nd[hi].seeds;
+  // the fewer seeds of the two nodes (a node with one seed borrows the baseline's estimate)
+  const auto dof = [&](const Node& k) { return k.seeds >= 2 ? k.seeds - 1 : n0_ - 1; };
+  p.packing_dof = std::min(dof(nd[lo]), dof(nd[hi]));
   return p;
 }
 

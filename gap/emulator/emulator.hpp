@@ -33,6 +33,7 @@ struct Prediction {
   Eigen::VectorXd mean;       // the seed mean of the rows
   Eigen::MatrixXd packing;    // the covariance of one packing's rows about it
   Eigen::MatrixXd emulator;   // the covariance of the mean itself (finitely many seeds)
+  int packing_dof = 0;        // the degrees of freedom the packing covariance was estimated with (seeds - 1)
 };
 
 class Emulator {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
+
 namespace demlab::gap::emulator {
 
 Shrunk shrunk_covariance(const std::vector<Eigen::VectorXd>& samples) {
@@ -18,27 +20,33 @@ Shrunk shrunk_covariance(const std::vector<Eigen::VectorXd>& samples) {
   const double kk = static_cast<double>(k);
   const Eigen::MatrixXd c = x.rowwise() - x.colwise().mean();
   const Eigen::VectorXd sd = (c.colwise().squaredNorm() / (kk - 1)).cwiseSqrt().transpose();
-  // standardised samples; a row that does not vary stays 0
-  Eigen::MatrixXd z = c;
-  for (Eigen::Index i = 0; i < n; ++i) z.col(i) = sd[i] > 0 ? Eigen::VectorXd(c.col(i) / sd[i]) : Eigen::VectorXd::Zero(c.rows());
-  // r_ij = k/(k-1) mean_s w_sij, Var(r_ij) = k/(k-1)^3 sum_s (w_sij - mean w_ij)^2, with w_sij = z_si z_sj
-  double num = 0, den = 0;
-  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(n, n);
+  // the rows that vary, standardised
+  std::vector<Eigen::Index> live;
   for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < i; ++j) {
-      const Eigen::ArrayXd w = z.col(i).array() * z.col(j).array();
-      const double wbar = w.mean();
-      r(i, j) = r(j, i) = kk / (kk - 1) * wbar;
-      num += kk / std::pow(kk - 1, 3) * (w - wbar).square().sum();
-      den += r(i, j) * r(i, j);
-    }
+    if (sd[i] > 0) live.push_back(i);
+  const Eigen::Index m = static_cast<Eigen::Index>(live.size());
   Shrunk out;
-  out.lambda = den > 0 ? std::clamp(num / den, 0.0, 1.0) : 1.0;
   out.cov = Eigen::MatrixXd::Zero(n, n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    out.cov(i, i) = sd[i] * sd[i];
-    for (Eigen::Index j = 0; j < i; ++j) out.cov(i, j) = out.cov(j, i) = (1 - out.lambda) * r(i, j) * sd[i] * sd[j];
+  if (m == 0) return out;
+  Eigen::MatrixXd z(static_cast<Eigen::Index>(k), m);
+  for (Eigen::Index j = 0; j < m; ++j) z.col(j) = c.col(live[static_cast<std::size_t>(j)]) / sd[live[static_cast<std::size_t>(j)]];
+  const Eigen::MatrixXd r = z.transpose() * z / (kk - 1);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(r);
+  const double edge = std::pow(1 + std::sqrt(static_cast<double>(m) / kk), 2);
+  Eigen::MatrixXd low = Eigen::MatrixXd::Zero(m, m);
+  for (Eigen::Index e = m - 1; e >= 0 && out.factors < kMaxFactors; --e) {   // eigenvalues ascend
+    if (eig.eigenvalues()[e] <= edge) break;
+    low += eig.eigenvalues()[e] * eig.eigenvectors().col(e) * eig.eigenvectors().col(e).transpose();
+    ++out.factors;
   }
+  // the modes' correlation, and on the diagonal the row's whole variance (1): the rest is its own
+  Eigen::MatrixXd rs = low;
+  rs.diagonal().setOnes();
+  for (Eigen::Index a = 0; a < m; ++a)
+    for (Eigen::Index b = 0; b < m; ++b) {
+      const Eigen::Index i = live[static_cast<std::size_t>(a)], j = live[static_cast<std::size_t>(b)];
+      out.cov(i, j) = rs(a, b) * sd[i] * sd[j];
+    }
   return out;
 }
 

@@ -64,10 +64,11 @@ CandidateFit fit_candidate(const emulator::Emulator& emu, std::size_t c, const O
   f.best = f.grid[i];
   std::tie(f.lo, f.hi) = interval_of(f.grid, f.loglik, lv.interval);
   const emulator::Prediction p = emu.at(c, f.best);
-  const Likelihood fit = likelihood(p, obs, true);
-  f.chi2_fit = fit.chi2;
-  f.dof_fit = std::max<long>(1, fit.rows - 1);
-  f.p_fit = chi2_sf(f.chi2_fit, static_cast<int>(f.dof_fit));
+  f.chi2_fit = likelihood(p, obs, true).chi2;
+  const Likelihood all = likelihood(p, obs, false);
+  f.chi2_all = all.chi2;
+  f.dof_all = std::max<long>(1, all.rows - 1);
+  f.p_all = chi2_sf(f.chi2_all, static_cast<int>(f.dof_all));
   f.chi2_heldout = likelihood(p, obs, false, true).chi2;
   const double room = lv.edge_fraction * (b - a);
   const auto far = [&](double end) { return std::fabs(end - cand.baseline) > room; };
@@ -91,46 +92,92 @@ std::string separating(const emulator::Prediction& p, const emulator::Prediction
 
 }  // namespace
 
+// The scale of the packing covariance is itself estimated, from packing_dof + 1 seeds: its inverse is
+// chi2(nu) / nu distributed about the true one. The likelihood is averaged over that scale (kScales
+// equal-probability quantiles of nu / chi2(nu)), so a packing that departs along a mode the few seeds
+// underrate is not taken for a candidate that moves the rows the same way.
+constexpr int kScales = 8;
+
+const std::vector<double>& packing_scales(int nu) {
+  static std::map<int, std::vector<double>> cache;
+  auto it = cache.find(nu);
+  if (it != cache.end()) return it->second;
+  std::vector<double> s;
+  for (int i = 0; i < kScales; ++i) {
+    const double q = (i + 0.5) / kScales;   // P(chi2 > x) = q
+    double lo = 0, hi = 10.0 * nu + 100;
+    for (int it2 = 0; it2 < 200; ++it2) {
+      const double mid = 0.5 * (lo + hi);
+      (chi2_sf(mid, nu) > q ? lo : hi) = mid;
+    }
+    s.push_back(nu / (0.5 * (lo + hi)));
+  }
+  return cache[nu] = s;
+}
+
 Likelihood likelihood(const emulator::Prediction& p, const Observed& obs, bool fitted_only, bool held_out_only) {
   const Eigen::Index n = obs.y.size();
   std::vector<Eigen::Index> rows;
   for (Eigen::Index k = 0; k < n; ++k)
     if (k != obs.failure_row && counts(obs, k, fitted_only, held_out_only)) rows.push_back(k);
-  Likelihood out;
   const Eigen::Index m = static_cast<Eigen::Index>(rows.size());
-  if (m > 0) {
-    Eigen::MatrixXd c(m, m);
-    Eigen::VectorXd r(m);
-    for (Eigen::Index i = 0; i < m; ++i) {
-      r[i] = obs.y[rows[static_cast<std::size_t>(i)]] - p.mean[rows[static_cast<std::size_t>(i)]];
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const Eigen::Index a = rows[static_cast<std::size_t>(i)], b = rows[static_cast<std::size_t>(j)];
-        c(i, j) = p.packing(a, b) + p.emulator(a, b) + (a == b ? obs.rest_var[a] : 0.0);
-      }
+  Eigen::MatrixXd pack(m, m), fixed(m, m);
+  Eigen::VectorXd r(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const Eigen::Index a = rows[static_cast<std::size_t>(i)];
+    r[i] = obs.y[a] - p.mean[a];
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const Eigen::Index b = rows[static_cast<std::size_t>(j)];
+      pack(i, j) = p.packing(a, b);
+      fixed(i, j) = p.emulator(a, b) + (a == b ? obs.rest_var[a] : 0.0);
     }
-    const Eigen::LLT<Eigen::MatrixXd> llt(c);
-    const Eigen::VectorXd w = llt.matrixL().solve(r);
-    out.chi2 = w.squaredNorm();
-    double logdet = 0;
-    for (Eigen::Index i = 0; i < m; ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
-    out.loglik = -0.5 * (out.chi2 + logdet + static_cast<double>(m) * kLog2Pi);
-    out.rows = m;
   }
   const Eigen::Index f = obs.failure_row;
-  if (f >= 0 && counts(obs, f, fitted_only, held_out_only)) {
-    const double mu = p.mean[f], sd = std::sqrt(p.packing(f, f) + p.emulator(f, f) + obs.rest_var[f]);
-    double prob = 0, z = 0;
-    if (obs.failure.detected) {
-      prob = normal_cdf((obs.failure.max_kPa - mu) / sd) - normal_cdf((obs.failure.min_kPa - mu) / sd);
-      z = (0.5 * (obs.failure.min_kPa + obs.failure.max_kPa) - mu) / sd;
-    } else {
-      prob = 1 - normal_cdf((obs.max_load_kPa - mu) / sd);
-      z = std::max(0.0, obs.max_load_kPa - mu) / sd;
+  const bool with_failure = f >= 0 && counts(obs, f, fitted_only, held_out_only);
+  // the Gaussian rows' log density and chi2, and the failure row's log probability and z, at packing scale s
+  const auto at_scale = [&](double s, double& chi2) {
+    double ll = 0;
+    chi2 = 0;
+    if (m > 0) {
+      const Eigen::LLT<Eigen::MatrixXd> llt(s * pack + fixed);
+      const Eigen::VectorXd w = llt.matrixL().solve(r);
+      chi2 = w.squaredNorm();
+      double logdet = 0;
+      for (Eigen::Index i = 0; i < m; ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
+      ll = -0.5 * (chi2 + logdet + static_cast<double>(m) * kLog2Pi);
     }
-    out.loglik += std::log(std::max(prob, 1e-300));
-    out.chi2 += z * z;
-    ++out.rows;
+    if (with_failure) {
+      const double mu = p.mean[f], sd = std::sqrt(s * p.packing(f, f) + p.emulator(f, f) + obs.rest_var[f]);
+      double prob = 0, z = 0;
+      if (obs.failure.detected) {
+        prob = normal_cdf((obs.failure.max_kPa - mu) / sd) - normal_cdf((obs.failure.min_kPa - mu) / sd);
+        z = (0.5 * (obs.failure.min_kPa + obs.failure.max_kPa) - mu) / sd;
+      } else {
+        prob = 1 - normal_cdf((obs.max_load_kPa - mu) / sd);
+        z = std::max(0.0, obs.max_load_kPa - mu) / sd;
+      }
+      ll += std::log(std::max(prob, 1e-300));
+      chi2 += z * z;
+    }
+    return ll;
+  };
+  Likelihood out;
+  out.rows = m + (with_failure ? 1 : 0);
+  at_scale(1.0, out.chi2);   // the fit test's chi2: at the estimated scale
+  if (p.packing_dof < 1) {
+    double c = 0;
+    out.loglik = at_scale(1.0, c);
+    return out;
   }
+  std::vector<double> ll;
+  for (double s : packing_scales(p.packing_dof)) {
+    double c = 0;
+    ll.push_back(at_scale(s, c));
+  }
+  const double top = *std::max_element(ll.begin(), ll.end());
+  double sum = 0;
+  for (double v : ll) sum += std::exp(v - top);
+  out.loglik = top + std::log(sum / static_cast<double>(ll.size()));
   return out;
 }
 
@@ -141,7 +188,10 @@ Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels
   r.log_evidence_none = l0.loglik;
   r.chi2_fit_none = l0.chi2;
   r.n_fit = l0.rows;
-  r.p_fit_none = chi2_sf(l0.chi2, static_cast<int>(std::max<long>(1, l0.rows)));
+  const Likelihood a0 = likelihood(base, obs, false);
+  r.chi2_all_none = a0.chi2;
+  r.n_all = a0.rows;
+  r.p_all_none = chi2_sf(a0.chi2, static_cast<int>(std::max<long>(1, a0.rows)));
   const Likelihood h0 = likelihood(base, obs, false, true);
   r.chi2_heldout_none = h0.chi2;
   r.n_heldout = h0.rows;
@@ -165,26 +215,26 @@ Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels
   r.gap_after = r.gap_before;
   r.chi2_heldout_after = r.chi2_heldout_none;
   if (r.cands.empty()) {
-    r.verdict = r.p_fit_none >= lv.fit_alpha ? "none" : "unexplained";
+    r.verdict = r.p_all_none >= lv.fit_alpha ? "none" : "unexplained";
     r.reason = "the library has no candidate runs";
     return r;
   }
   const CandidateFit& best = r.cands.front();
   char why[320];
   if (best.log_evidence - r.log_evidence_none < log_ratio) {
-    r.verdict = r.p_fit_none >= lv.fit_alpha ? "none" : "unexplained";
-    std::snprintf(why, sizeof why, "no candidate's evidence reaches %g x the baseline's (best: %s, 10^%.2f x); the baseline's fitted rows %s the noise (chi2 %.1f on %ld rows, p %.2g)",
+    r.verdict = r.p_all_none >= lv.fit_alpha ? "none" : "unexplained";
+    std::snprintf(why, sizeof why, "no candidate's evidence reaches %g x the baseline's (best: %s, 10^%.2f x); the baseline's rows %s the noise (chi2 %.1f on %ld rows, p %.2g)",
                   lv.evidence_ratio, best.name.c_str(), (best.log_evidence - r.log_evidence_none) / std::log(10.0), r.verdict == "none" ? "are within" : "lie outside",
-                  r.chi2_fit_none, r.n_fit, r.p_fit_none);
+                  r.chi2_all_none, r.n_all, r.p_all_none);
     r.reason = why;
     return r;
   }
   r.gap_after = excess_rms_z(best.chi2_heldout, r.n_heldout);
   r.chi2_heldout_after = best.chi2_heldout;
-  if (best.p_fit < lv.fit_alpha) {
+  if (best.p_all < lv.fit_alpha) {
     r.verdict = "unexplained";
-    std::snprintf(why, sizeof why, "the best candidate, %s, leaves its fitted rows outside the noise (chi2 %.1f on %ld dof, p %.2g < %g)", best.name.c_str(),
-                  best.chi2_fit, best.dof_fit, best.p_fit, lv.fit_alpha);
+    std::snprintf(why, sizeof why, "the best candidate, %s, leaves the rows outside the noise (chi2 %.1f on %ld dof, p %.2g < %g)", best.name.c_str(),
+                  best.chi2_all, best.dof_all, best.p_all, lv.fit_alpha);
     r.reason = why;
     return r;
   }
@@ -197,7 +247,7 @@ Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels
   r.rivals = {best.name};
   for (std::size_t k = 1; k < r.cands.size(); ++k) {
     const CandidateFit& c = r.cands[k];
-    if (best.log_evidence - c.log_evidence < log_ratio && c.p_fit >= lv.fit_alpha && !c.at_edge) r.rivals.push_back(c.name);
+    if (best.log_evidence - c.log_evidence < log_ratio && c.p_all >= lv.fit_alpha && !c.at_edge) r.rivals.push_back(c.name);
   }
   if (r.rivals.size() > 1) {
     r.verdict = "ambiguous";
@@ -210,9 +260,9 @@ Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels
   }
   r.rivals.clear();
   r.verdict = best.name;
-  std::snprintf(why, sizeof why, "%s's evidence is 10^%.2f x the baseline's and 10^%.2f x the next candidate's; its fitted rows are within the noise (p %.2g)",
+  std::snprintf(why, sizeof why, "%s's evidence is 10^%.2f x the baseline's and 10^%.2f x the next candidate's; its rows are within the noise (p %.2g)",
                 best.name.c_str(), (best.log_evidence - r.log_evidence_none) / std::log(10.0),
-                r.cands.size() > 1 ? (best.log_evidence - r.cands[1].log_evidence) / std::log(10.0) : INFINITY, best.p_fit);
+                r.cands.size() > 1 ? (best.log_evidence - r.cands[1].log_evidence) / std::log(10.0) : INFINITY, best.p_all);
   r.reason = why;
   return r;
 }

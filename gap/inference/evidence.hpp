@@ -18,7 +18,7 @@ namespace demlab::gap::inference {
 // The decision levels, fixed before any scoring (docs/gap-library.md).
 struct Levels {
   double evidence_ratio = 10;    // Jeffreys' "strong": a candidate is named over `none`, and over a rival, only above it
-  double fit_alpha = 1e-3;       // a model whose fitted rows lie outside the noise at this level does not explain them
+  double fit_alpha = 1e-3;       // a model whose rows (fitted and held out) lie outside the noise at this level does not explain them
   double edge_fraction = 0.01;   // a best magnitude within this share of the span from its far end is pinned to the range
   double interval = 0.90;        // the magnitude's equal-tailed posterior interval
   int grid = 401;                // magnitudes the likelihood is evaluated at, across each candidate's span
@@ -41,8 +41,9 @@ struct CandidateFit {
   double log_evidence = 0;   // log of the mean likelihood over the span
   double posterior = 0;
   double best = 0, lo = 0, hi = 0;   // the likelihood's maximum and the interval
-  double chi2_fit = 0, p_fit = 1;    // at the best magnitude, on the fitted rows (dof: rows - 1)
-  long dof_fit = 0;
+  double chi2_fit = 0;               // at the best magnitude, on the fitted rows
+  double chi2_all = 0, p_all = 1;    // and on every row, the fit test (dof: rows - 1)
+  long dof_all = 0;
   double chi2_heldout = 0;
   bool at_edge = false;
   std::vector<double> grid, loglik;  // the profile, for the report
@@ -50,8 +51,9 @@ struct CandidateFit {
 
 struct Result {
   double log_evidence_none = 0, posterior_none = 0;
-  double chi2_fit_none = 0, p_fit_none = 1, chi2_heldout_none = 0;
-  long n_fit = 0, n_heldout = 0;
+  double chi2_fit_none = 0, chi2_heldout_none = 0;
+  double chi2_all_none = 0, p_all_none = 1;   // the baseline's fit test on every row (dof: rows)
+  long n_fit = 0, n_heldout = 0, n_all = 0;
   std::vector<CandidateFit> cands;   // by evidence, highest first
   std::string verdict = "none";      // a candidate's name, "ambiguous", "none" or "unexplained"
   std::vector<std::string> rivals;   // ambiguous: the best and those within the evidence ratio of it

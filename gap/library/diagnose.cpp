@@ -98,9 +98,10 @@ void write_library_gap_json(const fs::path& out, const Library& lib, const Obser
   j.field("evidence_ratio", lv.evidence_ratio).field("fit_alpha", lv.fit_alpha).field("edge_fraction", lv.edge_fraction).field("interval", lv.interval);
   j.end_object();
   j.key("where").begin_object();
-  j.field("fit_chi2", r.chi2_fit_none).field("fit_rows", r.n_fit).field("fit_p_value", r.p_fit_none);
+  j.field("fit_chi2", r.chi2_fit_none).field("fit_rows", r.n_fit);
+  j.field("chi2", r.chi2_all_none).field("rows", r.n_all).field("p_value", r.p_all_none);
   j.field("heldout_chi2", r.chi2_heldout_none).field("heldout_rows", r.n_heldout);
-  j.field("within_noise", r.p_fit_none >= lv.fit_alpha);
+  j.field("within_noise", r.p_all_none >= lv.fit_alpha);
   j.key("rows").begin_array();
   for (std::size_t k = 0; k < d.features.size(); ++k) {
     const Feature& f = d.features[k];
@@ -119,7 +120,7 @@ void write_library_gap_json(const fs::path& out, const Library& lib, const Obser
     j.field("log_evidence_vs_none", c.log_evidence - r.log_evidence_none).field("posterior", c.posterior);
     j.key("parameters").begin_object().field("magnitude", c.best).end_object();
     j.key("interval").begin_array().value(c.lo).value(c.hi).end_array();
-    j.field("fit_chi2", c.chi2_fit).field("fit_dof", c.dof_fit).field("fit_p_value", c.p_fit).field("heldout_chi2", c.chi2_heldout);
+    j.field("fit_chi2", c.chi2_fit).field("chi2", c.chi2_all).field("dof", c.dof_all).field("p_value", c.p_all).field("heldout_chi2", c.chi2_heldout);
     j.field("heldout_error", excess_rms_z(c.chi2_heldout, r.n_heldout)).field("at_range_end", c.at_edge);
     j.key("profile").begin_object();
     j.key("magnitude").begin_array();
@@ -171,13 +172,13 @@ int run_library_diagnosis(const fs::path& lib_dir, const std::string& observed, 
   const inference::Result& r = d.result;
   std::printf("demlab gap: %s against the library %s (%zu runs, %s), %zu rows (%ld fitted, %ld held out), %.2f s, no DEM run\n", observed.c_str(),
               lib_dir.string().c_str(), lib.runs.size(), lib.manifest.fingerprint.c_str(), d.features.size(), r.n_fit, r.n_heldout, d.seconds);
-  std::printf("  baseline: fitted rows chi2 %.1f on %ld (p %.2g), held-out chi2 %.1f on %ld\n", r.chi2_fit_none, r.n_fit, r.p_fit_none, r.chi2_heldout_none,
-              r.n_heldout);
-  std::printf("  %-20s %12s %9s %12s %24s %9s\n", "candidate", "log10 B", "posterior", "magnitude", "90% interval", "fit p");
+  std::printf("  baseline: chi2 %.1f on %ld rows (p %.2g); fitted rows %.1f on %ld, held-out %.1f on %ld\n", r.chi2_all_none, r.n_all, r.p_all_none,
+              r.chi2_fit_none, r.n_fit, r.chi2_heldout_none, r.n_heldout);
+  std::printf("  %-20s %12s %9s %12s %24s %9s\n", "candidate", "log10 B", "posterior", "magnitude", "90% interval", "p (rows)");
   std::printf("  %-20s %12s %9.3f\n", "none", "0", r.posterior_none);
   for (const auto& c : r.cands)
     std::printf("  %-20s %12.2f %9.3f %12.4g %11.4g - %-11.4g %9.2g%s\n", c.name.c_str(), (c.log_evidence - r.log_evidence_none) / std::log(10.0), c.posterior, c.best,
-                c.lo, c.hi, c.p_fit, c.at_edge ? "  (range end)" : "");
+                c.lo, c.hi, c.p_all, c.at_edge ? "  (range end)" : "");
   std::printf("verdict: %s\n  %s\n", r.verdict.c_str(), r.reason.c_str());
   std::printf("wrote %s/gap.json, predictions.csv\n", out.string().c_str());
   return 0;

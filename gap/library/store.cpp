@@ -1,5 +1,6 @@
 #include "library/store.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -105,7 +106,8 @@ void export_run(const fs::path& lib, const std::string& id, const Point& p, cons
   fs::create_directories(d);
   write_atomic(d / "load_settlement.csv", read_file(run_dir / "load_settlement.csv"));
   write_atomic(d / "summary.json", read_file(run_dir / "summary.json"));
-  write_course_csv(d / "hold_course.csv", r.curve);
+  if (std::any_of(r.curve.course.begin(), r.curve.course.end(), [](const HoldCourse& h) { return !h.time_s.empty(); }))
+    write_course_csv(d / "hold_course.csv", r.curve);
   json j;
   j["candidate"] = p.candidate;
   j["direction"] = p.direction;

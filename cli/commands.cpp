@@ -93,6 +93,9 @@ std::vector<CommandSpec> make_specs() {
         kJobs, kThreads, kExecutor, kPartition, kRetries,
         {"--cache", "DIR", "the runs' case folders (default LIB/cache; not part of the library)"}}},
       {"demlab gap library info", "demlab gap library info LIB", "what a response library covers: scenario, physics, seeds, load cap, magnitudes, cost", {}},
+      {"demlab gap library validate", "demlab gap library validate LIB [--out FILE]",
+       "every library run diagnosed without its seed, and without its candidate: confusion, magnitude errors, interval coverage (validation.json)",
+       {{"--out", "FILE", "where validation.json goes (default LIB/validation.json)"}}},
       {"demlab gap fields", "demlab gap fields RUN_DIR --loads P1,P2,... [--cell-mm C] [--sigma S] [--fringe-kPa F|auto] [--pixel-mm P] --out FILE.h5",
        "field observations (fields.h5: the DIC-like maximum shear strain, the chain statistics and, with --fringe-kPa, a synthetic "
        "photoelastic image at the given loads) from a demlab results folder",

@@ -15,6 +15,7 @@
 #include "driver/selftest.hpp"
 #include "library/build.hpp"
 #include "library/diagnose.hpp"
+#include "library/validate.hpp"
 #include "util/errors.hpp"
 #include "util/files.hpp"
 
@@ -235,7 +236,7 @@ int cmd_gap_observations(const Args& a) {
 
 // `demlab gap library build|info`
 int cmd_gap_library(const Args& a, const std::string& self) {
-  if (a.positional_count() < 2) throw InputError("demlab gap library: needs build or info");
+  if (a.positional_count() < 2) throw InputError("demlab gap library: needs build, info or validate");
   const std::string sub = a.positional(1, "build|info");
   if (sub == "info") {
     if (a.positional_count() < 3) throw InputError("demlab gap library info: needs LIB, a library folder");
@@ -243,7 +244,14 @@ int cmd_gap_library(const Args& a, const std::string& self) {
     a.reject_unknown();
     return gap::library::print_library_info(lib);
   }
-  if (sub != "build") throw InputError("demlab gap library: unknown subcommand '" + sub + "'; use build or info");
+  if (sub == "validate") {
+    if (a.positional_count() < 3) throw InputError("demlab gap library validate: needs LIB, a library folder");
+    const std::string lib = a.positional(2, "LIB");
+    const std::string out = a.option("--out", "");
+    a.reject_unknown();
+    return gap::library::run_validation(lib, out);
+  }
+  if (sub != "build") throw InputError("demlab gap library: unknown subcommand '" + sub + "'; use build, info or validate");
   gap::library::BuildOptions o;
   o.scenario_path = a.option("--scenario", "");
   if (o.scenario_path.empty()) throw InputError("demlab gap library build: --scenario BASE.toml is required");

@@ -48,6 +48,8 @@ std::pair<double, double> interval_of(const std::vector<double>& x, const std::v
   return {at(tail), at(1 - tail)};
 }
 
+}  // namespace
+
 CandidateFit fit_candidate(const emulator::Emulator& emu, std::size_t c, const Observed& obs, const Levels& lv) {
   CandidateFit f;
   const Candidate& cand = emu.candidates()[c];
@@ -68,13 +70,31 @@ CandidateFit fit_candidate(const emulator::Emulator& emu, std::size_t c, const O
   const Likelihood all = likelihood(p, obs, false);
   f.chi2_all = all.chi2;
   f.dof_all = std::max<long>(1, all.rows - 1);
-  f.p_all = chi2_sf(f.chi2_all, static_cast<int>(f.dof_all));
+  f.p_all = all.p_value(f.dof_all);
   f.chi2_heldout = likelihood(p, obs, false, true).chi2;
   const double room = lv.edge_fraction * (b - a);
   const auto far = [&](double end) { return std::fabs(end - cand.baseline) > room; };
   f.at_edge = (far(a) && f.best - a <= room) || (far(b) && b - f.best <= room);
   return f;
 }
+
+bool detectable(const emulator::Emulator& emu, std::size_t c, double eta, const Observed& obs, double step_kPa, const Levels& lv) {
+  Observed x = obs;
+  const emulator::Prediction p = emu.at(c, eta);
+  x.y = p.mean;
+  if (x.failure_row >= 0) {
+    const double m = p.mean[x.failure_row];
+    x.failure = {true, true, m - 0.5 * step_kPa, m + 0.5 * step_kPa};
+  }
+  const double L = fit_candidate(emu, c, x, lv).log_evidence - likelihood(emu.baseline(), x, true).loglik;
+  // a shift whose noise-free log evidence ratio is L gives noisy observations a log ratio that
+  // scatters with variance about 2 L (a chi2 difference); 9 in 10 of them reach the ratio when
+  // L - z_0.9 sqrt(2 L) >= log K
+  constexpr double kZ90 = 1.2815515655446004;
+  return L > 0 && L - kZ90 * std::sqrt(2 * L) >= std::log(lv.evidence_ratio);
+}
+
+namespace {
 
 // the observable whose rows the two predictions differ most on, in units of the rows' noise
 std::string separating(const emulator::Prediction& p, const emulator::Prediction& q, const Observed& obs) {
@@ -113,6 +133,14 @@ const std::vector<double>& packing_scales(int nu) {
     s.push_back(nu / (0.5 * (lo + hi)));
   }
   return cache[nu] = s;
+}
+
+double Likelihood::p_value(long dof) const {
+  const int k = static_cast<int>(std::max<long>(1, dof));
+  if (chi2_at_scales.empty()) return chi2_sf(chi2, k);
+  double p = 0;
+  for (double c : chi2_at_scales) p += chi2_sf(c, k);
+  return p / static_cast<double>(chi2_at_scales.size());
 }
 
 Likelihood likelihood(const emulator::Prediction& p, const Observed& obs, bool fitted_only, bool held_out_only) {
@@ -173,6 +201,7 @@ Likelihood likelihood(const emulator::Prediction& p, const Observed& obs, bool f
   for (double s : packing_scales(p.packing_dof)) {
     double c = 0;
     ll.push_back(at_scale(s, c));
+    out.chi2_at_scales.push_back(c);
   }
   const double top = *std::max_element(ll.begin(), ll.end());
   double sum = 0;
@@ -191,7 +220,7 @@ Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels
   const Likelihood a0 = likelihood(base, obs, false);
   r.chi2_all_none = a0.chi2;
   r.n_all = a0.rows;
-  r.p_all_none = chi2_sf(a0.chi2, static_cast<int>(std::max<long>(1, a0.rows)));
+  r.p_all_none = a0.p_value(a0.rows);
   const Likelihood h0 = likelihood(base, obs, false, true);
   r.chi2_heldout_none = h0.chi2;
   r.n_heldout = h0.rows;

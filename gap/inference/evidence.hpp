@@ -65,6 +65,16 @@ struct Result {
 
 Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels& lv = {});
 
+// One candidate's fit (an index into emu.candidates()): its profile, evidence, magnitude and interval.
+CandidateFit fit_candidate(const emulator::Emulator& emu, std::size_t c, const Observed& obs, const Levels& lv = {});
+
+// Whether candidate c at magnitude eta is told from the baseline on these rows 9 times in 10: the
+// noise-free observation (the emulator's mean at eta; its failure within half a ladder step `step_kPa`
+// of the mean's) gives c a log evidence ratio L over `none` with L - 1.28 sqrt(2 L) >= log K, since a
+// noisy observation's log ratio scatters about L with variance about 2 L. The detection limit of a
+// direction is the smallest change from the baseline value at which it is.
+bool detectable(const emulator::Emulator& emu, std::size_t c, double eta, const Observed& obs, double step_kPa, const Levels& lv = {});
+
 // The log-likelihood of the observed rows (fitted ones when `fitted_only`) under a prediction; the
 // Gaussian rows with the packing, emulator and observation's covariance, the failure interval by the
 // probability the predicted failure load falls in it. chi2 is the Gaussian part's r^T C^-1 r plus the
@@ -72,6 +82,10 @@ Result diagnose(const emulator::Emulator& emu, const Observed& obs, const Levels
 struct Likelihood {
   double loglik = 0, chi2 = 0;
   long rows = 0;
+  std::vector<double> chi2_at_scales;   // chi2 at each packing scale the likelihood averages over
+  // the fit test's p-value on `dof` degrees of freedom, averaged over the packing scale as the
+  // likelihood is (the noise's scale is itself estimated from few seeds)
+  double p_value(long dof) const;
 };
 Likelihood likelihood(const emulator::Prediction& p, const Observed& obs, bool fitted_only, bool held_out_only = false);
 

@@ -14,13 +14,20 @@ namespace demlab::gap::library {
 
 namespace fs = std::filesystem;
 
-Diagnosis diagnose(const Library& lib, const Observations& obs, const Holdout& h, const inference::Levels& lv, const std::set<int>& leave_out) {
+emulator::Emulator emulator_for(const Library& lib, const std::vector<Feature>& features, double first_load_kPa, const Selection& sel) {
+  std::vector<Candidate> cat;
+  for (const auto& c : lib.catalogue)
+    if (c.name != sel.candidate_out) cat.push_back(c);
+  return emulator::Emulator(cat, samples_for(lib, features, first_load_kPa, sel.seeds_out));
+}
+
+Diagnosis diagnose(const Library& lib, const Observations& obs, const Holdout& h, const inference::Levels& lv, const Selection& sel) {
   const auto t0 = std::chrono::steady_clock::now();
   check_protocol(lib, obs);
   Diagnosis d;
   d.features = make_features(obs, h);
   const double p0 = obs.curve.load_kPa.front();
-  const emulator::Emulator emu(lib.catalogue, samples_for(lib, d.features, p0, leave_out));
+  const emulator::Emulator emu = emulator_for(lib, d.features, p0, sel);
   d.observed = observed_rows(lib, d.features, obs);
   d.result = inference::diagnose(emu, d.observed, lv);
   d.candidates = emu.candidates();

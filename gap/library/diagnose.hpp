@@ -24,8 +24,16 @@ struct Diagnosis {
   double seconds = 0;
 };
 
-// The whole diagnosis of `obs` against `lib` (seeds in `leave_out` not used).
-Diagnosis diagnose(const Library& lib, const Observations& obs, const Holdout& h, const inference::Levels& lv = {}, const std::set<int>& leave_out = {});
+// What of the library a diagnosis may use: validation leaves a seed, or a candidate, out.
+struct Selection {
+  std::set<int> seeds_out;
+  std::string candidate_out;
+};
+
+// The whole diagnosis of `obs` against `lib`.
+Diagnosis diagnose(const Library& lib, const Observations& obs, const Holdout& h, const inference::Levels& lv = {}, const Selection& sel = {});
+// The emulator of `lib` for the rows `features` of an observation starting at `first_load_kPa`.
+emulator::Emulator emulator_for(const Library& lib, const std::vector<Feature>& features, double first_load_kPa, const Selection& sel = {});
 
 void write_library_gap_json(const std::filesystem::path& out, const Library& lib, const Observations& obs, const std::string& holdout_spec,
                             const Diagnosis& d);

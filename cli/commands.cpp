@@ -44,6 +44,7 @@ std::vector<OptionSpec> selftest_options() {
       {"--field-noise", "S", "relative noise of the field observations (default 0.05)"},
       {"--hold-course", "E", "give each observation its hold courses, each reading with this error [mm]"},
       {"--no-truth", "", "skip judging each hidden truth itself"},
+      {"--library", "LIB", "draw the hidden causes off the library's grid on fresh seeds and diagnose them against it (docs/gap-library.md)"},
   };
   o.insert(o.end(), own.begin(), own.end());
   return o;

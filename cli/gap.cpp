@@ -15,6 +15,7 @@
 #include "driver/selftest.hpp"
 #include "library/build.hpp"
 #include "library/diagnose.hpp"
+#include "library/selftest.hpp"
 #include "library/validate.hpp"
 #include "util/errors.hpp"
 #include "util/files.hpp"
@@ -122,6 +123,18 @@ ExecConfig exec_config(const Args& a, const std::string& self) {
 }
 
 int cmd_gap_selftest(const Args& a, const std::string& self) {
+  if (a.has("--library")) {
+    gap::library::SelftestOptions o;
+    o.library = a.option("--library", "");
+    o.out = a.option("--out", "results/gap-selftest");
+    o.cache = a.option("--cache", "");
+    o.seed = a.integer("--seed", 1);
+    o.trials = static_cast<int>(a.integer("--trials", 20));
+    o.exec = exec_config(a, self);
+    o.exec.job_name = "gap-selftest";
+    a.reject_unknown();
+    return gap::library::run_library_selftest(o);
+  }
   Settings st = read_settings(a, "none");
   if (st.cap_spec == "auto")
     throw InputError("demlab gap selftest: --max-kPa auto would give every trial its own runs; give a load in kPa (the trials share their baseline and screening runs)");

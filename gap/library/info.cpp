@@ -1,12 +1,59 @@
+#include <cmath>
 #include <cstdio>
 #include <map>
 
 #include "core/physics.hpp"
 #include "library/build.hpp"
 #include "library/plan.hpp"
+#include "library/diagnose.hpp"
+#include "library/observe.hpp"
 #include "library/store.hpp"
+#include "library/validate.hpp"
 
 namespace demlab::gap::library {
+
+namespace {
+
+// Each candidate direction's detection limit (inference::detectable) on the rows of the baseline's
+// first packing read as an observation: the smallest change from the baseline value that is
+// detectable, by bisection between the baseline and the span's end (detectability grows with the
+// change wherever the response is monotone).
+void print_detection_limits(const Library& L) {
+  const LibraryRun* base = nullptr;
+  for (const auto& r : L.runs)
+    if (r.point.is_baseline() && (!base || r.point.seed < base->point.seed)) base = &r;
+  if (!base || L.manifest.cap_kPa <= 0) return;
+  const Observations obs = as_observation(base->result, base->id);
+  const std::vector<Feature> f = make_features(obs, Holdout{});
+  const emulator::Emulator emu = emulator_for(L, f, obs.curve.load_kPa.front());
+  if (emu.candidates().empty()) return;
+  const inference::Observed o = observed_rows(L, f, obs);
+  std::printf("  detection limits on the rows of the baseline's seed %d (9 in 10 told from the baseline at evidence ratio 10):\n", base->point.seed);
+  for (std::size_t c = 0; c < emu.candidates().size(); ++c) {
+    const Candidate& k = emu.candidates()[c];
+    const auto [a, b] = emu.span(c);
+    std::string line;
+    for (const double end : {b, a}) {
+      if (std::fabs(end - k.baseline) <= 1e-12 * std::max(1.0, std::fabs(end))) continue;
+      const auto det = [&](double x) { return inference::detectable(emu, c, x, o, L.base.loading.coarse_step_kPa); };
+      char buf[96];
+      if (!det(end)) {
+        std::snprintf(buf, sizeof buf, "%snot detectable up to %.4g", line.empty() ? "" : "; ", end);
+      } else {
+        double near = k.baseline, far = end;
+        for (int it = 0; it < 10; ++it) {
+          const double mid = 0.5 * (near + far);
+          (det(mid) ? far : near) = mid;
+        }
+        std::snprintf(buf, sizeof buf, "%s%.4g", line.empty() ? "" : "; ", far);
+      }
+      line += buf;
+    }
+    std::printf("    %-20s %s\n", k.name.c_str(), line.c_str());
+  }
+}
+
+}  // namespace
 
 int print_library_info(const std::filesystem::path& lib) {
   const Library L = read_library(lib, false);
@@ -33,6 +80,7 @@ int print_library_info(const std::filesystem::path& lib) {
       }
     std::printf("  %-20s %-8s baseline %.4g; %s\n", c.name.c_str(), c.unit.c_str(), c.baseline, line.c_str());
   }
+  print_detection_limits(L);
   return 0;
 }
 

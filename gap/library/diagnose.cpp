@@ -7,6 +7,7 @@
 
 #include "core/physics.hpp"
 #include "library/observe.hpp"
+#include "library/report.hpp"
 #include "util/files.hpp"
 #include "util/json.hpp"
 
@@ -32,9 +33,23 @@ Diagnosis diagnose(const Library& lib, const Observations& obs, const Holdout& h
   d.result = inference::diagnose(emu, d.observed, lv);
   d.candidates = emu.candidates();
   d.baseline = emu.baseline();
+  Eigen::Index row = d.observed.failure_row;
+  d.response_row = "failure load [kPa]";
+  if (row < 0)
+    for (std::size_t k = 0; k < d.features.size(); ++k)
+      if (d.features[k].observable == "settlement") row = static_cast<Eigen::Index>(k), d.response_row = "settlement at " + std::to_string(d.features[k].load_kPa).substr(0, 6) + " kPa [mm]";
   for (std::size_t c = 0; c < d.candidates.size(); ++c) {
     const auto it = std::find_if(d.result.cands.begin(), d.result.cands.end(), [&](const auto& x) { return x.name == d.candidates[c].name; });
     d.at_best.push_back(emu.at(c, it->best));
+    const auto [a, b] = emu.span(c);
+    std::vector<double> x, y;
+    for (int i = 0; i <= 60 && row >= 0; ++i) {
+      x.push_back(a + (b - a) * i / 60.0);
+      y.push_back(emu.at(c, x.back()).mean[row]);
+    }
+    d.response_x.push_back(x);
+    d.response_y.push_back(y);
+    d.nodes.push_back(emu.nodes(c));
   }
   d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return d;
@@ -176,6 +191,7 @@ int run_library_diagnosis(const fs::path& lib_dir, const std::string& observed, 
   fs::create_directories(out);
   write_library_gap_json(out, lib, obs, holdout_spec, d);
   write_predictions_csv(out, d);
+  write_library_report(out, lib, obs, d);
   const inference::Result& r = d.result;
   std::printf("demlab gap: %s against the library %s (%zu runs, %s), %zu rows (%ld fitted, %ld held out), %.2f s, no DEM run\n", observed.c_str(),
               lib_dir.string().c_str(), lib.runs.size(), lib.manifest.fingerprint.c_str(), d.features.size(), r.n_fit, r.n_heldout, d.seconds);
@@ -187,7 +203,7 @@ int run_library_diagnosis(const fs::path& lib_dir, const std::string& observed, 
     std::printf("  %-20s %12.2f %9.3f %12.4g %11.4g - %-11.4g %9.2g%s\n", c.name.c_str(), (c.log_evidence - r.log_evidence_none) / std::log(10.0), c.posterior, c.best,
                 c.lo, c.hi, c.p_all, c.at_edge ? "  (range end)" : "");
   std::printf("verdict: %s\n  %s\n", r.verdict.c_str(), r.reason.c_str());
-  std::printf("wrote %s/gap.json, predictions.csv\n", out.string().c_str());
+  std::printf("wrote %s/gap.json, predictions.csv, report.html\n", out.string().c_str());
   return 0;
 }
 

@@ -20,6 +20,11 @@ struct Diagnosis {
   std::vector<Candidate> candidates;            // the emulator's, in its order
   std::vector<emulator::Prediction> at_best;    // per candidate, at its best magnitude
   emulator::Prediction baseline;
+  // per candidate (the emulator's order): its response drawn in the report, the predicted failure
+  // load (or, without a failure row, the last settlement row) at magnitudes across its span, and
+  // the magnitudes the library ran
+  std::string response_row;
+  std::vector<std::vector<double>> response_x, response_y, nodes;
   inference::Result result;
   double seconds = 0;
 };

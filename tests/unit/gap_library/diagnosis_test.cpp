@@ -89,3 +89,23 @@ TEST(LibraryDiagnosis, ItRunsInMilliseconds) {
 }
 
 }  // namespace demlab::gap::library
+
+#include "library/report.hpp"
+
+namespace demlab::gap::library {
+
+TEST(LibraryReport, DrawsEveryCandidatesPosteriorLikelihoodAndResponse) {
+  const auto f = test::fake_library(4);
+  const Observations o = test::observe(f, "fluid_drag", 0.5, 55);
+  const Diagnosis d = diagnose(f.lib, o, Holdout{});
+  const std::string html = library_report_html(f.lib, o, d);
+  EXPECT_NE(html.find("Verdict: " + d.result.verdict), std::string::npos);
+  for (const auto& c : d.result.cands) EXPECT_NE(html.find("<h3>" + c.name + "</h3>"), std::string::npos) << c.name;
+  // a chart of the settlements, and per candidate one of its likelihood and one of its response
+  std::size_t charts = 0;
+  for (std::size_t at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) ++charts;
+  EXPECT_EQ(charts, 1 + 2 * d.result.cands.size());
+  EXPECT_EQ(html.find("<script"), std::string::npos);   // self-contained and static
+}
+
+}  // namespace demlab::gap::library

@@ -100,8 +100,14 @@ struct Build {
     return {};
   }
 
+  // the runs not in the library yet (a library committed without its cache, or moved, keeps its runs)
   void run(const std::vector<std::string>& ids, const std::string& phase) {
-    cache.run_chains(ids, phase, [this](const std::string& id) { return exported(id); });
+    std::vector<std::string> todo;
+    for (const auto& id : ids)
+      if (!has_run(o.out, id)) todo.push_back(id);
+    if (todo.size() < ids.size())
+      std::fprintf(stderr, "demlab gap library build: %zu of the %zu runs of %s are in the library already\n", ids.size() - todo.size(), ids.size(), phase.c_str());
+    cache.run_chains(todo, phase, [this](const std::string& id) { return exported(id); });
   }
 };
 
@@ -142,7 +148,7 @@ int build_library(const BuildOptions& o) {
   if (!(b.m.cap_kPa > 0)) {
     std::vector<double> fail;
     for (const auto& id : base_ids) {
-      const RunResult& r = b.cache.result(id);
+      const RunResult r = read_run((o.out / "runs" / id).string());
       fail.push_back(r.failure.detected ? r.failure.max_kPa : r.last_load_kPa);
     }
     b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));

@@ -88,6 +88,15 @@ TEST_F(GapLibrary, AKilledBuildResumesAndEveryRunIsInTheLibraryOnce) {
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(demlab(kBuild + " --out " + lib_.string(), dir_ / "third.log"), 0) << read(dir_ / "third.log");
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0);
+  // a library committed or moved without its cache keeps its runs
+  const fs::path moved = dir_ / "moved";
+  fs::create_directories(moved);
+  for (const char* part : {"manifest.json", "scenario.toml", "runs"}) fs::copy(lib_ / part, moved / part, fs::copy_options::recursive);
+  const auto t1 = std::chrono::steady_clock::now();
+  ASSERT_EQ(demlab(kBuild + " --out " + moved.string(), dir_ / "moved.log"), 0) << read(dir_ / "moved.log");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 20.0);
+  EXPECT_NE(read(dir_ / "moved.log").find("12 of the 12 runs of library: candidates are in the library already"), std::string::npos) << read(dir_ / "moved.log");
+  EXPECT_EQ(runs_of(moved).size(), 14u);
   ASSERT_EQ(demlab("gap library info " + lib_.string(), dir_ / "info.log"), 0);
   EXPECT_NE(read(dir_ / "info.log").find("14 of 14 done"), std::string::npos) << read(dir_ / "info.log");
 }

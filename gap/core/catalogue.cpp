@@ -11,15 +11,17 @@
 
 namespace demlab::gap {
 
-namespace {
-
-std::string lit(double v) {
+std::string toml_float(double v) {
   char b[40];
   std::snprintf(b, sizeof b, "%.9g", v);
   std::string s = b;
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // a TOML float, not an integer
   return s;
 }
+
+namespace {
+
+std::string lit(double v) { return toml_float(v); }
 
 using Overrides = std::vector<std::pair<std::string, std::string>>;
 

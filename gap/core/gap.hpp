@@ -278,6 +278,9 @@ struct Candidate {
   std::function<std::vector<std::pair<std::string, std::string>>(double)> overrides;
 };
 
+// A magnitude as a TOML float literal for a scenario override ("0.59", "1.0", "2.197e+07").
+std::string toml_float(double v);
+
 // Every candidate the base scenario allows (polydispersity needs lattice grains). Names in order:
 // rolling_resistance, buoyancy, fluid_drag, adhesion, viscoelastic_creep, polydispersity, loading_rate,
 // friction, wall_friction, stiffness, restitution.

@@ -21,14 +21,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string lit(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  std::string s = b;
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
 // The manifest a build starts from: the library's own when it is of this scenario and physics, a new
 // one otherwise. A library of other physics keeps none of its runs: they are not this engine's.
 Manifest starting_manifest(const BuildOptions& o, const std::string& text) {
@@ -154,7 +146,7 @@ int build_library(const BuildOptions& o) {
     b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));
     b.save();
   }
-  b.st.common = {{"loading.max_kPa", lit(b.m.cap_kPa)}};
+  b.st.common = {{"loading.max_kPa", toml_float(b.m.cap_kPa)}};
 
   std::vector<std::string> ids;
   for (const Point& p : points) {

@@ -35,18 +35,6 @@ std::vector<Trial> draw_trials(const std::vector<std::string>& names, const std:
   return t;
 }
 
-namespace {
-
-std::string lit(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  std::string s = b;
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
-}  // namespace
-
 int run_library_selftest(const SelftestOptions& o) {
   if (o.trials < 1 || o.trials > 500) throw InputError("demlab gap selftest: --trials " + std::to_string(o.trials) + "; allowed 1-500");
   if (o.seed < 0 || o.seed > 1000) throw InputError("demlab gap selftest: --seed " + std::to_string(o.seed) + "; allowed 0-1000");
@@ -64,7 +52,7 @@ int run_library_selftest(const SelftestOptions& o) {
   st.base_text = lib.scenario_text;
   st.base_dir = fs::absolute(o.library).string();
   st.base = lib.base;
-  st.common = {{"loading.max_kPa", lit(lib.manifest.cap_kPa)}};
+  st.common = {{"loading.max_kPa", toml_float(lib.manifest.cap_kPa)}};
   driver::RunCache cache(o.cache.empty() ? o.out / "cache" : o.cache, o.exec);
   std::vector<std::string> ids;
   for (const Trial& t : trials) {

@@ -56,7 +56,9 @@ TEST(Pchip, ExactAtTheNodesLinearOnLinesAndNeverOvershoots) {
     const double s = pchip(x, step, q)[0];
     EXPECT_GE(s, 0.0) << q;   // a jump between two flat parts stays within them
     EXPECT_LE(s, 1.0) << q;
-    if (q <= 1) EXPECT_EQ(s, 0.0) << q;
+    if (q <= 1) {
+      EXPECT_EQ(s, 0.0) << q;
+    }
   }
   EXPECT_EQ(pchip(x, lin, -5)[0], 1.0);   // held beyond the ends
   EXPECT_EQ(pchip(x, lin, 20)[0], 19.0);

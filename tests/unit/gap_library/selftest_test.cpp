@@ -16,8 +16,12 @@ TEST(LibrarySelftest, DrawsOffGridOnSeedsTheLibraryNeverUsesAndRepeatsItsDraws) 
     EXPECT_GE(a[k].seed_index, 1000);   // the library's seeds are 0..K-1
     EXPECT_NE(a[k].seed_index, c[k].seed_index);
     none += a[k].truth == "none";
-    if (a[k].truth == "friction") EXPECT_TRUE(a[k].magnitude >= 0.34 && a[k].magnitude <= 0.49);
-    if (a[k].truth == "fluid_drag") EXPECT_TRUE(a[k].magnitude >= 0.3 && a[k].magnitude <= 1.0);
+    if (a[k].truth == "friction") {
+      EXPECT_TRUE(a[k].magnitude >= 0.34 && a[k].magnitude <= 0.49);
+    }
+    if (a[k].truth == "fluid_drag") {
+      EXPECT_TRUE(a[k].magnitude >= 0.3 && a[k].magnitude <= 1.0);
+    }
   }
   EXPECT_GT(none, 3);    // about a third of 40
   EXPECT_LT(none, 25);

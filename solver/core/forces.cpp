@@ -1,7 +1,10 @@
 // The force pass: stages 3-6 of step() in one parallel region (see step.hpp).
 //
-//   row i:       every listed pair (i, j > i); the row's own sum (body forces, then its pairs in list
-//                order) stays in registers, the j-side goes to the pair's column slot.
+//   row i:       every listed pair (i, j > i), in two phases: a branch-free distance screen over the
+//                listed pairs (screen_pairs), then the law over the near ones. The row's own sum (body
+//                forces, then its pairs in list order) is kept apart, the j-side goes to the pair's
+//                column slot. The dry law without rolling runs in SIMD lanes filled across consecutive
+//                rows (pair_rows_lanes); the other laws row by row (pair_row).
 //   finish i:    its column (pairs (k < i, i) in ascending pair order), its walls (in wall order), its
 //                foundation contact, and - in a step - its final half kick and the warning checks.
 // Rows run first, then every particle is finished, both with the same static partition: each thread
@@ -21,7 +24,9 @@
 #include <omp.h>
 
 #include "core/contact/contact_law.hpp"
+#include "core/contact/hertz_mindlin_lanes.hpp"
 #include "core/fluid.hpp"
+#include "core/grain_records.hpp"
 #include "core/neighbor/neighbor.hpp"
 
 namespace demlab::dem {
@@ -91,78 +96,233 @@ inline void body_forces(const Model& m, const State& s, int i, V3& f, V3& t) {
   t = V3::Zero();
 }
 
-// Loop 1 body: the pairs of row i.
+// Listed pairs screened at a time: the screen keeps the pairs that need the law (touching, or in a
+// liquid's lubrication range) in a stack buffer of this size, so a row of any length needs no heap.
+inline constexpr int kScreenChunk = 32;
+
+// Phase 1 of a row: the distance screen of listed pairs k0..k1 of grain i, without a data-dependent
+// branch (60 % of listed pairs are apart, in no pattern a predictor could learn). Keeps the near pairs'
+// list positions and squared distances in list order, sets every pair's column touch flag, and returns
+// the number kept. `near` is not touching: r >= R_i + R_j + gap (gap = the lubrication reach, or 0), or
+// the distance is not a number, which the law then sees, as before the screen.
+// With near_i, also records the row i of each near pair there.
+inline int screen_pairs(const GrainPos* pos, const int* col, const int* cpos, unsigned char* touch,
+                        const GrainPos& pi, double gap, int k0, int k1, int* near, double* near_r2,
+                        int* near_i = nullptr, int i = 0) {
+  int nn = 0;
+  for (int k = k0; k < k1; ++k) {
+    if (near_i) near_i[nn] = i;  // the same branch for every pair of the chunk
+    const GrainPos& pj = pos[col[k]];
+    const double d0 = pi.x - pj.x, d1 = pi.y - pj.y, d2 = pi.z - pj.z;
+    const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+    const double reach = pi.r + pj.r + gap;
+    const unsigned char close = !(r2 >= reach * reach);
+    near[nn] = k;
+    near_r2[nn] = r2;
+    nn += close;
+    // most flags keep their value from the last step: read, don't dirty the line
+    unsigned char& t = touch[cpos[k]];
+    if (t != close) t = close;
+  }
+  return nn;
+}
+
+// Near pairs of consecutive rows waiting for the lanes, in list order: rows have only about two
+// contacts each, so the lanes are filled across rows.
+struct NearPairs {
+  static constexpr int kCapacity = 2 * kScreenChunk;
+  int k[kCapacity];       // list position of the pair
+  int i[kCapacity];       // its row
+  double r2[kCapacity];   // its squared distance
+  int n = 0;
+};
+
+// The four values f(0..3) as lanes (built in registers, not through memory).
+template <class F>
+inline LaneD lanes_of(F f) {
+  return LaneD{f(0), f(1), f(2), f(3)};
+}
+
+// The law on the buffered pairs in SIMD lanes (hertz_mindlin_lanes.hpp; the dry law without rolling
+// only), then each contact's row sums, column slot, history and tally in list order, as the scalar loop
+// of pair_row: every grain's force is summed in the same order, so the result is bitwise the same.
+inline void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions& opt, NearPairs& b, Tally& tally) {
+  const GrainPos* pos = ws.grains.pos.data();
+  const GrainKin* kin = ws.grains.kin.data();
+  const int* col = s.pairs.col.data();
+  const int* cpos = ws.col_pos.data();
+  double* shear = s.pairs.shear.data();
+  double* force = s.force.data();
+  double* torque = s.torque.data();
+  const double dt = opt.shear_update ? m.dt : 0.0;
+  for (int q0 = 0; q0 < b.n; q0 += kLanes) {
+    const int nl = std::min(kLanes, b.n - q0);
+    int il[kLanes], jl[kLanes], kl[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      const int q = q0 + (l < nl ? l : 0);  // spare lanes repeat the first contact; their results are unused
+      kl[l] = b.k[q];
+      il[l] = b.i[q];
+      jl[l] = col[kl[l]];
+    }
+    const PairParams* pp[kLanes];
+    for (int l = 0; l < kLanes; ++l) pp[l] = &m.materials.pair(kin[il[l]].material, kin[jl[l]].material);
+    LaneGrain g;
+    g.r = lanes_of([&](int l) { return pos[il[l]].r; });
+    g.m = lanes_of([&](int l) { return kin[il[l]].m; });
+    g.vx = lanes_of([&](int l) { return kin[il[l]].vx; });
+    g.vy = lanes_of([&](int l) { return kin[il[l]].vy; });
+    g.vz = lanes_of([&](int l) { return kin[il[l]].vz; });
+    g.wx = lanes_of([&](int l) { return kin[il[l]].wx; });
+    g.wy = lanes_of([&](int l) { return kin[il[l]].wy; });
+    g.wz = lanes_of([&](int l) { return kin[il[l]].wz; });
+    LaneContacts c;
+    c.dx = lanes_of([&](int l) { return pos[il[l]].x - pos[jl[l]].x; });
+    c.dy = lanes_of([&](int l) { return pos[il[l]].y - pos[jl[l]].y; });
+    c.dz = lanes_of([&](int l) { return pos[il[l]].z - pos[jl[l]].z; });
+    c.r = lane_sqrt(lanes_of([&](int l) { return b.r2[q0 + (l < nl ? l : 0)]; }));
+    c.rj = lanes_of([&](int l) { return pos[jl[l]].r; });
+    c.mj = lanes_of([&](int l) { return kin[jl[l]].m; });
+    c.vjx = lanes_of([&](int l) { return kin[jl[l]].vx; });
+    c.vjy = lanes_of([&](int l) { return kin[jl[l]].vy; });
+    c.vjz = lanes_of([&](int l) { return kin[jl[l]].vz; });
+    c.wjx = lanes_of([&](int l) { return kin[jl[l]].wx; });
+    c.wjy = lanes_of([&](int l) { return kin[jl[l]].wy; });
+    c.wjz = lanes_of([&](int l) { return kin[jl[l]].wz; });
+    c.y_eff = lanes_of([&](int l) { return pp[l]->y_eff; });
+    c.g_eff = lanes_of([&](int l) { return pp[l]->g_eff; });
+    c.beta = lanes_of([&](int l) { return pp[l]->beta; });
+    c.mu = lanes_of([&](int l) { return pp[l]->friction; });
+    c.ratio_t = lanes_of([&](int l) { return pp[l]->damping_ratio_t; });
+    c.xix = lanes_of([&](int l) { return shear[3 * kl[l]]; });
+    c.xiy = lanes_of([&](int l) { return shear[3 * kl[l] + 1]; });
+    c.xiz = lanes_of([&](int l) { return shear[3 * kl[l] + 2]; });
+    const LaneResult o = hertz_mindlin_lanes(g, c, dt, opt.limit_force);
+    for (int l = 0; l < nl; ++l) {
+      const int i = il[l], j = jl[l], k = kl[l];
+      if (tally.overlap_over(o.delta[l], std::min(g.r[l], c.rj[l]), m.overlap_warn_fraction))
+        tally.overlap_count(std::min(s.id[i], s.id[j]));
+      double* fi = force + 3 * i;
+      double* ti = torque + 3 * i;
+      fi[0] += o.fx[l];
+      fi[1] += o.fy[l];
+      fi[2] += o.fz[l];
+      ti[0] += o.tix[l];
+      ti[1] += o.tiy[l];
+      ti[2] += o.tiz[l];
+      double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(cpos[k]);
+      put3(slot, 0, V3(-o.fx[l], -o.fy[l], -o.fz[l]));
+      put3(slot, 1, V3(o.tjx[l], o.tjy[l], o.tjz[l]));
+      double* xi = shear + 3 * k;
+      xi[0] = o.xix[l];
+      xi[1] = o.xiy[l];
+      xi[2] = o.xiz[l];
+    }
+  }
+  b.n = 0;
+}
+
+// Loop 1 body of the lanes law: rows i0..i1, each started with its body forces, screened into the
+// buffer, which the lanes empty whenever a chunk of the screen might not fit.
+inline void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i0, int i1,
+                            Tally& tally) {
+  const GrainPos* pos = ws.grains.pos.data();
+  const int* col = s.pairs.col.data();
+  const int* cpos = ws.col_pos.data();
+  NearPairs b;
+  for (int i = i0; i < i1; ++i) {
+    V3 fi, ti;
+    body_forces<false>(m, s, i, fi, ti);
+    put3(s.force.data(), i, fi);
+    put3(s.torque.data(), i, ti);
+    const int kend = s.pairs.row[i + 1];
+    for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
+      if (b.n + kScreenChunk > NearPairs::kCapacity) lanes_law(m, s, ws, opt, b, tally);
+      b.n += screen_pairs(pos, col, cpos, ws.col_touch.data(), pos[i], 0.0, k0, std::min(k0 + kScreenChunk, kend),
+                          b.k + b.n, b.r2 + b.n, b.i + b.n, i);
+    }
+  }
+  lanes_law(m, s, ws, opt, b, tally);
+}
+
+// Rows per block of the lanes law's row loop.
+inline constexpr int kRowBlock = 16;
+
+// The pass evaluates its pairs in SIMD lanes: the dry law without rolling (the others run the scalar law).
+template <class Law, bool kFx>
+inline constexpr bool kLanesLaw = !kFx && std::is_same_v<Law, LiggghtsHertzMindlin>;
+
+// Loop 1 body: the pairs of row i, screened by distance (screen_pairs), then the law on the near ones
+// in list order. Open pairs add no force: their history is kept. LIGGGHTS 3.8.0 calls surfacesClose
+// (which zeroes it) only within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair;
+// the history is dropped at the next list build instead (build_lists; golden cases f and g).
 template <class Law, bool kFx>
 inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& opt, const ContactEffects& fxc, int i,
                      Tally& tally) {
   using L = PassLaw<Law, kFx>;
-  const double* x = s.x.data();
-  const double* v = s.v.data();
-  const double* w = s.omega.data();
-  const double* rad = s.radius.data();
-  const double* mass = s.mass.data();
-  const int* mat = s.material.data();
+  const GrainPos* pos = ws.grains.pos.data();
+  const GrainKin* kin = ws.grains.kin.data();
   const int* col = s.pairs.col.data();
   const int* cpos = ws.col_pos.data();
   double* shear = s.pairs.shear.data();
   double* roll = s.pairs.roll.empty() ? nullptr : s.pairs.roll.data();
   double* creep = s.pairs.creep.empty() ? nullptr : s.pairs.creep.data();
   const EffectsSpec& fx = m.effects;
+  const double gap = kFx && fx.drag() ? fx.lubrication_max_gap : 0.0;
 
-  const double xi0 = x[3 * i], xi1 = x[3 * i + 1], xi2 = x[3 * i + 2];
-  const double ri = rad[i];
+  const GrainPos pi = pos[i];
+  const GrainKin& ki = kin[i];
+  const V3 vi(ki.vx, ki.vy, ki.vz), wi(ki.wx, ki.wy, ki.wz);
   V3 fi, ti;
   body_forces<kFx>(m, s, i, fi, ti);
-  for (int k = s.pairs.row[i]; k < s.pairs.row[i + 1]; ++k) {
-    const int j = col[k];
-    const int c = cpos[k];
-    const double d0 = xi0 - x[3 * j], d1 = xi1 - x[3 * j + 1], d2 = xi2 - x[3 * j + 2];
-    const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-    const double rs = ri + rad[j];
-    if (r2 >= rs * rs) {
-      // not touching: no contact force, history kept. LIGGGHTS 3.8.0 calls surfacesClose (which zeroes it)
-      // only within contactDistanceFactor (1) x (R_i + R_j), i.e. never for an open pair; the history is
-      // dropped at the next list build instead (build_lists; golden cases f and g).
+  int near[kScreenChunk];
+  double near_r2[kScreenChunk];
+  const int kend = s.pairs.row[i + 1];
+  for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
+    const int nn = screen_pairs(pos, col, cpos, ws.col_touch.data(), pi, gap, k0, std::min(k0 + kScreenChunk, kend),
+                                near, near_r2);
+    for (int q = 0; q < nn; ++q) {
+      const int k = near[q];
+      const int j = col[k];
+      double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(cpos[k]);
+      const GrainPos& pj = pos[j];
+      const GrainKin& kj = kin[j];
+      const V3 d(pi.x - pj.x, pi.y - pj.y, pi.z - pj.z);
+      const double r2 = near_r2[q];
+      const double rs = pi.r + pj.r;
+      const V3 vj(kj.vx, kj.vy, kj.vz);
       if constexpr (kFx) {
-        const double reach = rs + fx.lubrication_max_gap;
-        if (fx.drag() && r2 < reach * reach) {
+        if (r2 >= rs * rs) {  // open, in the lubrication range
           const double r = std::sqrt(r2);
-          const V3 n(d0 / r, d1 / r, d2 / r);
-          const V3 f = lubrication_force(fx, n, r - rs, (col3(v, i) - col3(v, j)).dot(n), effective_radius(ri, rad[j]),
-                                         mass[i], mass[j], m.dt);
+          const V3 n(d.x / r, d.y / r, d.z / r);
+          const V3 f = lubrication_force(fx, n, r - rs, (vi - vj).dot(n), effective_radius(pi.r, pj.r), ki.m, kj.m,
+                                         m.dt);
           fi += f;
-          double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
           put3(slot, 0, -f);
           put3(slot, 1, V3::Zero());
-          ws.col_touch[c] = 1;
           continue;
         }
       }
-      if (ws.col_touch[c]) ws.col_touch[c] = 0;  // most open pairs stay open: read, don't dirty the line
-      continue;
+      const double r = std::sqrt(r2);
+      const PairGeometry geo = sphere_sphere_geometry(d, r, pi.r, pj.r, effective_radius(pi.r, pj.r),
+                                                      effective_mass(ki.m, kj.m), vi, vj, wi, V3(kj.wx, kj.wy, kj.wz));
+      if (tally.overlap_over(geo.delta, std::min(pi.r, pj.r), m.overlap_warn_fraction))
+        tally.overlap_count(std::min(s.id[i], s.id[j]));
+      ContactHistory h{shear + 3 * k, roll ? roll + 3 * k : nullptr};
+      const PairParams& pp = m.materials.pair(ki.material, kj.material);
+      ContactForce cf;
+      if constexpr (kFx) {
+        h.creep = creep ? creep + k : nullptr;
+        ContactEffects e = fxc;
+        e.cohesion_area = SjkrCohesion::pair_area(r, pi.r, pj.r);
+        cf = L::evaluate(pp, geo, h, m.dt, opt, e);
+      } else {
+        cf = L::evaluate(pp, geo, h, m.dt, opt);
+      }
+      fi += cf.force;
+      ti += cf.torque_i;
+      put3(slot, 0, -cf.force);
+      put3(slot, 1, cf.torque_j);
     }
-    const double r = std::sqrt(r2);
-    const PairGeometry geo = sphere_sphere_geometry(V3(d0, d1, d2), r, ri, rad[j], effective_radius(ri, rad[j]),
-                                                    effective_mass(mass[i], mass[j]),
-                                                    col3(v, i), col3(v, j), col3(w, i), col3(w, j));
-    tally.overlap_seen(geo.delta, std::min(ri, rad[j]), m.overlap_warn_fraction, std::min(s.id[i], s.id[j]));
-    ContactHistory h{shear + 3 * k, roll ? roll + 3 * k : nullptr};
-    const PairParams& pp = m.materials.pair(mat[i], mat[j]);
-    ContactForce cf;
-    if constexpr (kFx) {
-      h.creep = creep ? creep + k : nullptr;
-      ContactEffects e = fxc;
-      e.cohesion_area = SjkrCohesion::pair_area(r, ri, rad[j]);
-      cf = L::evaluate(pp, geo, h, m.dt, opt, e);
-    } else {
-      cf = L::evaluate(pp, geo, h, m.dt, opt);
-    }
-    fi += cf.force;
-    ti += cf.torque_i;
-    double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
-    put3(slot, 0, -cf.force);
-    put3(slot, 1, cf.torque_j);
-    ws.col_touch[c] = 1;
   }
   put3(s.force.data(), i, fi);
   put3(s.torque.data(), i, ti);
@@ -210,12 +370,22 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
   constexpr bool roll_hist = L::RollingModel::kHasHistory;
   V3 f = col3(s.force.data(), i);
   V3 t = col3(s.torque.data(), i);
-  // column: pairs (k, i) with k < i
-  for (int c = ws.col_row[i]; c < ws.col_row[i + 1]; ++c) {
-    if (!ws.col_touch[c]) continue;
-    const double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(c);
-    f += col3(slot, 0);
-    t += col3(slot, 1);
+  // column: pairs (k, i) with k < i, in ascending pair order. The touching slots are picked first
+  // without a branch (as the row's screen), then summed: 60 % of the slots are open, in no pattern.
+  const int cend = ws.col_row[i + 1];
+  for (int c0 = ws.col_row[i]; c0 < cend; c0 += kScreenChunk) {
+    const int c1 = std::min(c0 + kScreenChunk, cend);
+    int on[kScreenChunk];
+    int non = 0;
+    for (int c = c0; c < c1; ++c) {
+      on[non] = c;
+      non += ws.col_touch[c];
+    }
+    for (int q = 0; q < non; ++q) {
+      const double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(on[q]);
+      f += col3(slot, 0);
+      t += col3(slot, 1);
+    }
   }
   const double ri = s.radius[i];
   const V3 xi = col3(s.x.data(), i);
@@ -315,8 +485,15 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
 #pragma omp parallel if (par)
   {
     WarningTally& tl = ws.tallies[omp_get_thread_num()];
+    if constexpr (kLanesLaw<Law, kFx>) {
+      const int blocks = (n + kRowBlock - 1) / kRowBlock;
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, fxc, i, tl);
+      for (int b = 0; b < blocks; ++b)
+        pair_rows_lanes(m, s, ws, opt, b * kRowBlock, std::min(n, (b + 1) * kRowBlock), tl);
+    } else {
+#pragma omp for schedule(static)
+      for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, fxc, i, tl);
+    }
 #pragma omp for schedule(static)
     for (int i = 0; i < n; ++i) finish_particle<Law, kKick, kFx>(m, s, ws, opt, fxc, i, tl);
   }
@@ -349,7 +526,10 @@ void force_pass(const Model& m, State& s, Workspace& ws, bool setup) {
 
 }  // namespace
 
-void compute_forces(const Model& m, State& s, Workspace& ws, bool setup) { force_pass<false>(m, s, ws, setup); }
+void compute_forces(const Model& m, State& s, Workspace& ws, bool setup) {
+  pack_grains(s, ws.grains);
+  force_pass<false>(m, s, ws, setup);
+}
 
 void compute_forces_and_kick(const Model& m, State& s, Workspace& ws) { force_pass<true>(m, s, ws, false); }
 

@@ -14,7 +14,8 @@ namespace demlab::dem {
 void compute_forces(const Model& m, State& s, Workspace& ws, bool setup = false);
 
 // compute_forces, then the second half kick of velocity Verlet for every particle, and the NaN and
-// left-the-box checks: the force evaluation and stage 6 of step() fused in one pass.
+// left-the-box checks: the force evaluation and stage 6 of step() fused in one pass. Reads the grains
+// from ws.grains, which the drift of step() has just refreshed.
 void compute_forces_and_kick(const Model& m, State& s, Workspace& ws);
 
 }  // namespace demlab::dem

@@ -43,9 +43,11 @@ void foundation_final(const Model& m, State& s) {
   fs.vz += 0.5 * m.dt * (fs.grain_force.z() - down) / f.mass;
 }
 
-// First half kick and drift (LIGGGHTS nve/sphere initial_integrate); returns the largest squared
-// displacement since the last list build, so the rebuild check needs no second pass over x.
-double initial_integrate(const Model& m, State& s) {
+// First half kick and drift (LIGGGHTS nve/sphere initial_integrate), and the grains' packed records
+// for the force pass; returns the largest squared displacement since the last list build, so the
+// rebuild check needs no second pass over x.
+double initial_integrate(const Model& m, State& s, GrainRecords& g) {
+  g.resize(s.n);
   const int n = s.n;
   const double dt = m.dt, dtf = 0.5 * m.dt;
   double* x = s.x.data();
@@ -68,6 +70,8 @@ double initial_integrate(const Model& m, State& s) {
       const double d = x[3 * i + c] - x0[3 * i + c];
       d2 += d * d;
     }
+    pack_pos(s, g, i);
+    pack_kin(s, g, i);
     maxd2 = std::max(maxd2, d2);
   }
   foundation_initial(m, s);
@@ -94,7 +98,7 @@ void resume(const Model& m, State& s, Workspace& ws) {
 }
 
 void step(const Model& m, State& s, Workspace& ws) {
-  const double maxd2 = initial_integrate(m, s);
+  const double maxd2 = initial_integrate(m, s, ws.grains);
   if (lists_need_rebuild(m, s, maxd2)) build_lists(m, s, ws);
   compute_forces_and_kick(m, s, ws);
   foundation_final(m, s);

@@ -17,6 +17,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/grain_records.hpp"
 #include "core/model.hpp"
 #include "core/state.hpp"
 
@@ -38,18 +39,26 @@ struct alignas(64) WarningTally {
   int nonfinite_first = std::numeric_limits<int>::max();
   long outside = 0;
   int outside_first = std::numeric_limits<int>::max();
-  // overlap delta of a contact whose smaller radius is r; divides only when a new maximum is seen
-  void overlap_seen(double delta, double r, double limit, int id) {
+  // overlap delta of a contact whose smaller radius is r: keeps the largest ratio (dividing only when a
+  // new maximum is seen) and tells whether the contact is excessive (then count it with overlap_count)
+  bool overlap_over(double delta, double r, double limit) {
     if (delta > max_ratio * r) max_ratio = delta / r;
-    if (delta > limit * r) {
-      ++overlap;
-      if (id < overlap_first) overlap_first = id;
-    }
+    return delta > limit * r;
+  }
+  // counts an excessive contact; id is the smaller particle id of the contact
+  void overlap_count(int id) {
+    ++overlap;
+    if (id < overlap_first) overlap_first = id;
+  }
+  void overlap_seen(double delta, double r, double limit, int id) {
+    if (overlap_over(delta, r, limit)) overlap_count(id);
   }
 };
 
 // Scratch memory reused by every step. Not part of the state: a checkpoint does not store it.
 struct Workspace {
+  // packed copies of the grains' positions and kinematics, read by the pair rows (grain_records.hpp)
+  GrainRecords grains;
   // stage 3 writes the j-side contribution of each touching pair into column order, so stage 4 reads
   // each particle's column contiguously; the i-side sums stay in registers.
   std::vector<double> col_ft;         // per column slot: force on j [N] then torque on j [N m] (6 x npairs),

@@ -100,8 +100,10 @@ TEST_P(Determinism, SettlingHashIsIdenticalAcrossRunsAndThreadCounts) {
     EXPECT_EQ(a1[k], a2[k]) << "1 vs 2 threads differ first at step " << (k + 1) * kCheckEvery;
 }
 
-INSTANTIATE_TEST_SUITE_P(CdtAndEpsd2, Determinism,
-                         ::testing::Values(dem::RollingModelKind::kCdt, dem::RollingModelKind::kEpsd2),
+// none: the dry law runs in SIMD lanes (hertz_mindlin_lanes.hpp); cdt, epsd2: the scalar law
+INSTANTIATE_TEST_SUITE_P(RollingModels, Determinism,
+                         ::testing::Values(dem::RollingModelKind::kNone, dem::RollingModelKind::kCdt,
+                                           dem::RollingModelKind::kEpsd2),
                          [](const auto& info) { return std::string(dem::rolling_model_name(info.param)); });
 
 }  // namespace

@@ -40,7 +40,8 @@ std::size_t bytes_of(const dem::State& s, const dem::Workspace& ws) {
   b += v(s.foundation_contacts.idx) + v(s.foundation_contacts.shear) + v(s.foundation_contacts.roll);
   b += v(ws.col_ft) + v(ws.col_touch) + v(ws.col_row) + v(ws.col_pos) + v(ws.cell_start) + v(ws.cell_particles) + v(ws.particle_cell) + v(ws.next_pairs.row) +
        v(ws.next_pairs.col) + v(ws.next_pairs.shear) + v(ws.next_pairs.roll) + v(ws.next_surface.idx) +
-       v(ws.next_surface.shear) + v(ws.row_count) + v(ws.foundation_force) + v(ws.foundation_on_base);
+       v(ws.next_surface.shear) + v(ws.row_count) + v(ws.foundation_force) + v(ws.foundation_on_base) +
+       v(ws.grains.pos) + v(ws.grains.kin);
   return b;
 }
 

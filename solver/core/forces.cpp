@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -143,6 +144,46 @@ inline LaneD lanes_of(F f) {
   return LaneD{f(0), f(1), f(2), f(3)};
 }
 
+// v in every lane
+inline LaneD lanes_all(double v) { return LaneD{v, v, v, v}; }
+
+// Four 32-byte records a, b, c, d of four doubles each as lanes o0..o3 (o0 = {a[0], b[0], c[0], d[0]}, ...):
+// with AVX a 4 x 4 transpose in registers, four loads and eight shuffles.
+inline void transpose4(const double* a, const double* b, const double* c, const double* d, LaneD& o0, LaneD& o1,
+                       LaneD& o2, LaneD& o3) {
+#if defined(__AVX__)
+  const __m256d p0 = _mm256_load_pd(a), p1 = _mm256_load_pd(b), p2 = _mm256_load_pd(c), p3 = _mm256_load_pd(d);
+  const __m256d t0 = _mm256_unpacklo_pd(p0, p1);  // a0 b0 a2 b2
+  const __m256d t1 = _mm256_unpackhi_pd(p0, p1);  // a1 b1 a3 b3
+  const __m256d t2 = _mm256_unpacklo_pd(p2, p3);  // c0 d0 c2 d2
+  const __m256d t3 = _mm256_unpackhi_pd(p2, p3);  // c1 d1 c3 d3
+  o0 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t0, t2, 0x20));
+  o1 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t1, t3, 0x20));
+  o2 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t0, t2, 0x31));
+  o3 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t1, t3, 0x31));
+#else
+  // memcpy: a record's last eight bytes need not hold a double (GrainKin's material id)
+  const auto at = [](const double* p, int q) {
+    double v;
+    std::memcpy(&v, p + q, sizeof v);
+    return v;
+  };
+  o0 = LaneD{at(a, 0), at(b, 0), at(c, 0), at(d, 0)};
+  o1 = LaneD{at(a, 1), at(b, 1), at(c, 1), at(d, 1)};
+  o2 = LaneD{at(a, 2), at(b, 2), at(c, 2), at(d, 2)};
+  o3 = LaneD{at(a, 3), at(b, 3), at(c, 3), at(d, 3)};
+#endif
+}
+
+// Grains g[0..3]'s records as lanes: position, radius, velocity, mass and angular velocity.
+inline void gather_grains(const GrainPos* pos, const GrainKin* kin, const int* g, LaneD& x, LaneD& y, LaneD& z,
+                          LaneD& r, LaneD& vx, LaneD& vy, LaneD& vz, LaneD& m, LaneD& wx, LaneD& wy, LaneD& wz) {
+  transpose4(&pos[g[0]].x, &pos[g[1]].x, &pos[g[2]].x, &pos[g[3]].x, x, y, z, r);
+  transpose4(&kin[g[0]].vx, &kin[g[1]].vx, &kin[g[2]].vx, &kin[g[3]].vx, vx, vy, vz, m);
+  LaneD material_bits;  // the material id and padding, not a number
+  transpose4(&kin[g[0]].wx, &kin[g[1]].wx, &kin[g[2]].wx, &kin[g[3]].wx, wx, wy, wz, material_bits);
+}
+
 // The law on the buffered pairs in SIMD lanes (hertz_mindlin_lanes.hpp; the dry law without rolling
 // only), then each contact's row sums, column slot, history and tally in list order, as the scalar loop
 // of pair_row: every grain's force is summed in the same order, so the result is bitwise the same.
@@ -167,32 +208,27 @@ inline void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions&
     const PairParams* pp[kLanes];
     for (int l = 0; l < kLanes; ++l) pp[l] = &m.materials.pair(kin[il[l]].material, kin[jl[l]].material);
     LaneGrain g;
-    g.r = lanes_of([&](int l) { return pos[il[l]].r; });
-    g.m = lanes_of([&](int l) { return kin[il[l]].m; });
-    g.vx = lanes_of([&](int l) { return kin[il[l]].vx; });
-    g.vy = lanes_of([&](int l) { return kin[il[l]].vy; });
-    g.vz = lanes_of([&](int l) { return kin[il[l]].vz; });
-    g.wx = lanes_of([&](int l) { return kin[il[l]].wx; });
-    g.wy = lanes_of([&](int l) { return kin[il[l]].wy; });
-    g.wz = lanes_of([&](int l) { return kin[il[l]].wz; });
     LaneContacts c;
-    c.dx = lanes_of([&](int l) { return pos[il[l]].x - pos[jl[l]].x; });
-    c.dy = lanes_of([&](int l) { return pos[il[l]].y - pos[jl[l]].y; });
-    c.dz = lanes_of([&](int l) { return pos[il[l]].z - pos[jl[l]].z; });
+    LaneD xi, yi, zi, xj, yj, zj;
+    gather_grains(pos, kin, il, xi, yi, zi, g.r, g.vx, g.vy, g.vz, g.m, g.wx, g.wy, g.wz);
+    gather_grains(pos, kin, jl, xj, yj, zj, c.rj, c.vjx, c.vjy, c.vjz, c.mj, c.wjx, c.wjy, c.wjz);
+    c.dx = xi - xj;
+    c.dy = yi - yj;
+    c.dz = zi - zj;
     c.r = lane_sqrt(lanes_of([&](int l) { return b.r2[q0 + (l < nl ? l : 0)]; }));
-    c.rj = lanes_of([&](int l) { return pos[jl[l]].r; });
-    c.mj = lanes_of([&](int l) { return kin[jl[l]].m; });
-    c.vjx = lanes_of([&](int l) { return kin[jl[l]].vx; });
-    c.vjy = lanes_of([&](int l) { return kin[jl[l]].vy; });
-    c.vjz = lanes_of([&](int l) { return kin[jl[l]].vz; });
-    c.wjx = lanes_of([&](int l) { return kin[jl[l]].wx; });
-    c.wjy = lanes_of([&](int l) { return kin[jl[l]].wy; });
-    c.wjz = lanes_of([&](int l) { return kin[jl[l]].wz; });
-    c.y_eff = lanes_of([&](int l) { return pp[l]->y_eff; });
-    c.g_eff = lanes_of([&](int l) { return pp[l]->g_eff; });
-    c.beta = lanes_of([&](int l) { return pp[l]->beta; });
-    c.mu = lanes_of([&](int l) { return pp[l]->friction; });
-    c.ratio_t = lanes_of([&](int l) { return pp[l]->damping_ratio_t; });
+    if (pp[0] == pp[1] && pp[0] == pp[2] && pp[0] == pp[3]) {  // one material pair: the common case
+      c.y_eff = lanes_all(pp[0]->y_eff);
+      c.g_eff = lanes_all(pp[0]->g_eff);
+      c.beta = lanes_all(pp[0]->beta);
+      c.mu = lanes_all(pp[0]->friction);
+      c.ratio_t = lanes_all(pp[0]->damping_ratio_t);
+    } else {
+      c.y_eff = lanes_of([&](int l) { return pp[l]->y_eff; });
+      c.g_eff = lanes_of([&](int l) { return pp[l]->g_eff; });
+      c.beta = lanes_of([&](int l) { return pp[l]->beta; });
+      c.mu = lanes_of([&](int l) { return pp[l]->friction; });
+      c.ratio_t = lanes_of([&](int l) { return pp[l]->damping_ratio_t; });
+    }
     c.xix = lanes_of([&](int l) { return shear[3 * kl[l]]; });
     c.xiy = lanes_of([&](int l) { return shear[3 * kl[l] + 1]; });
     c.xiz = lanes_of([&](int l) { return shear[3 * kl[l] + 2]; });
@@ -440,8 +476,9 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
     for (int c = 0; c < 3; ++c) {
       v[c] += a * f[c];
       w[c] += b * t[c];
-      finite = finite && std::isfinite(x[c]) && std::isfinite(v[c]);
-      if (check_box) out = out || x[c] < m.box_lo[c] || x[c] > m.box_hi[c];
+      // bitwise & and |: the checks pass for almost every grain, so no branch is needed to skip them
+      finite = finite & std::isfinite(x[c]) & std::isfinite(v[c]);
+      out = out | (check_box & ((x[c] < m.box_lo[c]) | (x[c] > m.box_hi[c])));
     }
     if (!finite) {
       ++tally.nonfinite;

@@ -34,6 +34,11 @@ inline LaneD lane_sqrt(LaneD a) {
 #endif
 }
 
+// a where the mask lane is all ones, else b (bit operations, for GCC and Clang alike)
+inline LaneD lane_select(LaneMask mask, LaneD a, LaneD b) {
+  return reinterpret_cast<LaneD>((reinterpret_cast<LaneMask>(a) & mask) | (reinterpret_cast<LaneMask>(b) & ~mask));
+}
+
 // |a|: the sign bit cleared, as std::fabs
 inline LaneD lane_abs(LaneD a) {
   return reinterpret_cast<LaneD>(reinterpret_cast<LaneMask>(a) & std::int64_t{0x7fffffffffffffff});
@@ -89,7 +94,7 @@ inline LaneResult hertz_mindlin_lanes(const LaneGrain& gi, const LaneContacts& c
   const LaneD gamma_n = -2.0 * RestitutionDamping::kSqrtFiveSixths * c.beta * lane_sqrt(sn * m_eff);
   const LaneD gamma_t = gamma_n * c.ratio_t;
   LaneD fn = fn_el - gamma_n * vn;
-  if (limit_force) fn = fn < 0.0 ? LaneD{} : fn;
+  if (limit_force) fn = lane_select(fn < 0.0, LaneD{}, fn);
   // tangential (MindlinTangential)
   const LaneD cap = c.mu * lane_abs(fn);
   LaneD sx = c.xix, sy = c.xiy, sz = c.xiz;
@@ -109,12 +114,12 @@ inline LaneResult hertz_mindlin_lanes(const LaneGrain& gi, const LaneContacts& c
   const LaneMask slip = f2 > cap * cap;
   const LaneD scale = cap / (kt * lane_sqrt(s2));
   const LaneD slx = ftx * scale, sly = fty * scale, slz = ftz * scale;
-  ftx = slip ? slx : ftx - gamma_t * vtrx;
-  fty = slip ? sly : fty - gamma_t * vtry;
-  ftz = slip ? slz : ftz - gamma_t * vtrz;
-  o.xix = slip ? -slx / kt : sx;
-  o.xiy = slip ? -sly / kt : sy;
-  o.xiz = slip ? -slz / kt : sz;
+  ftx = lane_select(slip, slx, ftx - gamma_t * vtrx);
+  fty = lane_select(slip, sly, fty - gamma_t * vtry);
+  ftz = lane_select(slip, slz, ftz - gamma_t * vtrz);
+  o.xix = lane_select(slip, -slx / kt, sx);
+  o.xiy = lane_select(slip, -sly / kt, sy);
+  o.xiz = lane_select(slip, -slz / kt, sz);
   // force and torques (ContactLaw::evaluate)
   o.fx = fn * nx + ftx;
   o.fy = fn * ny + fty;

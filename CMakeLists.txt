@@ -12,7 +12,10 @@ endif()
 
 option(DEMLAB_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(DEMLAB_ASSERTS "Keep DEMLAB_ASSERT active in release builds (on in CI)" OFF)
-option(DEMLAB_NATIVE "Tune for the build machine (-march=native)" ON)
+option(DEMLAB_NATIVE "Tune for the build machine (-march=native): the binaries then run only on CPUs like it" OFF)
+# the x86-64 level of a portable build (-march=...): x86-64-v3 = AVX2, FMA, BMI2 (Intel Haswell, AMD Zen and
+# later); every executable checks at start that its CPU has them (common/util/cpu_check.cpp)
+set(DEMLAB_ARCH "x86-64-v3" CACHE STRING "-march level when DEMLAB_NATIVE is off (empty: the compiler's default)")
 option(DEMLAB_BUILD_TESTS "Build the test suite" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
@@ -29,6 +32,8 @@ if(DEMLAB_ASSERTS)
 endif()
 if(DEMLAB_NATIVE)
   add_compile_options(-march=native)
+elseif(DEMLAB_ARCH)
+  add_compile_options(-march=${DEMLAB_ARCH})
 endif()
 # keep IEEE semantics (no -ffast-math) and no fused multiply-adds: bitwise repeatability, results that do
 # not depend on the build machine's CPU, and the LIGGGHTS cross-checks (Debian's LIGGGHTS has no FMA) rely on it

@@ -10,6 +10,8 @@ add_library(demlab_util STATIC util/errors.cpp util/args.cpp util/files.cpp util
 add_dependencies(demlab_util demlab_git_commit)
 target_include_directories(demlab_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demlab_util PUBLIC nlohmann_json::nlohmann_json CLI11::CLI11)
+# the CPU check runs before main in every executable (util/cpu_check.cpp): compiled into each consumer
+target_sources(demlab_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/util/cpu_check.cpp)
 
 # demlab_bus: the wire protocol (envelope decode + validation) and ZeroMQ socket helpers.
 find_package(PkgConfig REQUIRED)

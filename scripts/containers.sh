@@ -97,6 +97,12 @@ case "$cmd" in
     # the run's outcome is the load-controller's exit code, read from its container: podman-compose 1.0
     # returns whichever container it saw stop first (measured: 255 from the analyzer it stopped)
     code=$("${PODMAN[@]}" inspect --format '{{.State.ExitCode}}' "${PROJECT}_controller_1" 2>/dev/null || echo "$up")
+    # a container that never started reads exit code 0: its state says it was never run
+    state=$("${PODMAN[@]}" inspect --format '{{.State.Status}}' "${PROJECT}_controller_1" 2>/dev/null || echo missing)
+    if [ "$state" != "exited" ]; then
+      echo "containers.sh: the load-controller's container never ran (state: $state); see ${out%/}.compose.log" >&2
+      [ "$code" = 0 ] && code=1
+    fi
     volume=$("${PODMAN[@]}" volume inspect --format '{{.Mountpoint}}' "${PROJECT}_results" 2>/dev/null || true)
     mkdir -p "$out"
     if [ -n "$volume" ] && [ -d "$volume/run" ]; then cp -a "$volume/run/." "$out/"; fi

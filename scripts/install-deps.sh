@@ -19,8 +19,10 @@ PACKAGES=(
   slurm-wlm munge
   python3 python3-matplotlib python3-h5py python3-numpy
   # the services in containers (scripts/containers.sh): netavark and aardvark-dns come in the same
-  # install as podman, so podman's first use picks them (service names resolve between containers)
-  podman runc podman-compose debootstrap netavark aardvark-dns
+  # install as podman, so podman's first use picks them (service names resolve between containers);
+  # netavark sets up the containers' network with iptables, which a minimal Debian lacks (without it
+  # every container fails to start: "netavark: No such file or directory")
+  podman runc podman-compose debootstrap netavark aardvark-dns iptables
 )
 
 missing=()

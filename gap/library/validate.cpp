@@ -8,6 +8,7 @@
 
 #include "library/diagnose.hpp"
 #include "library/observe.hpp"
+#include "util/errors.hpp"
 #include "util/files.hpp"
 #include "util/json.hpp"
 
@@ -66,9 +67,11 @@ Validation validate(const Library& lib, const Holdout& h) {
   Validation v;
   std::set<int> seeds;
   for (const auto& r : lib.runs) seeds.insert(r.point.seed);
+  // leaving a seed out must leave at least two for the packing noise
+  if (seeds.size() < 3)
+    throw InputError(lib.dir.string() + ": has runs on " + std::to_string(seeds.size()) +
+                     " packing seed(s); leaving one out needs at least 3 (build more: demlab gap library build --seeds K)");
   for (const auto& r : lib.runs) {
-    // a seed whose baseline is the only other one left cannot give the noise
-    if (seeds.size() < 3) break;
     v.seed_out.push_back(judge(lib, r, h, Selection{{r.point.seed}, ""}));
     if (!r.point.is_baseline()) v.candidate_out.push_back(judge(lib, r, h, Selection{{r.point.seed}, r.point.candidate}));
   }

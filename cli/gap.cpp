@@ -296,11 +296,17 @@ int cmd_gap(const Args& a) {
   const std::string observed = a.option("--observed", "");
   if (observed.empty()) throw InputError("demlab gap: --observed OBS is required (a folder with load_settlement.csv)");
   if (a.has("--library")) {
-    const std::string lib = a.option("--library", "");
-    const fs::path out = a.option("--out", "results/gap");
-    const std::string holdout = a.option("--holdout", gap::kDefaultHoldoutSpec);
+    gap::library::DiagnosisOptions o;
+    o.library = a.option("--library", "");
+    o.observed = observed;
+    o.out = a.option("--out", "results/gap");
+    o.holdout_spec = a.option("--holdout", gap::kDefaultHoldoutSpec);
+    o.confirm = static_cast<int>(a.integer("--confirm", 0));
+    o.cache = a.option("--cache", "");
+    o.exec = exec_config(a, self);
+    o.exec.job_name = "gap-confirm";
     a.reject_unknown();
-    return gap::library::run_library_diagnosis(lib, observed, holdout, out);
+    return gap::library::run_library_diagnosis(o);
   }
   Settings st = read_settings(a, "auto");
   const fs::path out = a.option("--out", "results/gap");

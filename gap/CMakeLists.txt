@@ -13,7 +13,7 @@ target_link_libraries(demlab_gap_driver PUBLIC demlab_gap demlab_exec dem_scenar
 
 # demlab_gap_library: the response library (library/): its plan, its files, and its build through the
 # driver's run cache.
-add_library(demlab_gap_library STATIC library/plan.cpp library/store.cpp library/build.cpp library/info.cpp library/observe.cpp library/diagnose.cpp library/validate.cpp library/selftest.cpp library/report.cpp)
+add_library(demlab_gap_library STATIC library/plan.cpp library/store.cpp library/build.cpp library/info.cpp library/observe.cpp library/diagnose.cpp library/validate.cpp library/selftest.cpp library/report.cpp library/runs.cpp library/confirm.cpp library/fields.cpp)
 target_include_directories(demlab_gap_library PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(demlab_gap_library PUBLIC demlab_gap_driver demlab_gap_emulator demlab_gap nlohmann_json::nlohmann_json)
 

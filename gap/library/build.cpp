@@ -9,6 +9,7 @@
 
 #include "core/physics.hpp"
 #include "driver/diagnosis.hpp"
+#include "library/fields.hpp"
 #include "library/plan.hpp"
 #include "library/store.hpp"
 #include "util/errors.hpp"
@@ -85,7 +86,7 @@ struct Build {
   // as each run ends (or is found done): into the library
   std::vector<std::string> exported(const std::string& id) {
     if (!has_run(o.out, id)) {
-      export_run(o.out, id, point_of.at(id), cache.dir(id) / "run");
+      export_run(o.out, id, point_of.at(id), cache.dir(id) / "run", m.field_loads_kPa);
       seconds[id] = cache.result(id).wall_time_s;
       save();
     }
@@ -100,6 +101,27 @@ struct Build {
     if (todo.size() < ids.size())
       std::fprintf(stderr, "demlab gap library build: %zu of the %zu runs of %s are in the library already\n", ids.size() - todo.size(), ids.size(), phase.c_str());
     cache.run_chains(todo, phase, [this](const std::string& id) { return exported(id); });
+  }
+
+  // field rows for the runs exported without them (the baseline's, made before the field loads were
+  // known, or a library built before field rows), from their case folders; the runs whose case folder
+  // is gone are named
+  void backfill_fields(const std::vector<std::string>& ids) {
+    if (m.field_loads_kPa.empty()) return;
+    std::vector<std::string> lost;
+    for (const auto& id : ids) {
+      if (!has_run(o.out, id) || has_fields(o.out, id)) continue;
+      const fs::path run = cache.dir(id) / "run";
+      if (fs::exists(run / "results.h5"))
+        export_fields(o.out, id, run, m.field_loads_kPa);
+      else
+        lost.push_back(id);
+    }
+    if (!lost.empty())
+      std::fprintf(stderr,
+                   "demlab gap library build: %zu run(s) have no field rows and no case folder in the cache to compute them from (first: %s); an observation "
+                   "with fields.h5 cannot be diagnosed against %s until they are made again (remove their folders under runs/ and build again)\n",
+                   lost.size(), lost.front().c_str(), o.out.string().c_str());
   }
 };
 
@@ -146,6 +168,16 @@ int build_library(const BuildOptions& o) {
     b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));
     b.save();
   }
+  if (b.m.field_loads_kPa.empty()) {
+    std::vector<double> fail;
+    for (const auto& id : base_ids) {
+      const RunResult r = read_run((o.out / "runs" / id).string());
+      fail.push_back(r.failure.detected ? r.failure.max_kPa : r.last_load_kPa);
+    }
+    b.m.field_loads_kPa = field_loads(fail, scn::load_ladder(st.base));
+    b.save();
+  }
+  b.backfill_fields(base_ids);
   b.st.common = {{"loading.max_kPa", toml_float(b.m.cap_kPa)}};
 
   std::vector<std::string> ids;
@@ -154,6 +186,7 @@ int build_library(const BuildOptions& o) {
     const auto c = std::find_if(cat.begin(), cat.end(), [&](const Candidate& x) { return x.name == p.candidate; });
     ids.push_back(b.add(p, &*c));
   }
+  b.backfill_fields(ids);
   b.run(ids, "library: candidates");
   b.save();
   std::printf("demlab gap library build: %s complete: %ld runs, %.0f run-s, %.0f s wall over its invocations\n", o.out.string().c_str(), b.m.runs_done,

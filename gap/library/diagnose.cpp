@@ -3,9 +3,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "core/physics.hpp"
+#include "library/confirm.hpp"
 #include "library/observe.hpp"
 #include "library/report.hpp"
 #include "util/files.hpp"
@@ -93,7 +95,8 @@ void write_predictions_csv(const fs::path& out, const Diagnosis& d) {
 
 }  // namespace
 
-void write_library_gap_json(const fs::path& out, const Library& lib, const Observations& obs, const std::string& holdout_spec, const Diagnosis& d) {
+void write_library_gap_json(const fs::path& out, const Library& lib, const Observations& obs, const std::string& holdout_spec, const Diagnosis& d,
+                            const Confirmation* cf) {
   const inference::Result& r = d.result;
   JsonWriter j;
   j.pretty(true);
@@ -114,7 +117,7 @@ void write_library_gap_json(const fs::path& out, const Library& lib, const Obser
   j.end_object();
   j.field("holdout", holdout_spec);
   j.field("wall_time_s", d.seconds);
-  j.field("dem_runs", 0);
+  j.field("dem_runs", cf ? static_cast<long>(cf->run_ids.size()) : 0L);
   j.key("levels").begin_object();
   const inference::Levels lv;
   j.field("evidence_ratio", lv.evidence_ratio).field("fit_alpha", lv.fit_alpha).field("edge_fraction", lv.edge_fraction).field("interval", lv.interval);
@@ -178,20 +181,38 @@ void write_library_gap_json(const fs::path& out, const Library& lib, const Obser
   j.key("gap_before").begin_object().field("heldout_chi2", r.chi2_heldout_none).field("rows", r.n_heldout).field("excess_rms_z", r.gap_before).end_object();
   j.key("gap_after").begin_object().field("heldout_chi2", r.chi2_heldout_after).field("excess_rms_z", r.gap_after);
   j.field("shrink", excess_shrink(r.chi2_heldout_none, r.chi2_heldout_after, r.n_heldout)).end_object();
+  if (cf) {
+    j.key("confirm").begin_object().field("effect", cf->candidate).field("magnitude", cf->magnitude);
+    j.key("seeds").begin_array();
+    for (int s : cf->seeds) j.value(s);
+    j.end_array();
+    j.key("runs").begin_array();
+    for (const auto& id : cf->run_ids) j.value(id);
+    j.end_array();
+    j.field("run_seconds", cf->run_seconds);
+    j.key("gap_after").begin_object().field("heldout_chi2", cf->heldout_chi2).field("excess_rms_z", cf->gap_after).field("shrink", cf->shrink).end_object();
+    j.key("emulator_check").begin_object().field("chi2", cf->emulator_chi2).field("rows", cf->rows).field("p_value", cf->emulator_p).end_object();
+    j.end_object();
+  }
   j.end_object();
   write_atomic(out / "gap.json", j.str() + "\n");
 }
 
-int run_library_diagnosis(const fs::path& lib_dir, const std::string& observed, const std::string& holdout_spec, const fs::path& out) {
-  const Library lib = read_library(lib_dir);
-  const Observations obs = read_observations(observed);
+int run_library_diagnosis(const DiagnosisOptions& o) {
+  const Library lib = read_library(o.library);
+  const Observations obs = read_observations(o.observed);
   for (const auto& w : obs.warnings) std::fprintf(stderr, "demlab gap: warning: %s\n", w.c_str());
-  const Holdout h = parse_holdout(holdout_spec == kDefaultHoldoutSpec ? "" : holdout_spec);
+  const Holdout h = parse_holdout(o.holdout_spec == kDefaultHoldoutSpec ? "" : o.holdout_spec);
   const Diagnosis d = diagnose(lib, obs, h);
-  fs::create_directories(out);
-  write_library_gap_json(out, lib, obs, holdout_spec, d);
-  write_predictions_csv(out, d);
-  write_library_report(out, lib, obs, d);
+  fs::create_directories(o.out);
+  std::optional<Confirmation> cf;
+  if (o.confirm != 0) cf = confirm(lib, d, o.confirm, o.cache.empty() ? o.out / "cache" : o.cache, o.exec);
+  write_library_gap_json(o.out, lib, obs, o.holdout_spec, d, cf ? &*cf : nullptr);
+  write_predictions_csv(o.out, d);
+  write_library_report(o.out, lib, obs, d);
+  const std::string& observed = o.observed;
+  const fs::path& lib_dir = o.library;
+  const fs::path& out = o.out;
   const inference::Result& r = d.result;
   std::printf("demlab gap: %s against the library %s (%zu runs, %s), %zu rows (%ld fitted, %ld held out), %.2f s, no DEM run\n", observed.c_str(),
               lib_dir.string().c_str(), lib.runs.size(), lib.manifest.fingerprint.c_str(), d.features.size(), r.n_fit, r.n_heldout, d.seconds);
@@ -203,6 +224,11 @@ int run_library_diagnosis(const fs::path& lib_dir, const std::string& observed, 
     std::printf("  %-20s %12.2f %9.3f %12.4g %11.4g - %-11.4g %9.2g%s\n", c.name.c_str(), (c.log_evidence - r.log_evidence_none) / std::log(10.0), c.posterior, c.best,
                 c.lo, c.hi, c.p_all, c.at_edge ? "  (range end)" : "");
   std::printf("verdict: %s\n  %s\n", r.verdict.c_str(), r.reason.c_str());
+  if (cf)
+    std::printf("confirm: %s at %.4g on %zu library seed(s), %.0f run-s: held-out excess rms z %.2f -> %.2f simulated (%.2f emulated); "
+                "simulation vs emulator chi2 %.1f on %ld rows (p %.2g)\n",
+                cf->candidate.c_str(), cf->magnitude, cf->seeds.size(), cf->run_seconds, r.gap_before, cf->gap_after,
+                excess_rms_z(fit_of(d, cf->candidate)->chi2_heldout, r.n_heldout), cf->emulator_chi2, cf->rows, cf->emulator_p);
   std::printf("wrote %s/gap.json, predictions.csv, report.html\n", out.string().c_str());
   return 0;
 }

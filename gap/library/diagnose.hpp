@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/gap.hpp"
+#include "exec/executor.hpp"
 #include "emulator/emulator.hpp"
 #include "inference/evidence.hpp"
 #include "library/store.hpp"
@@ -40,10 +41,18 @@ Diagnosis diagnose(const Library& lib, const Observations& obs, const Holdout& h
 // The emulator of `lib` for the rows `features` of an observation starting at `first_load_kPa`.
 emulator::Emulator emulator_for(const Library& lib, const std::vector<Feature>& features, double first_load_kPa, const Selection& sel = {});
 
+struct Confirmation;   // confirm.hpp
+// gap.json; with `c`, its confirmation runs too
 void write_library_gap_json(const std::filesystem::path& out, const Library& lib, const Observations& obs, const std::string& holdout_spec,
-                            const Diagnosis& d);
+                            const Diagnosis& d, const Confirmation* c = nullptr);
 
-// reads, diagnoses, writes, prints; the exit status
-int run_library_diagnosis(const std::filesystem::path& lib, const std::string& observed, const std::string& holdout_spec, const std::filesystem::path& out);
+struct DiagnosisOptions {
+  std::filesystem::path library, out, cache;   // cache: default OUT/cache (only with confirm)
+  std::string observed, holdout_spec;
+  int confirm = 0;                             // DEM runs at the best candidate's fitted magnitude
+  exec::ExecConfig exec;
+};
+// reads, diagnoses, confirms when asked, writes, prints; the exit status
+int run_library_diagnosis(const DiagnosisOptions& o);
 
 }  // namespace demlab::gap::library

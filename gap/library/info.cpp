@@ -64,6 +64,12 @@ int print_library_info(const std::filesystem::path& lib) {
   std::printf("  physics     %s%s\n", m.fingerprint.c_str(), current ? " (this engine's)" : (" -- NOT this engine's (" + dem::physics_fingerprint() + "): rebuild it").c_str());
   std::printf("  seeds       %d planned\n", m.seeds);
   if (m.cap_kPa > 0) std::printf("  load cap    %.3f kPa (the candidates' runs stop there)\n", m.cap_kPa);
+  if (!m.field_loads_kPa.empty()) {
+    std::string loads;
+    for (double p : m.field_loads_kPa) loads += (loads.empty() ? "" : ", ") + toml_float(p);
+    const long with = std::count_if(L.runs.begin(), L.runs.end(), [](const LibraryRun& r) { return r.has_fields; });
+    std::printf("  field rows  at %s kPa (shear strain per region, chain statistics); %ld of %zu runs have them\n", loads.c_str(), with, L.runs.size());
+  }
   std::printf("  runs        %ld of %ld done, %.0f run-s, %.0f s wall (last at -j %d)\n", m.runs_done, m.runs_planned, m.run_seconds, m.build_wall_seconds, m.jobs);
   // seeds done per (candidate, magnitude)
   std::map<std::pair<std::string, double>, int> done;

@@ -13,9 +13,14 @@
 namespace demlab::gap::library {
 
 // InputError naming the mismatch when the observation was not made in the library's protocol: a load
-// step that is not one of the library's ladder (or a ladder that starts elsewhere), or loads or a
-// failure above the library's load cap.
+// step that is not one of the library's ladder (or a ladder that starts elsewhere), loads or a
+// failure above the library's load cap, fields at loads other than the library's field loads, or
+// photoelastic images (a library keeps no images: their G² depends on the observation's fringe value).
 void check_protocol(const Library& lib, const Observations& obs);
+
+// One library run's values of the rows `f`: the curve's rows as predict() reads them, the field rows
+// from its fields.csv (InputError naming the run when it lacks one).
+Eigen::VectorXd library_rows(const std::vector<Feature>& f, const LibraryRun& run, double first_load_kPa);
 
 // Every library run's values of the rows `f` (seeds in `leave_out` skipped); the baseline's runs,
 // which ran uncapped, censored at the cap as the candidates' runs are (censor_at).

@@ -7,6 +7,7 @@
 #include "driver/diagnosis.hpp"
 #include "library/diagnose.hpp"
 #include "library/observe.hpp"
+#include "library/runs.hpp"
 #include "library/validate.hpp"
 #include "util/files.hpp"
 #include "util/json.hpp"
@@ -47,20 +48,10 @@ int run_library_selftest(const SelftestOptions& o) {
       names.push_back(c.name), ranges.push_back({c.trial_lo, c.trial_hi});
   const std::vector<Trial> trials = draw_trials(names, ranges, o.seed, o.trials);
 
-  driver::Settings st;
-  st.scenario_path = (o.library / "scenario.toml").string();
-  st.base_text = lib.scenario_text;
-  st.base_dir = fs::absolute(o.library).string();
-  st.base = lib.base;
-  st.common = {{"loading.max_kPa", toml_float(lib.manifest.cap_kPa)}};
+  const driver::Settings st = run_settings(lib);
   driver::RunCache cache(o.cache.empty() ? o.out / "cache" : o.cache, o.exec);
   std::vector<std::string> ids;
-  for (const Trial& t : trials) {
-    std::vector<std::pair<std::string, std::string>> ov;
-    for (const auto& c : lib.catalogue)
-      if (c.name == t.truth) ov = c.overrides(t.magnitude);
-    ids.push_back(cache.add(driver::seeded(st, ov, t.seed_index, true), st.scenario_path));
-  }
+  for (const Trial& t : trials) ids.push_back(cache.add(run_text(lib, st, t.truth, t.magnitude, t.seed_index), st.scenario_path));
   cache.run(ids, "selftest: " + std::to_string(trials.size()) + " hidden causes");
 
   // blind: each diagnosis sees the run's rows only; the truth is joined below

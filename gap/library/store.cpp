@@ -75,6 +75,7 @@ void write_manifest(const fs::path& lib, const Manifest& m) {
   j["jobs"] = m.jobs;
   j["created"] = m.created;
   j["updated"] = m.updated;
+  j["field_loads_kPa"] = m.field_loads_kPa;
   write_atomic(lib / "manifest.json", j.dump(2) + "\n");
 }
 
@@ -94,13 +95,21 @@ Manifest read_manifest(const fs::path& lib) {
   m.jobs = required<int>(j, "jobs", p);
   m.created = required<std::string>(j, "created", p);
   m.updated = required<std::string>(j, "updated", p);
+  // a library built before field rows has none (an empty list)
+  if (j.contains("field_loads_kPa")) m.field_loads_kPa = required<std::vector<double>>(j, "field_loads_kPa", p);
   if (m.seeds < 1) throw InputError(p.string() + ": seeds = " + std::to_string(m.seeds) + " (needs at least 1)");
   return m;
 }
 
 bool has_run(const fs::path& lib, const std::string& id) { return fs::exists(lib / "runs" / id / "point.json"); }
 
-void export_run(const fs::path& lib, const std::string& id, const Point& p, const fs::path& run_dir) {
+bool has_fields(const fs::path& lib, const std::string& id) { return fs::exists(lib / "runs" / id / "fields.csv"); }
+
+void export_fields(const fs::path& lib, const std::string& id, const fs::path& run_dir, const std::vector<double>& field_loads) {
+  write_fields_csv(lib / "runs" / id / "fields.csv", run_fields(run_dir, field_loads));
+}
+
+void export_run(const fs::path& lib, const std::string& id, const Point& p, const fs::path& run_dir, const std::vector<double>& field_loads) {
   const RunResult r = read_run(run_dir.string());   // checks the run is complete and readable first
   const fs::path d = lib / "runs" / id;
   fs::create_directories(d);
@@ -108,6 +117,7 @@ void export_run(const fs::path& lib, const std::string& id, const Point& p, cons
   write_atomic(d / "summary.json", read_file(run_dir / "summary.json"));
   if (std::any_of(r.curve.course.begin(), r.curve.course.end(), [](const HoldCourse& h) { return !h.time_s.empty(); }))
     write_course_csv(d / "hold_course.csv", r.curve);
+  if (!field_loads.empty()) export_fields(lib, id, run_dir, field_loads);
   json j;
   j["candidate"] = p.candidate;
   j["direction"] = p.direction;
@@ -149,6 +159,8 @@ Library read_library(const fs::path& lib, bool check_fingerprint) {
     if (r.point.direction < -1 || r.point.direction > 1) throw InputError(pj.string() + ": direction must be -1, 0 or 1");
     if (r.point.seed < 0) throw InputError(pj.string() + ": seed must be >= 0");
     r.result = read_run(d.string());
+    r.has_fields = fs::exists(d / "fields.csv");
+    if (r.has_fields) r.fields = read_fields_csv(d / "fields.csv");
     L.runs.push_back(std::move(r));
   }
   return L;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/gap.hpp"
+#include "library/fields.hpp"
 #include "library/plan.hpp"
 #include "scenario/scenario.hpp"
 
@@ -30,12 +31,15 @@ struct Manifest {
   double build_wall_seconds = 0;  // the build invocations' wall times, summed
   int jobs = 0;                   // runs at once in the last invocation
   std::string created, updated;   // UTC
+  std::vector<double> field_loads_kPa;   // the loads of the runs' field rows (fields.hpp; empty: none yet)
 };
 
 struct LibraryRun {
   std::string id;
   Point point;
   RunResult result;
+  bool has_fields = false;   // LIB/runs/<id>/fields.csv was there
+  FieldTable fields;
 };
 
 struct Library {
@@ -55,8 +59,12 @@ void write_manifest(const std::filesystem::path& lib, const Manifest& m);
 Manifest read_manifest(const std::filesystem::path& lib);
 
 // Copies a finished run's rows from its results folder `run_dir` into LIB/runs/<id>/ (point.json
-// last, atomically: a folder with point.json is complete).
-void export_run(const std::filesystem::path& lib, const std::string& id, const Point& p, const std::filesystem::path& run_dir);
+// last, atomically: a folder with point.json is complete), with its field rows at `field_loads`.
+void export_run(const std::filesystem::path& lib, const std::string& id, const Point& p, const std::filesystem::path& run_dir,
+                const std::vector<double>& field_loads);
+// Writes LIB/runs/<id>/fields.csv from the run's results folder.
+void export_fields(const std::filesystem::path& lib, const std::string& id, const std::filesystem::path& run_dir, const std::vector<double>& field_loads);
+bool has_fields(const std::filesystem::path& lib, const std::string& id);
 bool has_run(const std::filesystem::path& lib, const std::string& id);
 
 // Reads a library. With `check_fingerprint`, an InputError when it was built with other physics than

@@ -84,6 +84,7 @@ inline FakeLibrary fake_library(int seeds) {
   f.lib.manifest.cap_kPa = 150;
   f.lib.manifest.fingerprint = "test";
   f.ladder = scn::load_ladder(f.lib.base);
+  f.lib.manifest.field_loads_kPa = field_loads({60.0}, f.ladder);
   for (const Candidate& c : catalogue(f.lib.base))
     if (c.name == "friction" || c.name == "fluid_drag" || c.name == "rolling_resistance") f.lib.catalogue.push_back(c);
   for (const Point& p : plan(f.lib.catalogue, seeds)) {
@@ -92,7 +93,18 @@ inline FakeLibrary fake_library(int seeds) {
     if (!p.is_baseline())
       for (const Candidate& c : f.lib.catalogue)
         if (c.name == p.candidate) l = FakeLibrary::law(c.name, p.magnitude, c);
-    f.lib.runs.push_back({"run", p, run_of(f.ladder, l, pk, p.is_baseline() ? 1e9 : f.lib.manifest.cap_kPa)});
+    LibraryRun r;
+    r.id = "run-" + p.candidate + "-" + std::to_string(p.magnitude) + "-" + std::to_string(p.seed);
+    r.point = p;
+    r.result = run_of(f.ladder, l, pk, p.is_baseline() ? 1e9 : f.lib.manifest.cap_kPa);
+    // field rows: the strain under the foundation grows with the load and softness, the chains' mean
+    // length with strength
+    r.has_fields = true;
+    for (double load : f.lib.manifest.field_loads_kPa) {
+      r.fields.push_back({load, "shear_strain", "under_foundation", 0.5 * load / 60.0 * (1 + l.soft) * (1 + pk.stiff)});
+      r.fields.push_back({load, "chain_statistic", "mean_length", 4.0 + 2.0 * l.strong + 0.1 * pk.fail});
+    }
+    f.lib.runs.push_back(std::move(r));
   }
   return f;
 }

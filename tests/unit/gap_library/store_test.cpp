@@ -37,7 +37,7 @@ fs::path small_library(const std::string& name, const std::string& fingerprint) 
 
 TEST(LibraryStore, AnExportedRunReadsBackWithItsPointAndRows) {
   const fs::path d = small_library("roundtrip", dem::physics_fingerprint());
-  export_run(d, "run-1", Point{"friction", -1, 0.41, 1}, d / "a-run");
+  export_run(d, "run-1", Point{"friction", -1, 0.41, 1}, d / "a-run", {});
   EXPECT_TRUE(has_run(d, "run-1"));
   const Library L = read_library(d);
   ASSERT_EQ(L.runs.size(), 1u);

@@ -272,6 +272,7 @@ int cmd_gap_library(const Args& a, const std::string& self) {
   if (o.out.empty()) throw InputError("demlab gap library build: --out LIB is required");
   o.cache = a.option("--cache", "");
   o.seeds = static_cast<int>(a.integer("--seeds", 8));
+  o.baseline_seeds = static_cast<int>(a.integer("--baseline-seeds", 3 * o.seeds));
   std::stringstream ss(a.option("--candidates", ""));
   for (std::string item; std::getline(ss, item, ',');)
     if (!item.empty()) o.candidates.push_back(item);

@@ -129,6 +129,10 @@ struct Build {
 
 int build_library(const BuildOptions& o) {
   if (o.seeds < 2 || o.seeds > 64) throw InputError("demlab gap library build: --seeds " + std::to_string(o.seeds) + "; allowed 2-64 (the noise needs a spread)");
+  const int base_seeds = o.baseline_seeds > 0 ? o.baseline_seeds : 3 * o.seeds;
+  if (base_seeds < o.seeds || base_seeds > 256)
+    throw InputError("demlab gap library build: --baseline-seeds " + std::to_string(base_seeds) + "; allowed " + std::to_string(o.seeds) +
+                     "-256 (at least the candidates' --seeds, which pair with it)");
   const std::string text = read_file(o.scenario_path);
   driver::Settings st;
   st.scenario_path = o.scenario_path;
@@ -149,7 +153,8 @@ int build_library(const BuildOptions& o) {
   Manifest m = starting_manifest(o, text);
   write_atomic(o.out / "scenario.toml", text);
   m.seeds = std::max(m.seeds, o.seeds);
-  const std::vector<Point> points = plan(cat, m.seeds);
+  m.baseline_seeds = std::max({m.baseline_seeds, base_seeds, m.seeds});
+  const std::vector<Point> points = plan(cat, m.seeds, m.baseline_seeds);
   m.runs_planned = static_cast<long>(points.size());
   Build b(o, m, st);
   b.save();
@@ -159,24 +164,17 @@ int build_library(const BuildOptions& o) {
   for (const Point& p : points)
     if (p.is_baseline()) base_ids.push_back(b.add(p, nullptr));
   b.run(base_ids, "library: baseline x" + std::to_string(m.seeds));
-  if (!(b.m.cap_kPa > 0)) {
-    std::vector<double> fail;
-    for (const auto& id : base_ids) {
-      const RunResult r = read_run((o.out / "runs" / id).string());
+  // the cap and the field loads from the baseline on the candidates' seeds, so that more baseline
+  // seeds leave the candidates' runs as they are
+  std::vector<double> fail;
+  for (const Point& p : points)
+    if (p.is_baseline() && p.seed < b.m.seeds) {
+      const RunResult r = read_run((o.out / "runs" / b.add(p, nullptr)).string());
       fail.push_back(r.failure.detected ? r.failure.max_kPa : r.last_load_kPa);
     }
-    b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));
-    b.save();
-  }
-  if (b.m.field_loads_kPa.empty()) {
-    std::vector<double> fail;
-    for (const auto& id : base_ids) {
-      const RunResult r = read_run((o.out / "runs" / id).string());
-      fail.push_back(r.failure.detected ? r.failure.max_kPa : r.last_load_kPa);
-    }
-    b.m.field_loads_kPa = field_loads(fail, scn::load_ladder(st.base));
-    b.save();
-  }
+  if (!(b.m.cap_kPa > 0)) b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));
+  if (b.m.field_loads_kPa.empty()) b.m.field_loads_kPa = field_loads(fail, scn::load_ladder(st.base));
+  b.save();
   b.backfill_fields(base_ids);
   b.st.common = {{"loading.max_kPa", toml_float(b.m.cap_kPa)}};
 

@@ -16,7 +16,8 @@ struct BuildOptions {
   std::string scenario_path;
   std::filesystem::path out;           // the library
   std::filesystem::path cache;         // the case folders (empty: out/cache)
-  int seeds = 8;
+  int seeds = 8;                       // the candidates' packing seeds
+  int baseline_seeds = 0;              // the baseline's (0: 3 x seeds)
   std::vector<std::string> candidates; // names to include (empty: the whole catalogue)
   exec::ExecConfig exec;
 };

@@ -62,7 +62,7 @@ int print_library_info(const std::filesystem::path& lib) {
   std::printf("library %s\n", lib.string().c_str());
   std::printf("  scenario    %s (hash %s), %s\n", (lib / "scenario.toml").string().c_str(), m.scenario_hash.c_str(), L.base.name.c_str());
   std::printf("  physics     %s%s\n", m.fingerprint.c_str(), current ? " (this engine's)" : (" -- NOT this engine's (" + dem::physics_fingerprint() + "): rebuild it").c_str());
-  std::printf("  seeds       %d planned\n", m.seeds);
+  std::printf("  seeds       %d planned for the candidates, %d for the baseline\n", m.seeds, m.baseline_seeds);
   if (m.cap_kPa > 0) std::printf("  load cap    %.3f kPa (the candidates' runs stop there)\n", m.cap_kPa);
   if (!m.field_loads_kPa.empty()) {
     std::string loads;

@@ -23,10 +23,10 @@ std::vector<double> magnitudes(const Candidate& c, int direction) {
   return m;
 }
 
-std::vector<Point> plan(const std::vector<Candidate>& catalogue, int seeds) {
+std::vector<Point> plan(const std::vector<Candidate>& catalogue, int seeds, int baseline_seeds) {
   if (seeds < 1) throw std::invalid_argument("library::plan: needs at least one seed");
   std::vector<Point> p;
-  for (int s = 0; s < seeds; ++s) p.push_back(Point{"baseline", 0, 0.0, s});
+  for (int s = 0; s < std::max(seeds, baseline_seeds); ++s) p.push_back(Point{"baseline", 0, 0.0, s});
   for (int s = 0; s < seeds; ++s)
     for (const Candidate& c : catalogue)
       for (int d : directions(c))

@@ -35,7 +35,9 @@ inline constexpr double kSpanFractions[] = {1.0 / 9.0, 1.0 / 3.0, 1.0};
 // Every run of a library on `seeds` packing seeds, seed-major: the baseline on every seed first (its
 // spread sets the noise and its failure loads the candidates' load cap), then every candidate point on
 // seed 0, then on seed 1, ... So a build stopped part-way is a complete library on fewer seeds.
-std::vector<Point> plan(const std::vector<Candidate>& catalogue, int seeds);
+// The baseline runs on `baseline_seeds` seeds (at least `seeds`): it is the cheapest run, and the
+// packing noise every row is judged against is estimated from it alone.
+std::vector<Point> plan(const std::vector<Candidate>& catalogue, int seeds, int baseline_seeds = 0);
 
 // The candidates' load cap: the runs stop there, since a candidate that strengthens the bed would
 // otherwise be loaded far past any observation. 2.5 x the highest baseline failure load (its last load

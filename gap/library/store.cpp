@@ -67,6 +67,7 @@ void write_manifest(const fs::path& lib, const Manifest& m) {
   j["scenario"] = "scenario.toml";
   j["scenario_hash"] = m.scenario_hash;
   j["seeds"] = m.seeds;
+  j["baseline_seeds"] = m.baseline_seeds;
   j["cap_kPa"] = m.cap_kPa;
   j["runs_planned"] = m.runs_planned;
   j["runs_done"] = m.runs_done;
@@ -95,6 +96,8 @@ Manifest read_manifest(const fs::path& lib) {
   m.jobs = required<int>(j, "jobs", p);
   m.created = required<std::string>(j, "created", p);
   m.updated = required<std::string>(j, "updated", p);
+  // a library built before the baseline had seeds of its own ran it on the candidates' seeds
+  m.baseline_seeds = j.contains("baseline_seeds") ? required<int>(j, "baseline_seeds", p) : m.seeds;
   // a library built before field rows has none (an empty list)
   if (j.contains("field_loads_kPa")) m.field_loads_kPa = required<std::vector<double>>(j, "field_loads_kPa", p);
   if (m.seeds < 1) throw InputError(p.string() + ": seeds = " + std::to_string(m.seeds) + " (needs at least 1)");

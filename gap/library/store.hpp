@@ -24,7 +24,8 @@ namespace demlab::gap::library {
 struct Manifest {
   std::string fingerprint;        // the engine's physics fingerprint the runs were made with
   std::string scenario_hash;      // fnv1a64 of scenario.toml's text, hex
-  int seeds = 0;                  // packing seeds planned
+  int seeds = 0;                  // packing seeds planned for the candidates
+  int baseline_seeds = 0;         // and for the baseline (at least seeds)
   double cap_kPa = 0;             // the candidates' load cap (0: not set yet, the baseline is not done)
   long runs_planned = 0, runs_done = 0;
   double run_seconds = 0;         // the finished runs' own wall times, summed

@@ -65,11 +65,13 @@ bool named(const ValidationCase& c) { return c.verdict != "none" && c.verdict !=
 Validation validate(const Library& lib, const Holdout& h) {
   const auto t0 = std::chrono::steady_clock::now();
   Validation v;
-  std::set<int> seeds;
-  for (const auto& r : lib.runs) seeds.insert(r.point.seed);
-  // leaving a seed out must leave at least two for the packing noise
-  if (seeds.size() < 3)
-    throw InputError(lib.dir.string() + ": has runs on " + std::to_string(seeds.size()) +
+  // leaving a seed out must leave at least two for the packing noise and for each candidate's
+  // response; the baseline may have more seeds than the candidates
+  std::set<int> seeds, cand_seeds;
+  for (const auto& r : lib.runs) (r.point.is_baseline() ? seeds : cand_seeds).insert(r.point.seed);
+  const std::set<int>& fewest = cand_seeds.empty() ? seeds : cand_seeds;
+  if (fewest.size() < 3)
+    throw InputError(lib.dir.string() + ": has " + (cand_seeds.empty() ? "runs" : "candidate runs") + " on " + std::to_string(fewest.size()) +
                      " packing seed(s); leaving one out needs at least 3 (build more: demlab gap library build --seeds K)");
   for (const auto& r : lib.runs) {
     v.seed_out.push_back(judge(lib, r, h, Selection{{r.point.seed}, ""}));

@@ -30,7 +30,7 @@ using demlab::test::demlab;
 using demlab::test::read;
 
 const std::string kTiny = std::string(DEMLAB_SOURCE_DIR) + "/tests/data/tiny.toml";
-const std::string kBuild = "gap library build --scenario " + kTiny + " --seeds 2 --candidates friction -j 2 --threads 1";
+const std::string kBuild = "gap library build --scenario " + kTiny + " --seeds 2 --baseline-seeds 2 --candidates friction -j 2 --threads 1";
 
 std::set<std::string> runs_of(const fs::path& lib) {
   std::set<std::string> s;

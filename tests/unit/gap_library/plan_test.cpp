@@ -43,6 +43,12 @@ TEST(LibraryPlan, BaselineFirstThenSeedMajor) {
     EXPECT_EQ(p[k].seed, static_cast<int>((k - 3) / 9)) << "run " << k;   // seed 0's points, then seed 1's
   }
   EXPECT_THROW(plan(cat, 0), std::invalid_argument);
+  // more baseline seeds: the baseline on seeds 0-8 first, the candidates still on seeds 0-2 only
+  const auto q = plan(cat, 3, 9);
+  ASSERT_EQ(q.size(), 9u + 3u * 9u);
+  for (int s = 0; s < 9; ++s) EXPECT_TRUE(q[static_cast<std::size_t>(s)].is_baseline() && q[static_cast<std::size_t>(s)].seed == s);
+  for (std::size_t k = 9; k < q.size(); ++k) EXPECT_LT(q[k].seed, 3);
+  EXPECT_EQ(plan(cat, 3, 2).size(), p.size());   // never fewer than the candidates'
 }
 
 TEST(LibraryPlan, TheCapIsTwoAndAHalfTimesTheHighestBaselineFailureOnTheLadder) {

@@ -6,6 +6,7 @@ add_library(dem_core STATIC
   core/contact/registry.cpp
   core/neighbor/verlet_list.cpp
   core/forces.cpp
+  core/pair_rows_lanes.cpp
   core/step.cpp
   core/measures.cpp
   core/packing.cpp

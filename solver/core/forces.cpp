@@ -1,10 +1,11 @@
 // The force pass: stages 3-6 of step() in one parallel region (see step.hpp).
 //
 //   row i:       every listed pair (i, j > i), in two phases: a branch-free distance screen over the
-//                listed pairs (screen_pairs), then the law over the near ones. The row's own sum (body
-//                forces, then its pairs in list order) is kept apart, the j-side goes to the pair's
-//                column slot. The dry law without rolling runs in SIMD lanes filled across consecutive
-//                rows (pair_rows_lanes); the other laws row by row (pair_row).
+//                listed pairs (screen_pairs, row_screen.hpp), then the law over the near ones. The
+//                row's own sum (body forces, then its pairs in list order) is kept apart, the j-side
+//                goes to the pair's column slot. The dry law without rolling runs in SIMD lanes
+//                filled across consecutive rows (pair_rows_lanes.cpp); the other laws row by row
+//                (pair_row).
 //   finish i:    its column (pairs (k < i, i) in ascending pair order), its walls (in wall order), its
 //                foundation contact, and - in a step - its final half kick and the warning checks.
 // Rows run first, then every particle is finished, both with the same static partition: each thread
@@ -12,23 +13,25 @@
 // the whole column buffer and ran 20-25 % slower on two threads).
 // Finishing each particle right after its own row (complete once rows 0..i are done, with a half
 // list) was tried: with one thread it was no faster, and static row blocks balanced worse on two
-// (9.5 vs 10.5 M particle-steps/s at 27,746 grains). The summation order of every particle's force is fixed by the lists alone, so the result is
-// bitwise identical for any thread count. The foundation reaction is reduced afterwards in candidate order.
+// (9.5 vs 10.5 M particle-steps/s at 27,746 grains). The summation order of every particle's force is
+// fixed by the lists alone, so the result is bitwise identical for any thread count. The foundation
+// reaction is reduced afterwards in candidate order.
 #include "core/forces.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <type_traits>
 
 #include <omp.h>
 
+#include "core/body_forces.hpp"
 #include "core/contact/contact_law.hpp"
-#include "core/contact/hertz_mindlin_lanes.hpp"
 #include "core/fluid.hpp"
 #include "core/grain_records.hpp"
 #include "core/neighbor/neighbor.hpp"
+#include "core/pair_rows_lanes.hpp"
+#include "core/row_screen.hpp"
 
 namespace demlab::dem {
 
@@ -81,207 +84,6 @@ void merge_tallies(const std::vector<Tally>& t, Warnings& w) {
 // The contact law of the pass: the dry law, or the same law with the effect slots in place.
 template <class Law, bool kFx>
 using PassLaw = std::conditional_t<kFx, WithEffects<Law>, Law>;
-
-// Body forces of grain i: weight (less buoyancy), the applied load, and Stokes drag.
-template <bool kFx>
-inline void body_forces(const Model& m, const State& s, int i, V3& f, V3& t) {
-  const double* ext = s.external_force.data() + 3 * i;
-  if constexpr (kFx) {
-    fluid_body_forces(m.effects, m.gravity, s.mass[i], s.radius[i], ext, col3(s.v.data(), i), col3(s.omega.data(), i),
-                      f, t);
-    return;
-  }
-  const Vec3& g = m.gravity;
-  const double w = s.mass[i];
-  f = V3(ext[0] + w * g.x(), ext[1] + w * g.y(), ext[2] + w * g.z());
-  t = V3::Zero();
-}
-
-// Listed pairs screened at a time: the screen keeps the pairs that need the law (touching, or in a
-// liquid's lubrication range) in a stack buffer of this size, so a row of any length needs no heap.
-inline constexpr int kScreenChunk = 32;
-
-// Phase 1 of a row: the distance screen of listed pairs k0..k1 of grain i, without a data-dependent
-// branch (60 % of listed pairs are apart, in no pattern a predictor could learn). Keeps the near pairs'
-// list positions and squared distances in list order, sets every pair's column touch flag, and returns
-// the number kept. `near` is not touching: r >= R_i + R_j + gap (gap = the lubrication reach, or 0), or
-// the distance is not a number, which the law then sees, as before the screen.
-// With near_i, also records the row i of each near pair there.
-inline int screen_pairs(const GrainPos* pos, const int* col, const int* cpos, unsigned char* touch,
-                        const GrainPos& pi, double gap, int k0, int k1, int* near, double* near_r2,
-                        int* near_i = nullptr, int i = 0) {
-  int nn = 0;
-  for (int k = k0; k < k1; ++k) {
-    if (near_i) near_i[nn] = i;  // the same branch for every pair of the chunk
-    const GrainPos& pj = pos[col[k]];
-    const double d0 = pi.x - pj.x, d1 = pi.y - pj.y, d2 = pi.z - pj.z;
-    const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-    const double reach = pi.r + pj.r + gap;
-    const unsigned char close = !(r2 >= reach * reach);
-    near[nn] = k;
-    near_r2[nn] = r2;
-    nn += close;
-    // most flags keep their value from the last step: read, don't dirty the line
-    unsigned char& t = touch[cpos[k]];
-    if (t != close) t = close;
-  }
-  return nn;
-}
-
-// Near pairs of consecutive rows waiting for the lanes, in list order: rows have only about two
-// contacts each, so the lanes are filled across rows.
-struct NearPairs {
-  static constexpr int kCapacity = 2 * kScreenChunk;
-  int k[kCapacity];       // list position of the pair
-  int i[kCapacity];       // its row
-  double r2[kCapacity];   // its squared distance
-  int n = 0;
-};
-
-// The four values f(0..3) as lanes (built in registers, not through memory).
-template <class F>
-inline LaneD lanes_of(F f) {
-  return LaneD{f(0), f(1), f(2), f(3)};
-}
-
-// v in every lane
-inline LaneD lanes_all(double v) { return LaneD{v, v, v, v}; }
-
-// Four 32-byte records a, b, c, d of four doubles each as lanes o0..o3 (o0 = {a[0], b[0], c[0], d[0]}, ...):
-// with AVX a 4 x 4 transpose in registers, four loads and eight shuffles.
-inline void transpose4(const double* a, const double* b, const double* c, const double* d, LaneD& o0, LaneD& o1,
-                       LaneD& o2, LaneD& o3) {
-#if defined(__AVX__)
-  const __m256d p0 = _mm256_load_pd(a), p1 = _mm256_load_pd(b), p2 = _mm256_load_pd(c), p3 = _mm256_load_pd(d);
-  const __m256d t0 = _mm256_unpacklo_pd(p0, p1);  // a0 b0 a2 b2
-  const __m256d t1 = _mm256_unpackhi_pd(p0, p1);  // a1 b1 a3 b3
-  const __m256d t2 = _mm256_unpacklo_pd(p2, p3);  // c0 d0 c2 d2
-  const __m256d t3 = _mm256_unpackhi_pd(p2, p3);  // c1 d1 c3 d3
-  o0 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t0, t2, 0x20));
-  o1 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t1, t3, 0x20));
-  o2 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t0, t2, 0x31));
-  o3 = reinterpret_cast<LaneD>(_mm256_permute2f128_pd(t1, t3, 0x31));
-#else
-  // memcpy: a record's last eight bytes need not hold a double (GrainKin's material id)
-  const auto at = [](const double* p, int q) {
-    double v;
-    std::memcpy(&v, p + q, sizeof v);
-    return v;
-  };
-  o0 = LaneD{at(a, 0), at(b, 0), at(c, 0), at(d, 0)};
-  o1 = LaneD{at(a, 1), at(b, 1), at(c, 1), at(d, 1)};
-  o2 = LaneD{at(a, 2), at(b, 2), at(c, 2), at(d, 2)};
-  o3 = LaneD{at(a, 3), at(b, 3), at(c, 3), at(d, 3)};
-#endif
-}
-
-// Grains g[0..3]'s records as lanes: position, radius, velocity, mass and angular velocity.
-inline void gather_grains(const GrainPos* pos, const GrainKin* kin, const int* g, LaneD& x, LaneD& y, LaneD& z,
-                          LaneD& r, LaneD& vx, LaneD& vy, LaneD& vz, LaneD& m, LaneD& wx, LaneD& wy, LaneD& wz) {
-  transpose4(&pos[g[0]].x, &pos[g[1]].x, &pos[g[2]].x, &pos[g[3]].x, x, y, z, r);
-  transpose4(&kin[g[0]].vx, &kin[g[1]].vx, &kin[g[2]].vx, &kin[g[3]].vx, vx, vy, vz, m);
-  LaneD material_bits;  // the material id and padding, not a number
-  transpose4(&kin[g[0]].wx, &kin[g[1]].wx, &kin[g[2]].wx, &kin[g[3]].wx, wx, wy, wz, material_bits);
-}
-
-// The law on the buffered pairs in SIMD lanes (hertz_mindlin_lanes.hpp; the dry law without rolling
-// only), then each contact's row sums, column slot, history and tally in list order, as the scalar loop
-// of pair_row: every grain's force is summed in the same order, so the result is bitwise the same.
-inline void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions& opt, NearPairs& b, Tally& tally) {
-  const GrainPos* pos = ws.grains.pos.data();
-  const GrainKin* kin = ws.grains.kin.data();
-  const int* col = s.pairs.col.data();
-  const int* cpos = ws.col_pos.data();
-  double* shear = s.pairs.shear.data();
-  double* force = s.force.data();
-  double* torque = s.torque.data();
-  const double dt = opt.shear_update ? m.dt : 0.0;
-  for (int q0 = 0; q0 < b.n; q0 += kLanes) {
-    const int nl = std::min(kLanes, b.n - q0);
-    int il[kLanes], jl[kLanes], kl[kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-      const int q = q0 + (l < nl ? l : 0);  // spare lanes repeat the first contact; their results are unused
-      kl[l] = b.k[q];
-      il[l] = b.i[q];
-      jl[l] = col[kl[l]];
-    }
-    const PairParams* pp[kLanes];
-    for (int l = 0; l < kLanes; ++l) pp[l] = &m.materials.pair(kin[il[l]].material, kin[jl[l]].material);
-    LaneGrain g;
-    LaneContacts c;
-    LaneD xi, yi, zi, xj, yj, zj;
-    gather_grains(pos, kin, il, xi, yi, zi, g.r, g.vx, g.vy, g.vz, g.m, g.wx, g.wy, g.wz);
-    gather_grains(pos, kin, jl, xj, yj, zj, c.rj, c.vjx, c.vjy, c.vjz, c.mj, c.wjx, c.wjy, c.wjz);
-    c.dx = xi - xj;
-    c.dy = yi - yj;
-    c.dz = zi - zj;
-    c.r = lane_sqrt(lanes_of([&](int l) { return b.r2[q0 + (l < nl ? l : 0)]; }));
-    if (pp[0] == pp[1] && pp[0] == pp[2] && pp[0] == pp[3]) {  // one material pair: the common case
-      c.y_eff = lanes_all(pp[0]->y_eff);
-      c.g_eff = lanes_all(pp[0]->g_eff);
-      c.beta = lanes_all(pp[0]->beta);
-      c.mu = lanes_all(pp[0]->friction);
-      c.ratio_t = lanes_all(pp[0]->damping_ratio_t);
-    } else {
-      c.y_eff = lanes_of([&](int l) { return pp[l]->y_eff; });
-      c.g_eff = lanes_of([&](int l) { return pp[l]->g_eff; });
-      c.beta = lanes_of([&](int l) { return pp[l]->beta; });
-      c.mu = lanes_of([&](int l) { return pp[l]->friction; });
-      c.ratio_t = lanes_of([&](int l) { return pp[l]->damping_ratio_t; });
-    }
-    c.xix = lanes_of([&](int l) { return shear[3 * kl[l]]; });
-    c.xiy = lanes_of([&](int l) { return shear[3 * kl[l] + 1]; });
-    c.xiz = lanes_of([&](int l) { return shear[3 * kl[l] + 2]; });
-    const LaneResult o = hertz_mindlin_lanes(g, c, dt, opt.limit_force);
-    for (int l = 0; l < nl; ++l) {
-      const int i = il[l], j = jl[l], k = kl[l];
-      if (tally.overlap_over(o.delta[l], std::min(g.r[l], c.rj[l]), m.overlap_warn_fraction))
-        tally.overlap_count(std::min(s.id[i], s.id[j]));
-      double* fi = force + 3 * i;
-      double* ti = torque + 3 * i;
-      fi[0] += o.fx[l];
-      fi[1] += o.fy[l];
-      fi[2] += o.fz[l];
-      ti[0] += o.tix[l];
-      ti[1] += o.tiy[l];
-      ti[2] += o.tiz[l];
-      double* slot = ws.col_ft.data() + 6 * static_cast<std::size_t>(cpos[k]);
-      put3(slot, 0, V3(-o.fx[l], -o.fy[l], -o.fz[l]));
-      put3(slot, 1, V3(o.tjx[l], o.tjy[l], o.tjz[l]));
-      double* xi = shear + 3 * k;
-      xi[0] = o.xix[l];
-      xi[1] = o.xiy[l];
-      xi[2] = o.xiz[l];
-    }
-  }
-  b.n = 0;
-}
-
-// Loop 1 body of the lanes law: rows i0..i1, each started with its body forces, screened into the
-// buffer, which the lanes empty whenever a chunk of the screen might not fit.
-inline void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i0, int i1,
-                            Tally& tally) {
-  const GrainPos* pos = ws.grains.pos.data();
-  const int* col = s.pairs.col.data();
-  const int* cpos = ws.col_pos.data();
-  NearPairs b;
-  for (int i = i0; i < i1; ++i) {
-    V3 fi, ti;
-    body_forces<false>(m, s, i, fi, ti);
-    put3(s.force.data(), i, fi);
-    put3(s.torque.data(), i, ti);
-    const int kend = s.pairs.row[i + 1];
-    for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
-      if (b.n + kScreenChunk > NearPairs::kCapacity) lanes_law(m, s, ws, opt, b, tally);
-      b.n += screen_pairs(pos, col, cpos, ws.col_touch.data(), pos[i], 0.0, k0, std::min(k0 + kScreenChunk, kend),
-                          b.k + b.n, b.r2 + b.n, b.i + b.n, i);
-    }
-  }
-  lanes_law(m, s, ws, opt, b, tally);
-}
-
-// Rows per block of the lanes law's row loop.
-inline constexpr int kRowBlock = 16;
 
 // The pass evaluates its pairs in SIMD lanes: the dry law without rolling (the others run the scalar law).
 template <class Law, bool kFx>

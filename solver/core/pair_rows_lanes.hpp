@@ -1,0 +1,22 @@
+// Loop 1 of the force pass for the dry law without rolling: the pair rows with the law in SIMD lanes.
+#pragma once
+
+#include "core/contact/contact_law.hpp"
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "core/step.hpp"
+
+namespace demlab::dem {
+
+// Rows per block of the lanes law's row loop.
+inline constexpr int kRowBlock = 16;
+
+// Rows i0..i1 (at most kRowBlock of them): each row's body forces and listed pairs, screened by
+// distance (row_screen.hpp) into a buffer shared by consecutive rows, whose near pairs the law
+// evaluates four at a time (hertz_mindlin_lanes.hpp). Writes the rows' sums to s.force and s.torque,
+// each contact's j-side to its column slot, and the history, as the scalar rows of forces.cpp do, with
+// every sum in the same order: the result is bitwise theirs.
+void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i0, int i1,
+                     WarningTally& tally);
+
+}  // namespace demlab::dem

@@ -37,11 +37,14 @@ inline Bed pick_bed(int n) {
   return {"settled_27746.dump.gz", 4, 0.30};
 }
 
-inline dem::Model bench_model(double W, double T) {
+// rolling: the grain pairs' rolling resistance (kNone in the reference; with kCdt or kEpsd2 the grains
+// roll against mu_r = 0.1, the rolling candidates' value on the reduced box, and the walls without).
+inline dem::Model bench_model(double W, double T, dem::RollingModelKind rolling = dem::RollingModelKind::kNone) {
   dem::Model m;
   const int pdms = m.materials.add({"pdms", 21.97e6, 0.495, 970.0});
   const int wall = m.materials.add({"wall", 2.1e11, 0.3, 2500.0});
-  m.materials.set_pair(pdms, pdms, {0.59, 0.6, 0.0});
+  m.rolling = rolling;
+  m.materials.set_pair(pdms, pdms, {0.59, 0.6, rolling == dem::RollingModelKind::kNone ? 0.0 : 0.1});
   m.materials.set_pair(pdms, wall, {0.5, 0.7, 0.0});
   m.materials.set_pair(wall, wall, {0.5, 0.7, 0.0});
   m.materials.finalize();

@@ -4,7 +4,7 @@
 // Beds (settled by LIGGGHTS, tests/data/liggghts/data): N ~ 3k -> settled_3121 (W 0.03375 m),
 // ~28k -> settled_27746 (W 0.30 m), ~111k -> settled_27746 copied 4 times along x (W 1.2 m).
 // Model: the reference's Hertz-Mindlin history, PDMS grains, rigid walls x = 0, W, y = 0, T, z = 0,
-// gravity, dt 1.2e-5 s, skin 1e-3 m.
+// gravity, dt 1.2e-5 s, skin 1e-3 m; with --rolling, the grain pairs roll against mu_r = 0.1.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -132,17 +132,20 @@ int cmd_bench(const Args& args) {
   const bool with_liggghts = args.flag("--liggghts");
   const bool json = args.flag("--json");
   const std::string workdir = args.option("--workdir", "/tmp/demlab-bench");
+  const dem::RollingModelKind rolling = dem::rolling_model_from_name(args.option("--rolling", "none"), "demlab bench --rolling");
   args.reject_unknown();
+  if (with_liggghts && rolling != dem::RollingModelKind::kNone)
+    throw InputError("demlab bench: --liggghts times the reference law only (no --rolling)");
   if (steps < 1 || repeat < 1 || warm < 0) throw InputError("demlab bench: --steps and --repeat must be >= 1");
 
   const Bed bed = pick_bed(grains);
   const double T = 0.02, W = bed.width * bed.copies;
-  const dem::Model m = bench_model(W, T);
+  const dem::Model m = bench_model(W, T, rolling);
   dem::State initial;
   make_bed(m, initial, bed);
   if (!json)
-    std::printf("demlab bench: %d grains (%s x%d, W %.4g m), %ld steps x %d timed runs after %ld warm-up steps\n",
-                initial.n, bed.dump.c_str(), bed.copies, W, steps, repeat, warm);
+    std::printf("demlab bench: %d grains (%s x%d, W %.4g m), rolling %s, %ld steps x %d timed runs after %ld warm-up steps\n",
+                initial.n, bed.dump.c_str(), bed.copies, W, dem::rolling_model_name(rolling), steps, repeat, warm);
 
   std::vector<RunResult> results;
   std::size_t bytes = 0;

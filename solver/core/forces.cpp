@@ -3,9 +3,9 @@
 //   row i:       every listed pair (i, j > i), in two phases: a branch-free distance screen over the
 //                listed pairs (screen_pairs, row_screen.hpp), then the law over the near ones. The
 //                row's own sum (body forces, then its pairs in list order) is kept apart, the j-side
-//                goes to the pair's column slot. The dry law without rolling runs in SIMD lanes
-//                filled across consecutive rows (pair_rows_lanes.cpp); the other laws row by row
-//                (pair_row).
+//                goes to the pair's column slot. The dry law without rolling or with CDT runs in SIMD
+//                lanes filled across consecutive rows (pair_rows_lanes.cpp); the other laws row by
+//                row (pair_row).
 //   finish i:    its column (pairs (k < i, i) in ascending pair order), its walls (in wall order), its
 //                foundation contact, and - in a step - its final half kick and the warning checks.
 // Rows run first, then every particle is finished, both with the same static partition: each thread
@@ -85,9 +85,10 @@ void merge_tallies(const std::vector<Tally>& t, Warnings& w) {
 template <class Law, bool kFx>
 using PassLaw = std::conditional_t<kFx, WithEffects<Law>, Law>;
 
-// The pass evaluates its pairs in SIMD lanes: the dry law without rolling (the others run the scalar law).
+// The pass evaluates its pairs in SIMD lanes: the dry law without rolling or with CDT
+// (pair_rows_lanes.hpp).
 template <class Law, bool kFx>
-inline constexpr bool kLanesLaw = !kFx && std::is_same_v<Law, LiggghtsHertzMindlin>;
+inline constexpr bool kLanesLaw = !kFx && kHasLanes<Law>;
 
 // Loop 1 body: the pairs of row i, screened by distance (screen_pairs), then the law on the near ones
 // in list order. Open pairs add no force: their history is kept. LIGGGHTS 3.8.0 calls surfacesClose
@@ -328,7 +329,7 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
       const int blocks = (n + kRowBlock - 1) / kRowBlock;
 #pragma omp for schedule(static)
       for (int b = 0; b < blocks; ++b)
-        pair_rows_lanes(m, s, ws, opt, b * kRowBlock, std::min(n, (b + 1) * kRowBlock), tl);
+        pair_rows_lanes<Law>(m, s, ws, opt, b * kRowBlock, std::min(n, (b + 1) * kRowBlock), tl);
     } else {
 #pragma omp for schedule(static)
       for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, fxc, i, tl);

@@ -4,6 +4,7 @@
 #include "core/pair_rows_lanes.hpp"
 
 #include <algorithm>
+#include <type_traits>
 
 #include "core/body_forces.hpp"
 #include "core/contact/hertz_mindlin_lanes.hpp"
@@ -54,6 +55,7 @@ LaneSlots lane_slots(const NearPairs& b, const int* col, int q0) {
 }
 
 // The material pairs' parameters, broadcast when the four lanes share one (the common case).
+template <bool kCdt>
 void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneContacts& c) {
   const PairParams* pp[kLanes];
   for (int l = 0; l < kLanes; ++l) pp[l] = &m.materials.pair(kin[x.i[l]].material, kin[x.j[l]].material);
@@ -63,6 +65,7 @@ void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneCo
     c.beta = lanes_all(pp[0]->beta);
     c.mu = lanes_all(pp[0]->friction);
     c.ratio_t = lanes_all(pp[0]->damping_ratio_t);
+    if constexpr (kCdt) c.mu_r = lanes_all(pp[0]->rolling);
     return;
   }
   c.y_eff = lanes_of([&](int l) { return pp[l]->y_eff; });
@@ -70,9 +73,11 @@ void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneCo
   c.beta = lanes_of([&](int l) { return pp[l]->beta; });
   c.mu = lanes_of([&](int l) { return pp[l]->friction; });
   c.ratio_t = lanes_of([&](int l) { return pp[l]->damping_ratio_t; });
+  if constexpr (kCdt) c.mu_r = lanes_of([&](int l) { return pp[l]->rolling; });
 }
 
 // The lanes' inputs: both grains' records, the distance from the screen, the pair's history.
+template <bool kCdt>
 void gather_lanes(const Model& m, const State& s, const Workspace& ws, const NearPairs& b, const LaneSlots& x,
                   LaneGrain& g, LaneContacts& c) {
   const GrainPos* pos = ws.grains.pos.data();
@@ -85,7 +90,7 @@ void gather_lanes(const Model& m, const State& s, const Workspace& ws, const Nea
   c.dy = yi - yj;
   c.dz = zi - zj;
   c.r = lane_sqrt(lanes_of([&](int l) { return b.r2[x.q[l]]; }));
-  lane_params(m, kin, x, c);
+  lane_params<kCdt>(m, kin, x, c);
   c.xix = lanes_of([&](int l) { return shear[3 * x.k[l]]; });
   c.xiy = lanes_of([&](int l) { return shear[3 * x.k[l] + 1]; });
   c.xiz = lanes_of([&](int l) { return shear[3 * x.k[l] + 2]; });
@@ -128,6 +133,7 @@ void write_back(State& s, Workspace& ws, const LaneSlots& x, const LaneResult& o
 }
 
 // The law on the buffered pairs, four at a time; empties the buffer.
+template <bool kCdt>
 void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions& opt, NearPairs& b, RowSums& rows,
                Tally& tally) {
   const double dt = opt.shear_update ? m.dt : 0.0;
@@ -135,8 +141,8 @@ void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions& opt, N
     const LaneSlots x = lane_slots(b, s.pairs.col.data(), q0);
     LaneGrain g;
     LaneContacts c;
-    gather_lanes(m, s, ws, b, x, g, c);
-    const LaneResult o = hertz_mindlin_lanes(g, c, dt, opt.limit_force);
+    gather_lanes<kCdt>(m, s, ws, b, x, g, c);
+    const LaneResult o = hertz_mindlin_lanes<kCdt>(g, c, dt, opt.limit_force);
     tally_lanes(m, s, x, g, c, o, tally);
     write_back(s, ws, x, o, rows);
   }
@@ -145,7 +151,10 @@ void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions& opt, N
 
 }  // namespace
 
+template <class Law>
 void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i0, int i1, Tally& tally) {
+  static_assert(kHasLanes<Law>);
+  constexpr bool kCdt = std::is_same_v<Law, LiggghtsHertzMindlinCdt>;
   const GrainPos* pos = ws.grains.pos.data();
   const int* col = s.pairs.col.data();
   const int* cpos = ws.col_pos.data();
@@ -159,16 +168,21 @@ void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& 
     rows.t[i - i0] = LaneD{ti.x, ti.y, ti.z, 0.0};
     const int kend = s.pairs.row[i + 1];
     for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
-      if (b.n + kScreenChunk > NearPairs::kCapacity) lanes_law(m, s, ws, opt, b, rows, tally);
+      if (b.n + kScreenChunk > NearPairs::kCapacity) lanes_law<kCdt>(m, s, ws, opt, b, rows, tally);
       b.n += screen_pairs(pos, col, cpos, ws.col_touch.data(), pos[i], 0.0, k0, std::min(k0 + kScreenChunk, kend),
                           b.k + b.n, b.r2 + b.n, b.i + b.n, i);
     }
   }
-  lanes_law(m, s, ws, opt, b, rows, tally);
+  lanes_law<kCdt>(m, s, ws, opt, b, rows, tally);
   for (int i = i0; i < i1; ++i) {
     store3(s.force.data() + 3 * i, rows.f[i - i0]);
     store3(s.torque.data() + 3 * i, rows.t[i - i0]);
   }
 }
+
+template void pair_rows_lanes<LiggghtsHertzMindlin>(const Model&, State&, Workspace&, const LawOptions&, int, int,
+                                                     Tally&);
+template void pair_rows_lanes<LiggghtsHertzMindlinCdt>(const Model&, State&, Workspace&, const LawOptions&, int,
+                                                        int, Tally&);
 
 }  // namespace demlab::dem

@@ -1,12 +1,14 @@
-// The dry Hertz-Mindlin law (LiggghtsHertzMindlin: no rolling, cohesion or creep) on four sphere-sphere
-// contacts at once, one contact per SIMD lane.
+// The dry Hertz-Mindlin law (LiggghtsHertzMindlin: no cohesion or creep; without rolling resistance, or
+// with CdtRolling as LiggghtsHertzMindlinCdt) on four sphere-sphere contacts at once, one contact per
+// SIMD lane.
 //
-// Each lane performs the IEEE operations of sphere_sphere_geometry, HertzNormal, RestitutionDamping and
-// MindlinTangential in the same order and with the same constants (built with -ffp-contract=off, so no
+// Each lane performs the IEEE operations of sphere_sphere_geometry, HertzNormal, RestitutionDamping,
+// MindlinTangential and CdtRolling in the same order and with the same constants (built with -ffp-contract=off, so no
 // operation is fused), and IEEE addition, multiplication, division and square root are exact per lane:
 // every lane's result is bitwise the scalar law's (tests/unit/dem_core/contact_lanes_test.cpp). The
 // Coulomb test is a per-lane select of the stick and slip results; a lane's unused branch may divide by
-// zero, which is harmless with floating-point exceptions masked.
+// zero, which is harmless with floating-point exceptions masked (so may CDT's normalisation by a zero
+// relative spin, whose torque the lane then replaces by zero, as CdtRolling returns).
 #pragma once
 
 #include <cmath>
@@ -52,6 +54,7 @@ struct LaneContacts {
   LaneD vjx, vjy, vjz;            // velocity of j [m/s]
   LaneD wjx, wjy, wjz;            // angular velocity of j [rad/s]
   LaneD y_eff, g_eff, beta, mu, ratio_t;  // PairParams y_eff, g_eff, beta, friction, damping_ratio_t
+  LaneD mu_r;                     // PairParams rolling (read with CDT rolling only)
   LaneD xix, xiy, xiz;            // tangential history xi [m]
 };
 
@@ -69,7 +72,26 @@ struct LaneResult {
   LaneD delta;                    // overlap [m]
 };
 
+// CdtRolling::torque: mu_r F_n,el R* w/|w| of the relative spin w = w_i - w_j, less its part along n;
+// zero without relative spin.
+inline void cdt_rolling_lanes(const LaneGrain& gi, const LaneContacts& c, LaneD fn_el, LaneD r_eff, LaneD nx,
+                              LaneD ny, LaneD nz, LaneD& tx, LaneD& ty, LaneD& tz) {
+  const LaneD wx = gi.wx - c.wjx, wy = gi.wy - c.wjy, wz = gi.wz - c.wjz;
+  const LaneD wmag = lane_sqrt(wx * wx + wy * wy + wz * wz);
+  const LaneD k = c.mu_r * fn_el * r_eff / wmag;
+  tx = k * wx;
+  ty = k * wy;
+  tz = k * wz;
+  const LaneD tn = tx * nx + ty * ny + tz * nz;
+  const LaneMask spin = wmag > 0.0;
+  tx = lane_select(spin, tx - tn * nx, LaneD{});
+  ty = lane_select(spin, ty - tn * ny, LaneD{});
+  tz = lane_select(spin, tz - tn * nz, LaneD{});
+}
+
 // dt: the time step, 0 to leave the history as it is (LIGGGHTS setup); limit_force: LawOptions.
+// kCdt: with CDT rolling resistance (LiggghtsHertzMindlinCdt), else without (LiggghtsHertzMindlin).
+template <bool kCdt = false>
 inline LaneResult hertz_mindlin_lanes(const LaneGrain& gi, const LaneContacts& c, double dt, bool limit_force) {
   LaneResult o;
   // geometry (sphere_sphere_geometry)
@@ -132,6 +154,16 @@ inline LaneResult hertz_mindlin_lanes(const LaneGrain& gi, const LaneContacts& c
   o.tjx = mcj * qx;
   o.tjy = mcj * qy;
   o.tjz = mcj * qz;
+  if constexpr (kCdt) {  // ContactLaw::evaluate: T_r taken from i, given to j
+    LaneD trx, try_, trz;
+    cdt_rolling_lanes(gi, c, fn_el, r_eff, nx, ny, nz, trx, try_, trz);
+    o.tix = o.tix - trx;
+    o.tiy = o.tiy - try_;
+    o.tiz = o.tiz - trz;
+    o.tjx = o.tjx + trx;
+    o.tjy = o.tjy + try_;
+    o.tjz = o.tjz + trz;
+  }
   o.delta = delta;
   return o;
 }

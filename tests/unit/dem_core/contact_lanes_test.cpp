@@ -1,5 +1,6 @@
-// The SIMD-lane law (hertz_mindlin_lanes.hpp) against the scalar law it stands for
-// (LiggghtsHertzMindlin::evaluate): every output bitwise equal, lane by lane.
+// The SIMD-lane law (hertz_mindlin_lanes.hpp) against the scalar laws it stands for
+// (LiggghtsHertzMindlin::evaluate, and LiggghtsHertzMindlinCdt::evaluate with CDT rolling): every
+// output bitwise equal, lane by lane.
 #include "core/contact/hertz_mindlin_lanes.hpp"
 
 #include <gtest/gtest.h>
@@ -58,6 +59,7 @@ Case random_case(std::mt19937_64& rng, const PairParams& p) {
     k.c.beta[l] = p.beta;
     k.c.mu[l] = p.friction;
     k.c.ratio_t[l] = p.damping_ratio_t;
+    k.c.mu_r[l] = p.rolling;
     k.c.xix[l] = 1e-4 * u(rng);
     k.c.xiy[l] = 1e-4 * u(rng);
     k.c.xiz[l] = 1e-4 * u(rng);
@@ -66,6 +68,7 @@ Case random_case(std::mt19937_64& rng, const PairParams& p) {
 }
 
 // Returns whether lane l slipped in the scalar law.
+template <class Law = LiggghtsHertzMindlin>
 bool expect_lane_matches(const Case& k, const LaneResult& o, int l, const PairParams& p, double dt, bool limit) {
   const LaneGrain& g = k.gi;
   const LaneContacts& c = k.c;
@@ -77,7 +80,7 @@ bool expect_lane_matches(const Case& k, const LaneResult& o, int l, const PairPa
   LawOptions opt;
   opt.limit_force = limit;
   opt.shear_update = dt != 0.0;
-  const ContactForce cf = LiggghtsHertzMindlin::evaluate(p, geo, ContactHistory{xi, nullptr}, 1.2e-5, opt);
+  const ContactForce cf = Law::evaluate(p, geo, ContactHistory{xi, nullptr}, 1.2e-5, opt);
   EXPECT_EQ(bits(o.delta[l]), bits(geo.delta));
   EXPECT_EQ(bits(o.fx[l]), bits(cf.force.x));
   EXPECT_EQ(bits(o.fy[l]), bits(cf.force.y));
@@ -114,6 +117,37 @@ TEST(ContactLanes, EveryLaneIsBitwiseTheScalarLaw) {
   }
   EXPECT_GT(slipped, 500);  // both branches of the Coulomb select were exercised
   EXPECT_GT(stuck, 500);
+}
+
+// CDT rolling in the lanes: with and without relative spin (a lane whose two grains spin alike gets no
+// rolling torque, as CdtRolling returns, while its neighbours' lanes divide by their spin).
+TEST(ContactLanes, CdtRollingIsBitwiseTheScalarLaw) {
+  MaterialTable t;
+  const int pdms = t.add({"pdms", 21.97e6, 0.495, 970.0});
+  t.set_pair(pdms, pdms, {0.59, 0.6, 0.15});
+  t.finalize();
+  const PairParams& p = t.pair(pdms, pdms);
+  std::mt19937_64 rng(37);
+  int slipped = 0, stuck = 0, spinless = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Case k = random_case(rng, p);
+    if (trial % 7 == 0) {  // one lane without relative spin
+      const int l = trial % kLanes;
+      k.c.wjx[l] = k.gi.wx[l];
+      k.c.wjy[l] = k.gi.wy[l];
+      k.c.wjz[l] = k.gi.wz[l];
+      ++spinless;
+    }
+    const double dt = trial % 5 == 0 ? 0.0 : 1.2e-5;
+    const bool limit = trial % 3 == 0;
+    const LaneResult o = hertz_mindlin_lanes<true>(k.gi, k.c, dt, limit);
+    for (int l = 0; l < kLanes; ++l)
+      (expect_lane_matches<LiggghtsHertzMindlinCdt>(k, o, l, p, dt, limit) ? slipped : stuck)++;
+    if (testing::Test::HasFailure()) break;
+  }
+  EXPECT_GT(slipped, 500);
+  EXPECT_GT(stuck, 500);
+  EXPECT_GT(spinless, 250);
 }
 
 }  // namespace

@@ -117,8 +117,8 @@ inline void pair_row(const Model& m, State& s, Workspace& ws, const LawOptions& 
   double near_r2[kScreenChunk];
   const int kend = s.pairs.row[i + 1];
   for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
-    const int nn = screen_pairs(pos, col, cpos, ws.col_touch.data(), pi, gap, k0, std::min(k0 + kScreenChunk, kend),
-                                near, near_r2);
+    const int nn = screen_pairs<kFx>(pos, col, cpos, ws.col_touch.data(), pi, gap, k0,
+                                     std::min(k0 + kScreenChunk, kend), near, near_r2);
     for (int q = 0; q < nn; ++q) {
       const int k = near[q];
       const int j = col[k];
@@ -201,10 +201,30 @@ inline void open_surface_contact(SurfaceList& list, int e, bool roll_history) {
   if (!list.creep.empty()) list.creep[e] = 0.0;
 }
 
+// What the final half kick and its checks read of the model, taken once per pass (the box test is not
+// recomputed for every particle).
+struct KickConstants {
+  double half_dt;       // dt / 2 [s]
+  bool check_box;       // the box has a volume
+  double lo[3], hi[3];  // its corners [m]
+};
+
+KickConstants kick_constants(const Model& m) {
+  KickConstants k;
+  k.half_dt = 0.5 * m.dt;
+  k.check_box = (m.box_hi - m.box_lo).minCoeff() > 0.0;
+  for (int c = 0; c < 3; ++c) {
+    k.lo[c] = m.box_lo[c];
+    k.hi[c] = m.box_hi[c];
+  }
+  return k;
+}
+
 // Loop 2 body: finish particle i. kKick: also the final half kick and the state checks of a step.
+// Inlined into the loop: a call per particle passes eight arguments.
 template <class Law, bool kKick, bool kFx>
-inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOptions& opt, const ContactEffects& fxc,
-                            int i, Tally& tally) {
+[[gnu::always_inline]] inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOptions& opt, const ContactEffects& fxc,
+                            const KickConstants& kc, int i, Tally& tally) {
   using L = PassLaw<Law, kFx>;
   constexpr bool roll_hist = L::RollingModel::kHasHistory;
   V3 f = col3(s.force.data(), i);
@@ -270,18 +290,17 @@ inline void finish_particle(const Model& m, State& s, Workspace& ws, const LawOp
   put3(s.torque.data(), i, t);
   if constexpr (kKick) {
     // second half kick of velocity Verlet (LIGGGHTS nve/sphere final_integrate)
-    const double a = 0.5 * m.dt * s.inv_mass[i], b = 0.5 * m.dt * s.inv_inertia[i];
+    const double a = kc.half_dt * s.inv_mass[i], b = kc.half_dt * s.inv_inertia[i];
     double* v = s.v.data() + 3 * i;
     double* w = s.omega.data() + 3 * i;
     const double* x = s.x.data() + 3 * i;
     bool finite = true, out = false;
-    const bool check_box = (m.box_hi - m.box_lo).minCoeff() > 0.0;
     for (int c = 0; c < 3; ++c) {
       v[c] += a * f[c];
       w[c] += b * t[c];
       // bitwise & and |: the checks pass for almost every grain, so no branch is needed to skip them
       finite = finite & std::isfinite(x[c]) & std::isfinite(v[c]);
-      out = out | (check_box & ((x[c] < m.box_lo[c]) | (x[c] > m.box_hi[c])));
+      out = out | (kc.check_box & ((x[c] < kc.lo[c]) | (x[c] > kc.hi[c])));
     }
     if (!finite) {
       ++tally.nonfinite;
@@ -318,6 +337,7 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
     fxc.creep.keep = m.effects.creep() ? std::exp(-m.dt / m.effects.creep_time) : 1.0;
     fxc.cohesion_energy_density = m.effects.cohesion_energy_density;
   }
+  const KickConstants kc = kick_constants(m);
   const int n = s.n;
   const bool par = n > kParallelMin;
   const int nt = par ? omp_get_max_threads() : 1;
@@ -335,7 +355,7 @@ void force_pass_with(const Model& m, State& s, Workspace& ws, bool setup) {
       for (int i = 0; i < n; ++i) pair_row<Law, kFx>(m, s, ws, opt, fxc, i, tl);
     }
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) finish_particle<Law, kKick, kFx>(m, s, ws, opt, fxc, i, tl);
+    for (int i = 0; i < n; ++i) finish_particle<Law, kKick, kFx>(m, s, ws, opt, fxc, kc, i, tl);
   }
   merge_tallies(ws.tallies, s.warnings);
   reduce_foundation(m, s, ws);

@@ -18,6 +18,10 @@ namespace {
 
 using Tally = WarningTally;
 
+// The steps of lanes_law, inlined into it so that the lanes' vectors stay in registers between them
+// instead of passing through memory.
+#define DEMLAB_LANES_STEP [[gnu::always_inline]] inline
+
 // Near pairs of consecutive rows waiting for the lanes, in list order.
 struct NearPairs {
   static constexpr int kCapacity = 2 * kScreenChunk;
@@ -42,6 +46,7 @@ struct LaneSlots {
   int n;
 };
 
+DEMLAB_LANES_STEP
 LaneSlots lane_slots(const NearPairs& b, const int* col, int q0) {
   LaneSlots x;
   x.n = std::min(kLanes, b.n - q0);
@@ -56,6 +61,7 @@ LaneSlots lane_slots(const NearPairs& b, const int* col, int q0) {
 
 // The material pairs' parameters, broadcast when the four lanes share one (the common case).
 template <bool kCdt>
+DEMLAB_LANES_STEP
 void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneContacts& c) {
   const PairParams* pp[kLanes];
   for (int l = 0; l < kLanes; ++l) pp[l] = &m.materials.pair(kin[x.i[l]].material, kin[x.j[l]].material);
@@ -78,6 +84,7 @@ void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneCo
 
 // The lanes' inputs: both grains' records, the distance from the screen, the pair's history.
 template <bool kCdt>
+DEMLAB_LANES_STEP
 void gather_lanes(const Model& m, const State& s, const Workspace& ws, const NearPairs& b, const LaneSlots& x,
                   LaneGrain& g, LaneContacts& c) {
   const GrainPos* pos = ws.grains.pos.data();
@@ -99,6 +106,7 @@ void gather_lanes(const Model& m, const State& s, const Workspace& ws, const Nea
 // The overlap warnings of the lanes' contacts, in list order (WarningTally::overlap_over on the smaller
 // radius). The tally's largest ratio only grows, so a lane that passes neither test against its value
 // before the lanes cannot pass them in the loop either: the lanes are visited only when one passes.
+DEMLAB_LANES_STEP
 void tally_lanes(const Model& m, const State& s, const LaneSlots& x, const LaneGrain& g, const LaneContacts& c,
                  const LaneResult& o, Tally& tally) {
   const LaneD rmin = lane_select(c.rj < g.r, c.rj, g.r);  // std::min(r_i, r_j)
@@ -111,6 +119,7 @@ void tally_lanes(const Model& m, const State& s, const LaneSlots& x, const LaneG
 
 // Each contact's results in list order: its row's sums, j's column slot (force on j, then torque on j)
 // and the pair's history.
+DEMLAB_LANES_STEP
 void write_back(State& s, Workspace& ws, const LaneSlots& x, const LaneResult& o, RowSums& rows) {
   const int* cpos = ws.col_pos.data();
   double* shear = s.pairs.shear.data();
@@ -169,8 +178,10 @@ void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& 
     const int kend = s.pairs.row[i + 1];
     for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
       if (b.n + kScreenChunk > NearPairs::kCapacity) lanes_law<kCdt>(m, s, ws, opt, b, rows, tally);
-      b.n += screen_pairs(pos, col, cpos, ws.col_touch.data(), pos[i], 0.0, k0, std::min(k0 + kScreenChunk, kend),
-                          b.k + b.n, b.r2 + b.n, b.i + b.n, i);
+      // the row of every entry the chunk may keep: a fixed-size fill, no branch on the count
+      std::fill_n(b.i + b.n, kScreenChunk, i);
+      b.n += screen_pairs<false>(pos, col, cpos, ws.col_touch.data(), pos[i], 0.0, k0,
+                                 std::min(k0 + kScreenChunk, kend), b.k + b.n, b.r2 + b.n);
     }
   }
   lanes_law<kCdt>(m, s, ws, opt, b, rows, tally);

@@ -12,19 +12,19 @@ inline constexpr int kScreenChunk = 32;
 // The distance screen of listed pairs k0..k1 of grain i, without a data-dependent branch (60 % of
 // listed pairs are apart, in no pattern a predictor could learn). Keeps the near pairs' list positions
 // and squared distances in list order, sets every pair's column touch flag, and returns the number
-// kept. `near` is not touching: r >= R_i + R_j + gap (gap = the lubrication reach, or 0), or the
-// distance is not a number, which the law then sees, as before the screen.
-// With near_i, also records the row i of each near pair there.
+// kept. `near` is not touching: r >= R_i + R_j + gap (kGap: gap = the lubrication reach; without it the
+// reach is R_i + R_j, which adding a zero gap would leave bitwise the same), or the distance is not a
+// number, which the law then sees, as before the screen.
+template <bool kGap>
 inline int screen_pairs(const GrainPos* pos, const int* col, const int* cpos, unsigned char* touch,
-                        const GrainPos& pi, double gap, int k0, int k1, int* near, double* near_r2,
-                        int* near_i = nullptr, int i = 0) {
+                        const GrainPos& pi, double gap, int k0, int k1, int* near, double* near_r2) {
   int nn = 0;
   for (int k = k0; k < k1; ++k) {
-    if (near_i) near_i[nn] = i;  // the same branch for every pair of the chunk
     const GrainPos& pj = pos[col[k]];
     const double d0 = pi.x - pj.x, d1 = pi.y - pj.y, d2 = pi.z - pj.z;
     const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-    const double reach = pi.r + pj.r + gap;
+    double reach = pi.r + pj.r;
+    if constexpr (kGap) reach += gap;
     const unsigned char close = !(r2 >= reach * reach);
     near[nn] = k;
     near_r2[nn] = r2;

@@ -8,6 +8,12 @@
 
 namespace demlab::dem {
 
+// The dry body force of a grain of mass w under gravity g with the applied load ext[0..2]: its weight
+// and the load (no torque).
+inline V3 weight_and_load(const double* ext, double w, const V3& g) {
+  return V3(ext[0] + w * g.x, ext[1] + w * g.y, ext[2] + w * g.z);
+}
+
 // Body force f and torque t of grain i; kFx: with the liquid of Model::effects (core/fluid.hpp).
 template <bool kFx>
 inline void body_forces(const Model& m, const State& s, int i, V3& f, V3& t) {
@@ -19,9 +25,7 @@ inline void body_forces(const Model& m, const State& s, int i, V3& f, V3& t) {
                       f, t);
     return;
   }
-  const Vec3& g = m.gravity;
-  const double w = s.mass[i];
-  f = V3(ext[0] + w * g.x(), ext[1] + w * g.y(), ext[2] + w * g.z());
+  f = weight_and_load(ext, s.mass[i], V3(m.gravity));
   t = V3::Zero();
 }
 

@@ -104,13 +104,19 @@ inline int lane_bits(LaneMask mask) {
 // Whether any lane of the mask is set.
 inline bool lane_any(LaneMask mask) { return lane_bits(mask) != 0; }
 
-// Grains g[0..3]'s records as lanes: position, radius, velocity, mass and angular velocity.
+// Grains g[0..3]'s records as lanes: position, radius, velocity, mass and angular velocity, and the
+// eight bytes holding each one's material id and padding (GrainKin), as integer lanes.
 inline void gather_grains(const GrainPos* pos, const GrainKin* kin, const int* g, LaneD& x, LaneD& y, LaneD& z,
-                          LaneD& r, LaneD& vx, LaneD& vy, LaneD& vz, LaneD& m, LaneD& wx, LaneD& wy, LaneD& wz) {
+                          LaneD& r, LaneD& vx, LaneD& vy, LaneD& vz, LaneD& m, LaneD& wx, LaneD& wy, LaneD& wz,
+                          LaneMask& material) {
   transpose4(&pos[g[0]].x, &pos[g[1]].x, &pos[g[2]].x, &pos[g[3]].x, x, y, z, r);
   transpose4(&kin[g[0]].vx, &kin[g[1]].vx, &kin[g[2]].vx, &kin[g[3]].vx, vx, vy, vz, m);
-  LaneD material_bits;  // the material id and padding, not a number
+  LaneD material_bits;  // not a number
   transpose4(&kin[g[0]].wx, &kin[g[1]].wx, &kin[g[2]].wx, &kin[g[3]].wx, wx, wy, wz, material_bits);
+  material = reinterpret_cast<LaneMask>(material_bits);
 }
+
+// Whether the four lanes hold the same value.
+inline bool lanes_alike(LaneMask v) { return lane_bits(v == LaneMask{v[0], v[0], v[0], v[0]}) == (1 << kLanes) - 1; }
 
 }  // namespace demlab::dem

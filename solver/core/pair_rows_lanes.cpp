@@ -59,10 +59,22 @@ LaneSlots lane_slots(const NearPairs& b, const int* col, int q0) {
   return x;
 }
 
-// The material pairs' parameters, broadcast when the four lanes share one (the common case).
+// The material pairs' parameters, broadcast when the four lanes share one (the common case: every i of
+// the same material, every j too; mat_i, mat_j are the records' material bytes, gather_grains).
 template <bool kCdt>
 DEMLAB_LANES_STEP
-void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneContacts& c) {
+void lane_params(const Model& m, const GrainKin* kin, const LaneSlots& x, LaneMask mat_i, LaneMask mat_j,
+                 LaneContacts& c) {
+  if (lanes_alike(mat_i) && lanes_alike(mat_j)) {
+    const PairParams* p = &m.materials.pair(kin[x.i[0]].material, kin[x.j[0]].material);
+    c.y_eff = lanes_all(p->y_eff);
+    c.g_eff = lanes_all(p->g_eff);
+    c.beta = lanes_all(p->beta);
+    c.mu = lanes_all(p->friction);
+    c.ratio_t = lanes_all(p->damping_ratio_t);
+    if constexpr (kCdt) c.mu_r = lanes_all(p->rolling);
+    return;
+  }
   const PairParams* pp[kLanes];
   for (int l = 0; l < kLanes; ++l) pp[l] = &m.materials.pair(kin[x.i[l]].material, kin[x.j[l]].material);
   if (pp[0] == pp[1] && pp[0] == pp[2] && pp[0] == pp[3]) {
@@ -91,13 +103,14 @@ void gather_lanes(const Model& m, const State& s, const Workspace& ws, const Nea
   const GrainKin* kin = ws.grains.kin.data();
   const double* shear = s.pairs.shear.data();
   LaneD xi, yi, zi, xj, yj, zj;
-  gather_grains(pos, kin, x.i, xi, yi, zi, g.r, g.vx, g.vy, g.vz, g.m, g.wx, g.wy, g.wz);
-  gather_grains(pos, kin, x.j, xj, yj, zj, c.rj, c.vjx, c.vjy, c.vjz, c.mj, c.wjx, c.wjy, c.wjz);
+  LaneMask mat_i, mat_j;
+  gather_grains(pos, kin, x.i, xi, yi, zi, g.r, g.vx, g.vy, g.vz, g.m, g.wx, g.wy, g.wz, mat_i);
+  gather_grains(pos, kin, x.j, xj, yj, zj, c.rj, c.vjx, c.vjy, c.vjz, c.mj, c.wjx, c.wjy, c.wjz, mat_j);
   c.dx = xi - xj;
   c.dy = yi - yj;
   c.dz = zi - zj;
   c.r = lane_sqrt(lanes_of([&](int l) { return b.r2[x.q[l]]; }));
-  lane_params<kCdt>(m, kin, x, c);
+  lane_params<kCdt>(m, kin, x, mat_i, mat_j, c);
   c.xix = lanes_of([&](int l) { return shear[3 * x.k[l]]; });
   c.xiy = lanes_of([&](int l) { return shear[3 * x.k[l] + 1]; });
   c.xiz = lanes_of([&](int l) { return shear[3 * x.k[l] + 2]; });
@@ -164,24 +177,31 @@ template <class Law>
 void pair_rows_lanes(const Model& m, State& s, Workspace& ws, const LawOptions& opt, int i0, int i1, Tally& tally) {
   static_assert(kHasLanes<Law>);
   constexpr bool kCdt = std::is_same_v<Law, LiggghtsHertzMindlinCdt>;
+  // the arrays' addresses and the grain's record in locals: the touch flags' byte stores may alias
+  // anything, so values read through the state would be reloaded after each of them
   const GrainPos* pos = ws.grains.pos.data();
   const int* col = s.pairs.col.data();
   const int* cpos = ws.col_pos.data();
+  const int* row = s.pairs.row.data();
+  unsigned char* touch = ws.col_touch.data();
+  const double* ext = s.external_force.data();
+  const double* mass = s.mass.data();
+  const V3 g(m.gravity);
   NearPairs b;
   RowSums rows;
   rows.i0 = i0;
   for (int i = i0; i < i1; ++i) {
-    V3 fi, ti;
-    body_forces<false>(m, s, i, fi, ti);
+    const V3 fi = weight_and_load(ext + 3 * i, mass[i], g);  // body_forces<false>
     rows.f[i - i0] = LaneD{fi.x, fi.y, fi.z, 0.0};
-    rows.t[i - i0] = LaneD{ti.x, ti.y, ti.z, 0.0};
-    const int kend = s.pairs.row[i + 1];
-    for (int k0 = s.pairs.row[i]; k0 < kend; k0 += kScreenChunk) {
+    rows.t[i - i0] = LaneD{};
+    const GrainPos pi = pos[i];
+    const int kend = row[i + 1];
+    for (int k0 = row[i]; k0 < kend; k0 += kScreenChunk) {
       if (b.n + kScreenChunk > NearPairs::kCapacity) lanes_law<kCdt>(m, s, ws, opt, b, rows, tally);
       // the row of every entry the chunk may keep: a fixed-size fill, no branch on the count
       std::fill_n(b.i + b.n, kScreenChunk, i);
-      b.n += screen_pairs<false>(pos, col, cpos, ws.col_touch.data(), pos[i], 0.0, k0,
-                                 std::min(k0 + kScreenChunk, kend), b.k + b.n, b.r2 + b.n);
+      b.n += screen_pairs<false>(pos, col, cpos, touch, pi, 0.0, k0, std::min(k0 + kScreenChunk, kend), b.k + b.n,
+                                 b.r2 + b.n);
     }
   }
   lanes_law<kCdt>(m, s, ws, opt, b, rows, tally);

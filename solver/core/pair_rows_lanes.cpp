@@ -171,6 +171,8 @@ void lanes_law(const Model& m, State& s, Workspace& ws, const LawOptions& opt, N
   b.n = 0;
 }
 
+#undef DEMLAB_LANES_STEP
+
 }  // namespace
 
 template <class Law>

@@ -24,6 +24,12 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict -Wno-maybe-uninitialized)
 endif()
+# -Wpsabi: GCC's note that a 256-bit vector argument changes the calling convention without AVX. The
+# lanes' vector helpers are inline within the engine, never passed across a library boundary, so a
+# build below x86-64-v3 (the plain fallback of core/contact/hertz_mindlin_lanes.hpp) is unaffected
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-psabi)
+endif()
 if(DEMLAB_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -20,7 +20,7 @@ std::vector<OptionSpec> diagnosis_options() {
       {"--holdout", "SPEC", "rows withheld from the fit, e.g. last=0.333,failure_load or shear_strain (default last=0.333)"},
       {"--seeds", "K", "packing seeds per case: the noise and the common random numbers (default 3)"},
       {"--leaders", "L", "highest-gain candidates refitted in 1-D (default 3)"},
-      {"--confirm", "C", "best refits run on every seed to confirm (default: --leaders)"},
+      {"--confirm", "C", "with --scenario: best refits run on every seed to confirm (default: --leaders); with --library: C DEM runs of the best candidate at its fitted magnitude (default 0)"},
       {"--mean-steps", "M", "line-search rounds on the seed means (default 1)"},
       {"--leader-steps", "K", "refinement rounds of the leaders (default 2)"},
       {"--evaluate", "NAME=VALUE,...", "also run each named candidate at the given magnitude on every seed"},
@@ -76,20 +76,22 @@ std::vector<CommandSpec> make_specs() {
       {"demlab gap",
        "demlab gap --observed OBS --scenario BASE.toml [--effects LIST] [--holdout SPEC] [--seeds K] [--leaders L] [--confirm C] "
        "[--mean-steps M] [--leader-steps K] [--evaluate NAME=VALUE,...] [--max-kPa P|auto|none] [-j N] [--threads T] "
-       "[--executor local|slurm] [--partition P] [--retries R] --out DIR",
+       "[--executor local|slurm] [--partition P] [--retries R] --out DIR, or demlab gap --observed OBS --library LIB [--holdout SPEC] [--confirm N] [-j N] "
+       "[--threads T] [--executor local|slurm] [--cache DIR] --out DIR",
        "sim-to-real gap diagnosis: where the gap lies, which candidate effect explains it, how far it shrinks (docs/gap.md)", gap},
       {"demlab gap selftest",
        "demlab gap selftest --scenario BASE.toml [--trials N] [--seed S] [--only I,J] [--noise-mm E] [--fields F1,F2] [--field-noise S] "
        "[--hold-course E] [--max-kPa P|none] [--no-truth] [--cache DIR] [the diagnosis options of `gap`] [-j N] --out DIR",
        "blind check of the diagnosis on pseudo-observations with a hidden effect; selftest.json", selftest_options()},
       {"demlab gap library build",
-       "demlab gap library build --scenario BASE.toml --out LIB [--seeds K] [--candidates LIST] [-j N] [--threads T] [--executor local|slurm] "
+       "demlab gap library build --scenario BASE.toml --out LIB [--seeds K] [--baseline-seeds B] [--candidates LIST] [-j N] [--threads T] [--executor local|slurm] "
        "[--partition P] [--retries R] [--cache DIR]",
-       "the response library of a baseline scenario: the baseline and every candidate at 3 magnitudes per direction on K packing seeds; "
+       "the response library of a baseline scenario: the baseline on B packing seeds and every candidate at 3 magnitudes per direction on K; "
        "resumable (docs/gap-library.md)",
        {{"--scenario", "BASE.toml", "the baseline scenario"},
         {"--out", "LIB", "the library folder (manifest.json, scenario.toml, runs/)"},
-        {"--seeds", "K", "packing seeds of the baseline and of every candidate point (default 8)"},
+        {"--seeds", "K", "packing seeds of every candidate point (default 8)"},
+        {"--baseline-seeds", "B", "packing seeds of the baseline, at least K (default 3 K): the packing noise is estimated from it"},
         {"--candidates", "LIST", "only these candidates, comma-separated (default: the whole catalogue)"},
         kJobs, kThreads, kExecutor, kPartition, kRetries,
         {"--cache", "DIR", "the runs' case folders (default LIB/cache; not part of the library)"}}},

@@ -163,7 +163,7 @@ int build_library(const BuildOptions& o) {
   std::vector<std::string> base_ids;
   for (const Point& p : points)
     if (p.is_baseline()) base_ids.push_back(b.add(p, nullptr));
-  b.run(base_ids, "library: baseline x" + std::to_string(m.seeds));
+  b.run(base_ids, "library: baseline x" + std::to_string(m.baseline_seeds));
   // the cap and the field loads from the baseline on the candidates' seeds, so that more baseline
   // seeds leave the candidates' runs as they are
   std::vector<double> fail;

@@ -166,15 +166,17 @@ int build_library(const BuildOptions& o) {
   b.run(base_ids, "library: baseline x" + std::to_string(m.baseline_seeds));
   // the cap and the field loads from the baseline on the candidates' seeds, so that more baseline
   // seeds leave the candidates' runs as they are
-  std::vector<double> fail;
-  for (const Point& p : points)
-    if (p.is_baseline() && p.seed < b.m.seeds) {
-      const RunResult r = read_run((o.out / "runs" / b.add(p, nullptr)).string());
-      fail.push_back(r.failure.detected ? r.failure.max_kPa : r.last_load_kPa);
-    }
-  if (!(b.m.cap_kPa > 0)) b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));
-  if (b.m.field_loads_kPa.empty()) b.m.field_loads_kPa = field_loads(fail, scn::load_ladder(st.base));
-  b.save();
+  if (!(b.m.cap_kPa > 0) || b.m.field_loads_kPa.empty()) {
+    std::vector<double> fail;
+    for (std::size_t k = 0; k < base_ids.size(); ++k)
+      if (points[k].seed < b.m.seeds) {   // the plan starts with the baseline, seed by seed
+        const RunResult r = read_run((o.out / "runs" / base_ids[k]).string());
+        fail.push_back(r.failure.detected ? r.failure.max_kPa : r.last_load_kPa);
+      }
+    if (!(b.m.cap_kPa > 0)) b.m.cap_kPa = load_cap(fail, scn::load_ladder(st.base));
+    if (b.m.field_loads_kPa.empty()) b.m.field_loads_kPa = field_loads(fail, scn::load_ladder(st.base));
+    b.save();
+  }
   b.backfill_fields(base_ids);
   b.st.common = {{"loading.max_kPa", toml_float(b.m.cap_kPa)}};
 

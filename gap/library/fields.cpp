@@ -63,14 +63,16 @@ FieldTable run_fields(const fs::path& run_dir, const std::vector<double>& loads)
   const std::string h5 = (run_dir / "results.h5").string();
   if (!fs::exists(h5)) throw InputError(h5 + ": no such file (the run's field rows are computed from its snapshots)");
   FieldTable t;
+  bool chains = true;   // false once the run shows it has no chain reports: strain rows only
   for (double p : loads) {
     strain_rows(h5, p, t);
     for (const auto& name : chain_statistic_names()) {
+      if (!chains) break;
       try {
         const double v = run_chain_statistic(h5, p, name);
         if (std::isfinite(v)) t.push_back({p, "chain_statistic", name, v});
       } catch (const InputError&) {
-        return t;   // no chain reports in this run: strain rows only
+        chains = false;
       }
     }
   }
